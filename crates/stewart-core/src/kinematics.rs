@@ -1,0 +1,428 @@
+//! Inverse and forward kinematics, the Jacobian, leg accelerations and the singularity measure
+//! (dynamics.md §1).
+
+use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
+
+use crate::error::{Error, FkFailure, Result};
+use crate::platform::Platform;
+use crate::rotation::{euler_zyx, exp_so3, rotation_zyx};
+
+/// A pose of the platform: position of T's origin in B and the rotation from T to B.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pose {
+    /// Position `P` of T's origin in B, m.
+    pub position: Vector3<f64>,
+    /// Rotation matrix `R` (T to B).
+    pub rotation: Matrix3<f64>,
+}
+
+impl Pose {
+    /// From `[px, py, pz, roll, pitch, yaw]` (m, rad; Z-Y-X angles).
+    pub fn from_vector(x: &Vector6<f64>) -> Self {
+        Pose {
+            position: Vector3::new(x[0], x[1], x[2]),
+            rotation: rotation_zyx(&Vector3::new(x[3], x[4], x[5])),
+        }
+    }
+
+    /// As `[px, py, pz, roll, pitch, yaw]`, with pitch in [-π/2, π/2].
+    pub fn to_vector(&self) -> Vector6<f64> {
+        let e = euler_zyx(&self.rotation);
+        Vector6::new(
+            self.position[0],
+            self.position[1],
+            self.position[2],
+            e[0],
+            e[1],
+            e[2],
+        )
+    }
+
+    /// The pose advanced by a constant twist over `dt`: `(P + dt v, exp(dt [w]x) R)`.
+    pub fn advanced(&self, twist: &Vector6<f64>, dt: f64) -> Self {
+        let v = twist.fixed_rows::<3>(0).into_owned();
+        let w = twist.fixed_rows::<3>(3).into_owned();
+        Pose {
+            position: self.position + v * dt,
+            rotation: exp_so3(&(w * dt)) * self.rotation,
+        }
+    }
+}
+
+/// The legs at one pose: everything of dynamics.md §1.2–1.3 that depends on the pose alone.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Legs {
+    /// `r_i = R p_i`, the platform joints relative to T's origin, in B, m.
+    pub r: [Vector3<f64>; 6],
+    /// Unit vectors `n_i` along the legs, base to platform.
+    pub n: [Vector3<f64>; 6],
+    /// Leg lengths `L_i`, m.
+    pub length: Vector6<f64>,
+    /// Jacobian `J` with rows `[n_iᵀ, (r_i × n_i)ᵀ]`: `dL/dt = J [v; w]`.
+    pub jacobian: Matrix6<f64>,
+}
+
+impl Legs {
+    /// Leg rates `dL/dt = J t` for a twist `t = [v; w]`.
+    pub fn rates(&self, twist: &Vector6<f64>) -> Vector6<f64> {
+        self.jacobian * twist
+    }
+
+    /// Velocities `ṡ_i = v + w × r_i` of the platform joints, in B.
+    pub fn joint_velocities(&self, twist: &Vector6<f64>) -> [Vector3<f64>; 6] {
+        let v = twist.fixed_rows::<3>(0).into_owned();
+        let w = twist.fixed_rows::<3>(3).into_owned();
+        std::array::from_fn(|i| v + w.cross(&self.r[i]))
+    }
+
+    /// The velocity-product term `(J̇ t)_i = n_i·(w × (w × r_i)) + |Π_i ṡ_i|² / L_i` (§1.4).
+    pub fn jdot_t(&self, twist: &Vector6<f64>) -> Vector6<f64> {
+        let w = twist.fixed_rows::<3>(3).into_owned();
+        let sd = self.joint_velocities(twist);
+        Vector6::from_fn(|i, _| {
+            let n = self.n[i];
+            let s_perp = sd[i] - n * n.dot(&sd[i]);
+            n.dot(&w.cross(&w.cross(&self.r[i]))) + s_perp.norm_squared() / self.length[i]
+        })
+    }
+
+    /// Leg accelerations `L̈ = J ṫ + J̇ t` for a twist and its derivative `[v̇; ẇ]`.
+    pub fn accelerations(&self, twist: &Vector6<f64>, accel: &Vector6<f64>) -> Vector6<f64> {
+        self.jacobian * accel + self.jdot_t(twist)
+    }
+}
+
+/// How forward kinematics ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FkStatus {
+    /// The residual fell below the tolerance.
+    Converged,
+    /// It stopped without converging, for this reason.
+    Failed(FkFailure),
+}
+
+/// Settings of forward kinematics (dynamics.md §1.5).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FkOptions {
+    /// Success when `max |q - L(pose)| <` this, m. Default 1e-12.
+    pub tolerance: f64,
+    /// Iteration limit. Default 20.
+    pub max_iterations: usize,
+    /// Failure when the scaled condition number passes this. Default 1e3.
+    pub kappa_max: f64,
+}
+
+impl Default for FkOptions {
+    fn default() -> Self {
+        FkOptions {
+            tolerance: 1e-12,
+            max_iterations: 20,
+            kappa_max: 1e3,
+        }
+    }
+}
+
+/// The outcome of forward kinematics: the last iterate and how it ended.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FkSolution {
+    /// The last iterate (the solution when `status` is `Converged`).
+    pub pose: Pose,
+    /// How it ended.
+    pub status: FkStatus,
+    /// Newton iterations taken.
+    pub iterations: usize,
+    /// `max |q - L(pose)|` at the last iterate, m.
+    pub residual: f64,
+}
+
+impl FkSolution {
+    /// The pose, or the failure as an error.
+    pub fn into_result(self) -> Result<Pose> {
+        match self.status {
+            FkStatus::Converged => Ok(self.pose),
+            FkStatus::Failed(reason) => Err(Error::ForwardKinematics {
+                reason,
+                iterations: self.iterations,
+                residual: self.residual,
+            }),
+        }
+    }
+}
+
+/// A leg outside its stroke.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StrokeViolation {
+    /// Leg number, 1 to 6.
+    pub leg: usize,
+    /// Its length, m.
+    pub length: f64,
+    /// By how much it is out: positive above `L_max`, negative below `L_min`, m.
+    pub excess: f64,
+}
+
+impl Platform {
+    /// Inverse kinematics (seed eq. 4): the legs at a pose. Fails only for a leg of zero length.
+    pub fn inverse_kinematics(&self, pose: &Pose) -> Result<Legs> {
+        let mut r = [Vector3::zeros(); 6];
+        let mut n = [Vector3::zeros(); 6];
+        let mut length = Vector6::zeros();
+        let mut jacobian = Matrix6::zeros();
+        for i in 0..6 {
+            r[i] = pose.rotation * self.platform_joints[i];
+            let l = pose.position + r[i] - self.base_joints[i];
+            let len = l.norm();
+            if !(len > 1e-12) {
+                return Err(Error::input(
+                    "pose",
+                    format!("leg {} has zero or non-finite length ({len})", i + 1),
+                ));
+            }
+            length[i] = len;
+            n[i] = l / len;
+            let m = r[i].cross(&n[i]);
+            for k in 0..3 {
+                jacobian[(i, k)] = n[i][k];
+                jacobian[(i, 3 + k)] = m[k];
+            }
+        }
+        Ok(Legs {
+            r,
+            n,
+            length,
+            jacobian,
+        })
+    }
+
+    /// Leg lengths at a pose, m.
+    pub fn leg_lengths(&self, pose: &Pose) -> Result<Vector6<f64>> {
+        Ok(self.inverse_kinematics(pose)?.length)
+    }
+
+    /// The scaled condition number `κ = cond₂(J D)`, `D = diag(1, 1, 1, 1/ℓ, 1/ℓ, 1/ℓ)` (§1.6).
+    pub fn condition_number_of(&self, legs: &Legs) -> f64 {
+        let mut jd = legs.jacobian;
+        let inv_l = 1.0 / self.platform_radius();
+        for i in 0..6 {
+            for k in 3..6 {
+                jd[(i, k)] *= inv_l;
+            }
+        }
+        let sv = jd.singular_values();
+        let max = sv.max();
+        let min = sv.min();
+        if min <= 0.0 {
+            f64::INFINITY
+        } else {
+            max / min
+        }
+    }
+
+    /// The scaled condition number at a pose.
+    pub fn condition_number(&self, pose: &Pose) -> Result<f64> {
+        Ok(self.condition_number_of(&self.inverse_kinematics(pose)?))
+    }
+
+    /// The legs that leave `[L_min, L_max]` at these lengths.
+    pub fn stroke_violations(&self, lengths: &Vector6<f64>) -> Vec<StrokeViolation> {
+        let (lo, hi) = (self.legs.stroke_min, self.legs.stroke_max);
+        lengths
+            .iter()
+            .enumerate()
+            .filter_map(|(i, &len)| {
+                let excess = if len > hi {
+                    len - hi
+                } else if len < lo {
+                    len - lo
+                } else {
+                    return None;
+                };
+                Some(StrokeViolation {
+                    leg: i + 1,
+                    length: len,
+                    excess,
+                })
+            })
+            .collect()
+    }
+
+    /// The legs at a pose, refusing a pose outside the stroke or beyond `kappa_max`.
+    pub fn checked_legs(&self, pose: &Pose, kappa_max: f64) -> Result<Legs> {
+        let legs = self.inverse_kinematics(pose)?;
+        if let Some(v) = self.stroke_violations(&legs.length).first() {
+            return Err(Error::UnreachablePose {
+                leg: v.leg,
+                length: v.length,
+                min: self.legs.stroke_min,
+                max: self.legs.stroke_max,
+            });
+        }
+        let kappa = self.condition_number_of(&legs);
+        if !(kappa <= kappa_max) {
+            return Err(Error::Singular {
+                kappa,
+                limit: kappa_max,
+            });
+        }
+        Ok(legs)
+    }
+
+    /// Forward kinematics by Newton–Raphson on SE(3) from `guess` (dynamics.md §1.5).
+    pub fn forward_kinematics(
+        &self,
+        lengths: &Vector6<f64>,
+        guess: &Pose,
+        opts: &FkOptions,
+    ) -> FkSolution {
+        let mut pose = *guess;
+        let fail = |pose, reason, iterations, residual| FkSolution {
+            pose,
+            status: FkStatus::Failed(reason),
+            iterations,
+            residual,
+        };
+        if lengths.iter().any(|x| !x.is_finite()) {
+            return fail(pose, FkFailure::NonFiniteStep, 0, f64::INFINITY);
+        }
+        let mut iterations = 0;
+        loop {
+            let legs = match self.inverse_kinematics(&pose) {
+                Ok(l) => l,
+                Err(_) => return fail(pose, FkFailure::NonFiniteStep, iterations, f64::INFINITY),
+            };
+            let rho = lengths - legs.length;
+            let residual = rho.amax();
+            if !residual.is_finite() {
+                return fail(pose, FkFailure::NonFiniteStep, iterations, residual);
+            }
+            if residual < opts.tolerance {
+                return FkSolution {
+                    pose,
+                    status: FkStatus::Converged,
+                    iterations,
+                    residual,
+                };
+            }
+            if iterations >= opts.max_iterations {
+                return fail(pose, FkFailure::MaxIterations, iterations, residual);
+            }
+            if self.condition_number_of(&legs) > opts.kappa_max {
+                return fail(pose, FkFailure::Singular, iterations, residual);
+            }
+            let Some(delta) = legs.jacobian.lu().solve(&rho) else {
+                return fail(pose, FkFailure::Singular, iterations, residual);
+            };
+            if delta.iter().any(|x| !x.is_finite()) {
+                return fail(pose, FkFailure::NonFiniteStep, iterations, residual);
+            }
+            pose = pose.advanced(&delta, 1.0);
+            iterations += 1;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn poses() -> Vec<Vector6<f64>> {
+        (0..40)
+            .map(|k| {
+                let f = k as f64;
+                Vector6::new(
+                    0.02 * (0.3 * f).sin(),
+                    0.02 * (0.7 * f + 1.0).sin(),
+                    0.21 + 0.02 * (1.3 * f + 2.0).sin(),
+                    0.15 * (0.9 * f + 0.5).sin(),
+                    0.15 * (1.7 * f + 0.2).sin(),
+                    0.15 * (2.3 * f + 0.1).sin(),
+                )
+            })
+            .collect()
+    }
+
+    fn twist(k: usize) -> Vector6<f64> {
+        let f = k as f64;
+        Vector6::new(
+            0.2 * (f + 0.1).sin(),
+            0.2 * (2.0 * f).cos(),
+            0.1 * (3.0 * f).sin(),
+            1.0 * (0.5 * f).cos(),
+            0.8 * (1.5 * f).sin(),
+            -0.7 * (0.2 * f).cos(),
+        )
+    }
+
+    #[test]
+    fn jacobian_matches_central_differences() {
+        let p = Platform::default();
+        for (k, x) in poses().iter().enumerate() {
+            let pose = Pose::from_vector(x);
+            let t = twist(k);
+            let eps = 1e-6;
+            let lp = p.leg_lengths(&pose.advanced(&t, eps)).unwrap();
+            let lm = p.leg_lengths(&pose.advanced(&t, -eps)).unwrap();
+            let fd = (lp - lm) / (2.0 * eps);
+            let legs = p.inverse_kinematics(&pose).unwrap();
+            let jt = legs.rates(&t);
+            assert!((fd - jt).norm() < 1e-7 * jt.norm().max(1e-3), "{fd} {jt}");
+            // Second difference along the constant-twist motion gives J̇t.
+            let eps = 1e-4;
+            let l0 = legs.length;
+            let lp = p.leg_lengths(&pose.advanced(&t, eps)).unwrap();
+            let lm = p.leg_lengths(&pose.advanced(&t, -eps)).unwrap();
+            let fd2 = (lp - 2.0 * l0 + lm) / (eps * eps);
+            let jd = legs.jdot_t(&t);
+            assert!((fd2 - jd).norm() < 1e-5 * jd.norm().max(1e-3), "{fd2} {jd}");
+        }
+    }
+
+    #[test]
+    fn forward_kinematics_inverts_inverse_kinematics_from_home() {
+        let p = Platform::default();
+        let opts = FkOptions::default();
+        for x in poses() {
+            let pose = Pose::from_vector(&x);
+            let q = p.leg_lengths(&pose).unwrap();
+            let sol = p.forward_kinematics(&q, &p.home(), &opts);
+            assert_eq!(sol.status, FkStatus::Converged);
+            assert!(sol.iterations <= 6, "{}", sol.iterations);
+            let back = sol.pose.to_vector();
+            assert!((back - x).amax() < 1e-10, "{back} {x}");
+        }
+    }
+
+    #[test]
+    fn forward_kinematics_reports_impossible_lengths() {
+        let p = Platform::default();
+        // Legs 1 and 2 share a platform pair's neighbourhood; lengths this different cannot close.
+        let q = Vector6::new(0.05, 0.40, 0.22, 0.22, 0.22, 0.22);
+        let sol = p.forward_kinematics(&q, &p.home(), &FkOptions::default());
+        assert!(matches!(sol.status, FkStatus::Failed(_)));
+        assert!(sol.into_result().is_err());
+    }
+
+    #[test]
+    fn home_condition_number_is_the_reference_value() {
+        let p = Platform::default();
+        let kappa = p.condition_number(&p.home()).unwrap();
+        assert!((kappa - 4.54).abs() < 0.01, "{kappa}");
+        let raw = p.inverse_kinematics(&p.home()).unwrap().jacobian;
+        let sv = raw.singular_values();
+        assert!((sv.max() / sv.min() - 40.1).abs() < 0.1);
+    }
+
+    #[test]
+    fn case1_target_leg_lengths() {
+        let p = Platform::default();
+        let x = Vector6::new(0.07, 0.06, 0.26, 0.0, 0.0, 0.0);
+        let q = p.leg_lengths(&Pose::from_vector(&x)).unwrap();
+        let expect = [0.2614, 0.2811, 0.2947, 0.2658, 0.2933, 0.3025];
+        for i in 0..6 {
+            assert!((q[i] - expect[i]).abs() < 1e-4, "leg {i}: {}", q[i]);
+        }
+        assert!(p.stroke_violations(&q).is_empty());
+        let low = Vector6::new(0.07, 0.06, 0.05, 0.0, 0.0, 0.0);
+        let ql = p.leg_lengths(&Pose::from_vector(&low)).unwrap();
+        assert_eq!(p.stroke_violations(&ql).len(), 6);
+    }
+}

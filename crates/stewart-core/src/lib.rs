@@ -1,0 +1,16 @@
+//! Kinematics, dynamics, actuators, controllers and the fixed-step loop of a Gough–Stewart
+//! (hexapod) platform with massive U-P-S legs.
+//!
+//! Conventions (SI units): pose `[px, py, pz, roll, pitch, yaw]` with `R = Rz Ry Rx`; twist
+//! `[v; w]` with both in the base frame; joint space `q = [L1..L6]`, leg forces `u`.
+
+pub mod error;
+pub mod kinematics;
+pub mod platform;
+pub mod rotation;
+pub mod trajectory;
+
+pub use error::{Error, FkFailure, Result};
+pub use kinematics::{FkOptions, FkSolution, FkStatus, Legs, Pose, StrokeViolation};
+pub use platform::{Actuator, DcMotorParams, LegParams, Platform};
+pub use trajectory::{JointReference, PoseSample, SampledTrajectory, TaskReference, Trajectory};
