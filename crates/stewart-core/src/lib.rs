@@ -4,12 +4,14 @@
 //! Conventions (SI units): pose `[px, py, pz, roll, pitch, yaw]` with `R = Rz Ry Rx`; twist
 //! `[v; w]` with both in the base frame; joint space `q = [L1..L6]`, leg forces `u`.
 
+pub mod dynamics;
 pub mod error;
 pub mod kinematics;
 pub mod platform;
 pub mod rotation;
 pub mod trajectory;
 
+pub use dynamics::{Energy, JointDynamics, PoseDynamics};
 pub use error::{Error, FkFailure, Result};
 pub use kinematics::{FkOptions, FkSolution, FkStatus, Legs, Pose, StrokeViolation};
 pub use platform::{Actuator, DcMotorParams, LegParams, Platform};

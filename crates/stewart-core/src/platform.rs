@@ -508,12 +508,14 @@ impl Platform {
                             max_voltage: a.max_voltage.unwrap_or(dm.max_voltage),
                         })
                     }
-                    other => return Err(Error::parameter(
-                        "actuator.kind",
-                        format!(
+                    other => {
+                        return Err(Error::parameter(
+                            "actuator.kind",
+                            format!(
                             "unknown kind {other:?}; expected {DC_MOTOR_KIND:?} or {IDEAL_KIND:?}"
                         ),
-                    )),
+                        ))
+                    }
                 }
             }
         };

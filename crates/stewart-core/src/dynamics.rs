@@ -1,0 +1,546 @@
+//! Equations of motion of the platform with massive two-body U-P-S legs (dynamics.md §2).
+//!
+//! Task space: `M_x(x) ṫ + h_x(x, t) + g_x(x) = Jᵀ (u − c_v q̇ + d)`, with `h_x` holding every
+//! velocity-quadratic term and `g_x` gravity. Joint space (`q` = leg lengths):
+//! `M_q q̈ + c_q(q, q̇) + G_q(q) + c_v q̇ = u + d`, with `M_q = J⁻ᵀ M_x J⁻¹`.
+
+use nalgebra::{Cholesky, Matrix3, Matrix6, Vector3, Vector6, LU, U6};
+
+use crate::error::{Error, Result};
+use crate::kinematics::{Legs, Pose};
+use crate::platform::Platform;
+use crate::rotation::skew;
+
+fn split(t: &Vector6<f64>) -> (Vector3<f64>, Vector3<f64>) {
+    (
+        t.fixed_rows::<3>(0).into_owned(),
+        t.fixed_rows::<3>(3).into_owned(),
+    )
+}
+
+fn join(a: &Vector3<f64>, b: &Vector3<f64>) -> Vector6<f64> {
+    Vector6::new(a[0], a[1], a[2], b[0], b[1], b[2])
+}
+
+/// Everything of the dynamics that depends on the pose alone, computed once per evaluation.
+#[derive(Debug, Clone)]
+pub struct PoseDynamics {
+    /// The legs at this pose (lengths, unit vectors, Jacobian).
+    pub legs: Legs,
+    /// Task-space mass matrix `M_x` (kg, kg·m, kg·m²), symmetric positive definite.
+    pub mass_matrix: Matrix6<f64>,
+    /// Task-space gravity wrench `g_x` (N, N·m): `M_x ṫ + h_x + g_x = Jᵀ u` at rest.
+    pub gravity: Vector6<f64>,
+    /// Leg scalars `k_i` (kg·m²): inertia of a leg about its base joint, transverse.
+    k: [f64; 6],
+    /// `k'_i = dk/dL` (kg·m).
+    kp: [f64; 6],
+    /// `ρ = R c_p`, the platform's centre of mass relative to T's origin, in B (m).
+    rho: Vector3<f64>,
+    /// Platform inertia about its centre of mass, in B (kg·m²).
+    inertia_world: Matrix3<f64>,
+}
+
+/// Leg `M_l a = m2 n (n·a) + (k/L²)(a − n (n·a))`.
+fn leg_mass_apply(m2: f64, k_over_l2: f64, n: &Vector3<f64>, a: &Vector3<f64>) -> Vector3<f64> {
+    let na = n.dot(a);
+    n * (m2 * na) + (a - n * na) * k_over_l2
+}
+
+impl PoseDynamics {
+    /// The velocity-product wrench `h_x(x, t)` (N, N·m): quadratic in the twist, no gravity.
+    pub fn bias(&self, platform: &Platform, twist: &Vector6<f64>) -> Vector6<f64> {
+        let (_, w) = split(twist);
+        let m = platform.mass;
+        let lp = &platform.legs;
+        let rho = self.rho;
+        let wwr = w.cross(&w.cross(&rho));
+        let mut f = wwr * m;
+        let mut tau = w.cross(&(self.inertia_world * w)) + rho.cross(&wwr) * m;
+        let sd = self.legs.joint_velocities(twist);
+        for i in 0..6 {
+            let n = self.legs.n[i];
+            let r = self.legs.r[i];
+            let len = self.legs.length[i];
+            let ldot = n.dot(&sd[i]);
+            let s_perp = sd[i] - n * ldot;
+            let omega2 = s_perp.norm_squared() / (len * len);
+            let q_l = n * (lp.upper_mass * lp.upper_com * omega2)
+                + s_perp * ((self.kp[i] * len - 2.0 * self.k[i]) * ldot / (len * len * len));
+            let centripetal = w.cross(&w.cross(&r));
+            let fi = leg_mass_apply(lp.upper_mass, self.k[i] / (len * len), &n, &centripetal) + q_l;
+            f += fi;
+            tau += r.cross(&fi);
+        }
+        join(&f, &tau)
+    }
+
+    /// `(J̇ t)`: the velocity-product part of the leg accelerations (m/s²).
+    pub fn jdot_t(&self, twist: &Vector6<f64>) -> Vector6<f64> {
+        self.legs.jdot_t(twist)
+    }
+
+    /// Kinetic energy `½ tᵀ M_x t`, J.
+    pub fn kinetic_energy(&self, twist: &Vector6<f64>) -> f64 {
+        0.5 * twist.dot(&(self.mass_matrix * twist))
+    }
+
+    /// The LU factorisation of `J`, or a singularity error.
+    pub fn jacobian_lu(&self) -> Result<LU<f64, U6, U6>> {
+        let lu = self.legs.jacobian.lu();
+        if lu.is_invertible() {
+            Ok(lu)
+        } else {
+            Err(Error::Singular {
+                kappa: f64::INFINITY,
+                limit: f64::INFINITY,
+            })
+        }
+    }
+}
+
+/// Kinetic and potential energy of platform and legs, J.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Energy {
+    pub kinetic: f64,
+    pub potential: f64,
+}
+
+impl Energy {
+    /// `kinetic + potential`, J.
+    pub fn total(&self) -> f64 {
+        self.kinetic + self.potential
+    }
+}
+
+/// Joint-space model at one state: `M_q`, `G_q` and the factorisations of `J` and `Jᵀ`.
+#[derive(Debug, Clone)]
+pub struct JointDynamics {
+    /// The task-space terms it was built from.
+    pub task: PoseDynamics,
+    /// `G_q = J⁻ᵀ g_x` (N): the leg forces that hold the platform still against gravity.
+    pub gravity: Vector6<f64>,
+    lu: LU<f64, U6, U6>,
+    lu_t: LU<f64, U6, U6>,
+}
+
+impl JointDynamics {
+    /// `J⁻¹ y`: the twist whose leg rates are `y`.
+    pub fn twist_of(&self, y: &Vector6<f64>) -> Vector6<f64> {
+        self.lu.solve(y).expect("J was checked invertible")
+    }
+
+    /// `J⁻ᵀ f`: leg forces that exert the wrench `f` on the platform.
+    pub fn leg_forces_of(&self, wrench: &Vector6<f64>) -> Vector6<f64> {
+        self.lu_t.solve(wrench).expect("J was checked invertible")
+    }
+
+    /// `M_q = J⁻ᵀ M_x J⁻¹` (kg), formed by two solves with `Jᵀ` (no inverse is formed).
+    pub fn mass_matrix(&self) -> Matrix6<f64> {
+        let a = self
+            .lu_t
+            .solve(&self.task.mass_matrix)
+            .expect("J was checked invertible");
+        let mq = self
+            .lu_t
+            .solve(&a.transpose())
+            .expect("J was checked invertible")
+            .transpose();
+        (mq + mq.transpose()) * 0.5
+    }
+
+    /// `M_q y` without forming `M_q`.
+    pub fn mass_times(&self, y: &Vector6<f64>) -> Vector6<f64> {
+        self.leg_forces_of(&(self.task.mass_matrix * self.twist_of(y)))
+    }
+
+    /// `yᵀ M_q y` (twice the kinetic energy of the leg rates `y`).
+    pub fn mass_quadratic(&self, y: &Vector6<f64>) -> f64 {
+        let t = self.twist_of(y);
+        t.dot(&(self.task.mass_matrix * t))
+    }
+
+    /// The Coriolis vector `c_q(q, q̇)` (N): every velocity-quadratic term, nothing else.
+    pub fn coriolis(&self, platform: &Platform, qdot: &Vector6<f64>) -> Vector6<f64> {
+        let t = self.twist_of(qdot);
+        self.coriolis_wrench(platform, &t)
+    }
+
+    /// `c_q` at the twist `t` (with `q̇ = J t`).
+    fn coriolis_wrench(&self, platform: &Platform, t: &Vector6<f64>) -> Vector6<f64> {
+        let h = self.task.bias(platform, t);
+        let a = self.twist_of(&self.task.jdot_t(t));
+        self.leg_forces_of(&(h - self.task.mass_matrix * a))
+    }
+
+    /// `C_q(q, q̇) y` by exact polarisation of the quadratic `c_q` (dynamics.md §2.4).
+    pub fn christoffel_product(
+        &self,
+        platform: &Platform,
+        qdot: &Vector6<f64>,
+        y: &Vector6<f64>,
+    ) -> Vector6<f64> {
+        let t = self.twist_of(qdot);
+        let ty = self.twist_of(y);
+        self.christoffel_product_twists(platform, &t, &ty)
+    }
+
+    /// `C_q(q, J t) J t_y` from the twists `t` and `t_y`.
+    pub fn christoffel_product_twists(
+        &self,
+        platform: &Platform,
+        t: &Vector6<f64>,
+        ty: &Vector6<f64>,
+    ) -> Vector6<f64> {
+        let tp = t + ty;
+        let tm = t - ty;
+        let dh = self.task.bias(platform, &tp) - self.task.bias(platform, &tm);
+        let dj = self.task.jdot_t(&tp) - self.task.jdot_t(&tm);
+        let wrench = dh - self.task.mass_matrix * self.twist_of(&dj);
+        self.leg_forces_of(&wrench) * 0.25
+    }
+
+    /// The full Christoffel matrix `C_q(q, q̇)`, column by column (for tests and analysis).
+    pub fn christoffel_matrix(&self, platform: &Platform, qdot: &Vector6<f64>) -> Matrix6<f64> {
+        let mut c = Matrix6::zeros();
+        for j in 0..6 {
+            let col = self.christoffel_product(platform, qdot, &Vector6::ith(j, 1.0));
+            c.set_column(j, &col);
+        }
+        c
+    }
+}
+
+impl Platform {
+    /// The pose-dependent dynamics terms `M_x`, `g_x` and the leg scalars.
+    pub fn pose_dynamics(&self, pose: &Pose) -> Result<PoseDynamics> {
+        let legs = self.inverse_kinematics(pose)?;
+        Ok(self.pose_dynamics_of(pose, legs))
+    }
+
+    /// As [`Platform::pose_dynamics`], with the legs already computed.
+    pub fn pose_dynamics_of(&self, pose: &Pose, legs: Legs) -> PoseDynamics {
+        let m = self.mass;
+        let lp = &self.legs;
+        let g = self.gravity;
+        let rho = pose.rotation * self.com;
+        let iw = pose.rotation * self.inertia * pose.rotation.transpose();
+        let rx = skew(&rho);
+        let mut mm = Matrix6::zeros();
+        let mut mv = Matrix3::identity() * m;
+        let mut mvw = -rx * m;
+        let mut mww = iw - rx * rx * m;
+        let mut fg = -g * m;
+        let mut tg = -rho.cross(&g) * m;
+        let (m1, e1, m2, e2) = (lp.lower_mass, lp.lower_com, lp.upper_mass, lp.upper_com);
+        let base_k = m1 * e1 * e1 + lp.lower_inertia + lp.upper_inertia;
+        let mut k = [0.0; 6];
+        let mut kp = [0.0; 6];
+        for i in 0..6 {
+            let len = legs.length[i];
+            let n = legs.n[i];
+            let r = legs.r[i];
+            let arm = len - e2;
+            k[i] = base_k + m2 * arm * arm;
+            kp[i] = 2.0 * m2 * arm;
+            // μ = m1 e1 + m2 (L − e2), the first moment of the leg about its base joint.
+            let mu = m1 * e1 + m2 * arm;
+            let kl2 = k[i] / (len * len);
+            // M_l = m2 n nᵀ + (k/L²)(I − n nᵀ)
+            let nn = n * n.transpose();
+            let ml = nn * (m2 - kl2) + Matrix3::identity() * kl2;
+            let rxi = skew(&r);
+            let ml_rx = ml * rxi;
+            mv += ml;
+            mvw -= ml_rx;
+            mww -= rxi * ml_rx;
+            // g_l = −m2 (g·n) n − (μ/L) Π g
+            let gn = g.dot(&n);
+            let gl = -n * (m2 * gn) - (g - n * gn) * (mu / len);
+            fg += gl;
+            tg += r.cross(&gl);
+        }
+        mm.fixed_view_mut::<3, 3>(0, 0).copy_from(&mv);
+        mm.fixed_view_mut::<3, 3>(0, 3).copy_from(&mvw);
+        mm.fixed_view_mut::<3, 3>(3, 0).copy_from(&mvw.transpose());
+        mm.fixed_view_mut::<3, 3>(3, 3).copy_from(&mww);
+        PoseDynamics {
+            legs,
+            mass_matrix: mm,
+            gravity: join(&fg, &tg),
+            k,
+            kp,
+            rho,
+            inertia_world: iw,
+        }
+    }
+
+    /// Platform acceleration `[v̇; ẇ]` (base frame) under axial leg forces `u` (N) delivered
+    /// to the legs, including viscous friction `c_v`; ideal actuators (no rotor inertia).
+    pub fn forward_dynamics(
+        &self,
+        pose: &Pose,
+        twist: &Vector6<f64>,
+        leg_forces: &Vector6<f64>,
+    ) -> Result<Vector6<f64>> {
+        let dynamics = self.pose_dynamics(pose)?;
+        self.accelerations(&dynamics, twist, leg_forces, 0.0, 0.0)
+    }
+
+    /// The general acceleration solve, with leg-side rotor inertia `j_r` (kg) and extra leg
+    /// damping `b_r` (N·s/m) of an actuator (dynamics.md §3.1):
+    /// `(M_x + J_r JᵀJ) ṫ = Jᵀ (f − (c_v + b_r) J t − J_r J̇t) − h_x − g_x`.
+    pub fn accelerations(
+        &self,
+        d: &PoseDynamics,
+        twist: &Vector6<f64>,
+        axial: &Vector6<f64>,
+        j_r: f64,
+        b_r: f64,
+    ) -> Result<Vector6<f64>> {
+        let j = &d.legs.jacobian;
+        let qdot = j * twist;
+        let mut leg = axial - qdot * (self.legs.viscous_friction + b_r);
+        let mut m = d.mass_matrix;
+        if j_r != 0.0 {
+            leg -= d.jdot_t(twist) * j_r;
+            m += j.transpose() * j * j_r;
+        }
+        let rhs = j.transpose() * leg - d.bias(self, twist) - d.gravity;
+        let chol = Cholesky::new(m)
+            .ok_or_else(|| Error::input("pose", "the mass matrix is not positive definite here"))?;
+        Ok(chol.solve(&rhs))
+    }
+
+    /// Leg forces `u` (N) that produce the acceleration `[v̇; ẇ]` at this pose and twist:
+    /// `u = J⁻ᵀ (M_x ṫ + h_x + g_x) + c_v J t`.
+    pub fn inverse_dynamics(
+        &self,
+        pose: &Pose,
+        twist: &Vector6<f64>,
+        accel: &Vector6<f64>,
+    ) -> Result<Vector6<f64>> {
+        let d = self.pose_dynamics(pose)?;
+        let wrench = d.mass_matrix * accel + d.bias(self, twist) + d.gravity;
+        let lu_t = d.legs.jacobian.transpose().lu();
+        let u = lu_t.solve(&wrench).ok_or(Error::Singular {
+            kappa: f64::INFINITY,
+            limit: f64::INFINITY,
+        })?;
+        Ok(u + d.legs.jacobian * twist * self.legs.viscous_friction)
+    }
+
+    /// The joint-space model at a pose (dynamics.md §2.4).
+    pub fn joint_dynamics(&self, pose: &Pose) -> Result<JointDynamics> {
+        let task = self.pose_dynamics(pose)?;
+        self.joint_dynamics_of(task)
+    }
+
+    /// The joint-space model from already computed pose terms.
+    pub fn joint_dynamics_of(&self, task: PoseDynamics) -> Result<JointDynamics> {
+        let lu = task.jacobian_lu()?;
+        let lu_t = task.legs.jacobian.transpose().lu();
+        let gravity = lu_t.solve(&task.gravity).ok_or(Error::Singular {
+            kappa: f64::INFINITY,
+            limit: f64::INFINITY,
+        })?;
+        Ok(JointDynamics {
+            task,
+            gravity,
+            lu,
+            lu_t,
+        })
+    }
+
+    /// Potential energy of platform and legs (J), zero with every centre of mass at B's origin.
+    pub fn potential_energy(&self, pose: &Pose, legs: &Legs) -> f64 {
+        let g = self.gravity;
+        let lp = &self.legs;
+        let mut v = -self.mass * g.dot(&(pose.position + pose.rotation * self.com));
+        for i in 0..6 {
+            let b = self.base_joints[i];
+            let n = legs.n[i];
+            let c1 = b + n * lp.lower_com;
+            let c2 = b + n * (legs.length[i] - lp.upper_com);
+            v -= g.dot(&(c1 * lp.lower_mass + c2 * lp.upper_mass));
+        }
+        v
+    }
+
+    /// Kinetic and potential energy at a state.
+    pub fn energy(&self, pose: &Pose, twist: &Vector6<f64>) -> Result<Energy> {
+        let d = self.pose_dynamics(pose)?;
+        Ok(Energy {
+            kinetic: d.kinetic_energy(twist),
+            potential: self.potential_energy(pose, &d.legs),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn states() -> Vec<(Pose, Vector6<f64>)> {
+        (0..30)
+            .map(|k| {
+                let f = k as f64;
+                let x = Vector6::new(
+                    0.02 * (0.3 * f).sin(),
+                    0.02 * (0.7 * f + 1.0).sin(),
+                    0.21 + 0.02 * (1.3 * f + 2.0).sin(),
+                    0.15 * (0.9 * f + 0.5).sin(),
+                    0.15 * (1.7 * f + 0.2).sin(),
+                    0.15 * (2.3 * f + 0.1).sin(),
+                );
+                let t = Vector6::new(
+                    0.2 * (f + 0.1).sin(),
+                    0.2 * (2.0 * f).cos(),
+                    0.1 * (3.0 * f).sin(),
+                    1.0 * (0.5 * f).cos(),
+                    0.8 * (1.5 * f).sin(),
+                    -0.7 * (0.2 * f).cos(),
+                );
+                (Pose::from_vector(&x), t)
+            })
+            .collect()
+    }
+
+    fn heavy() -> Platform {
+        let mut p = Platform::default().with_ideal_actuators();
+        p.com = Vector3::new(0.004, -0.003, 0.01);
+        p.inertia = Matrix3::new(3e-3, 2e-4, -1e-4, 2e-4, 2.5e-3, 3e-4, -1e-4, 3e-4, 5e-3);
+        p.legs.lower_mass = 0.6;
+        p.legs.upper_mass = 0.4;
+        p.legs.viscous_friction = 3.0;
+        p
+    }
+
+    #[test]
+    fn reference_values_at_home() {
+        let p = Platform::default();
+        let jd = p.joint_dynamics(&p.home()).unwrap();
+        for g in jd.gravity.iter() {
+            assert!((g - 4.142).abs() < 1e-3, "{g}");
+        }
+        let massless = p.with_massless_legs();
+        let jm = massless.joint_dynamics(&p.home()).unwrap();
+        for g in jm.gravity.iter() {
+            assert!((g - 2.569).abs() < 1e-3, "{g}");
+        }
+        let mut ev: Vec<f64> = jd
+            .task
+            .mass_matrix
+            .symmetric_eigenvalues()
+            .iter()
+            .copied()
+            .collect();
+        ev.sort_by(f64::total_cmp);
+        let expect = [5.21e-3, 5.21e-3, 9.09e-3, 2.159, 2.159, 2.378];
+        for (a, b) in ev.iter().zip(expect) {
+            assert!((a - b).abs() < 1e-3 * b.max(1.0) * 5.0, "{ev:?}");
+        }
+        assert!((jd.mass_matrix()[(0, 0)] - 3.330).abs() < 1e-3);
+    }
+
+    #[test]
+    fn energy_rate_equals_power_along_motions() {
+        // dE/dt = uᵀ q̇ − c_v |q̇|² with the acceleration from forward dynamics.
+        let p = heavy();
+        for (k, (pose, t)) in states().into_iter().enumerate() {
+            let u = Vector6::from_fn(|i, _| 10.0 * ((i + k) as f64 * 0.7).sin());
+            let a = p.forward_dynamics(&pose, &t, &u).unwrap();
+            let eps = 1e-6;
+            let energy_at = |s: f64| {
+                // Second-order accurate state at time s along the motion.
+                let tw = t + a * s;
+                let mid = t + a * (0.5 * s);
+                let pose_s = pose.advanced(&mid, s);
+                p.energy(&pose_s, &tw).unwrap().total()
+            };
+            let de = (energy_at(eps) - energy_at(-eps)) / (2.0 * eps);
+            let qd = p.inverse_kinematics(&pose).unwrap().rates(&t);
+            let power = u.dot(&qd) - p.legs.viscous_friction * qd.norm_squared();
+            assert!(
+                (de - power).abs() < 1e-6 * (1.0 + power.abs()),
+                "{de} {power}"
+            );
+        }
+    }
+
+    #[test]
+    fn inverse_dynamics_inverts_forward_dynamics() {
+        let p = heavy();
+        for (k, (pose, t)) in states().into_iter().enumerate() {
+            let u = Vector6::from_fn(|i, _| 5.0 * ((i * 3 + k) as f64).cos());
+            let a = p.forward_dynamics(&pose, &t, &u).unwrap();
+            let back = p.inverse_dynamics(&pose, &t, &a).unwrap();
+            assert!((back - u).amax() < 1e-11, "{back} {u}");
+        }
+    }
+
+    #[test]
+    fn joint_mass_matrix_is_spd_and_christoffel_is_consistent() {
+        let p = heavy();
+        for (pose, t) in states() {
+            let jd = p.joint_dynamics(&pose).unwrap();
+            let mq = jd.mass_matrix();
+            let y0 = Vector6::from_fn(|i, _| 0.1 + i as f64);
+            assert!((mq * y0 - jd.mass_times(&y0)).amax() < 1e-10);
+            assert!((mq - mq.transpose()).amax() < 1e-12);
+            assert!(mq.symmetric_eigenvalues().min() > 0.0);
+            let qd = jd.task.legs.rates(&t);
+            let c = jd.christoffel_matrix(&p, &qd);
+            // C(q, q̇) q̇ = c_q(q, q̇)
+            let cq = jd.coriolis(&p, &qd);
+            assert!((c * qd - cq).amax() < 1e-10 * (1.0 + cq.amax()));
+            // Symmetry of the bilinear form.
+            let y = Vector6::from_fn(|i, _| (i as f64 * 0.37).sin() * 0.1);
+            let a = jd.christoffel_product(&p, &qd, &y);
+            let b = jd.christoffel_product(&p, &y, &qd);
+            assert!((a - b).amax() < 1e-12 * (1.0 + a.amax()));
+            // Ṁ_q − 2 C_q is skew, with Ṁ_q by central differences along the motion.
+            let eps = 1e-6;
+            let mp = p
+                .joint_dynamics(&pose.advanced(&t, eps))
+                .unwrap()
+                .mass_matrix();
+            let mm = p
+                .joint_dynamics(&pose.advanced(&t, -eps))
+                .unwrap()
+                .mass_matrix();
+            let mdot = (mp - mm) / (2.0 * eps);
+            let s = mdot - c * 2.0;
+            assert!((s + s.transpose()).norm() / s.norm() < 1e-6);
+        }
+    }
+
+    #[test]
+    fn massless_legs_reduce_to_the_rigid_platform() {
+        let p = heavy().with_massless_legs();
+        for (pose, t) in states() {
+            let u = Vector6::from_fn(|i, _| (i as f64).sin() * 4.0);
+            let a = p.forward_dynamics(&pose, &t, &u).unwrap();
+            // Newton–Euler of one rigid body about its centre of mass, written independently.
+            let legs = p.inverse_kinematics(&pose).unwrap();
+            let wrench = legs.jacobian.transpose() * (u - legs.rates(&t) * p.legs.viscous_friction);
+            let (f, tau_o) = (
+                wrench.fixed_rows::<3>(0).into_owned(),
+                wrench.fixed_rows::<3>(3).into_owned(),
+            );
+            let rho = pose.rotation * p.com;
+            let w = t.fixed_rows::<3>(3).into_owned();
+            let iw = pose.rotation * p.inertia * pose.rotation.transpose();
+            let fg = f + p.gravity * p.mass;
+            let tau_c = tau_o - rho.cross(&f);
+            let wd = iw.try_inverse().unwrap() * (tau_c - w.cross(&(iw * w)));
+            let acc_c = fg / p.mass;
+            let vd = acc_c - wd.cross(&rho) - w.cross(&w.cross(&rho));
+            let expect = join(&vd, &wd);
+            assert!(
+                (a - expect).amax() < 1e-10 * (1.0 + expect.amax()),
+                "{a} {expect}"
+            );
+        }
+    }
+}
