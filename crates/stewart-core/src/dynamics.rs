@@ -58,12 +58,12 @@ impl PoseDynamics {
         let mut f = wwr * m;
         let mut tau = w.cross(&(self.inertia_world * w)) + rho.cross(&wwr) * m;
         let sd = self.legs.joint_velocities(twist);
-        for i in 0..6 {
+        for (i, sdi) in sd.iter().enumerate() {
             let n = self.legs.n[i];
             let r = self.legs.r[i];
             let len = self.legs.length[i];
-            let ldot = n.dot(&sd[i]);
-            let s_perp = sd[i] - n * ldot;
+            let ldot = n.dot(sdi);
+            let s_perp = sdi - n * ldot;
             let omega2 = s_perp.norm_squared() / (len * len);
             let q_l = n * (lp.upper_mass * lp.upper_com * omega2)
                 + s_perp * ((self.kp[i] * len - 2.0 * self.k[i]) * ldot / (len * len * len));

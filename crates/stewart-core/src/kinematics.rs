@@ -171,7 +171,7 @@ impl Platform {
             r[i] = pose.rotation * self.platform_joints[i];
             let l = pose.position + r[i] - self.base_joints[i];
             let len = l.norm();
-            if !(len > 1e-12) {
+            if len.is_nan() || len <= 1e-12 {
                 return Err(Error::input(
                     "pose",
                     format!("leg {} has zero or non-finite length ({len})", i + 1),
@@ -257,7 +257,7 @@ impl Platform {
             });
         }
         let kappa = self.condition_number_of(&legs);
-        if !(kappa <= kappa_max) {
+        if kappa.is_nan() || kappa > kappa_max {
             return Err(Error::Singular {
                 kappa,
                 limit: kappa_max,

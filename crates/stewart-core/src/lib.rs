@@ -4,15 +4,25 @@
 //! Conventions (SI units): pose `[px, py, pz, roll, pitch, yaw]` with `R = Rz Ry Rx`; twist
 //! `[v; w]` with both in the base frame; joint space `q = [L1..L6]`, leg forces `u`.
 
+pub mod actuator;
+pub mod controller;
 pub mod dynamics;
 pub mod error;
 pub mod kinematics;
+pub mod plant;
 pub mod platform;
 pub mod rotation;
+pub mod simulator;
 pub mod trajectory;
 
+pub use actuator::CurrentLoop;
+pub use controller::{ComputedTorque, ControlInput, Controller, PdGravity, PdPlus, SlotineLi};
 pub use dynamics::{Energy, JointDynamics, PoseDynamics};
 pub use error::{Error, FkFailure, Result};
 pub use kinematics::{FkOptions, FkSolution, FkStatus, Legs, Pose, StrokeViolation};
+pub use plant::{
+    CommandKind, Disturbance, Measurement, Plant, PlantOptions, PlantState, SensorOptions,
+};
 pub use platform::{Actuator, DcMotorParams, LegParams, Platform};
+pub use simulator::{control_step, simulate, RunStatus, SimOptions, SimResult};
 pub use trajectory::{JointReference, PoseSample, SampledTrajectory, TaskReference, Trajectory};

@@ -617,7 +617,7 @@ impl Platform {
             }
         }
         let kappa = self.condition_number_of(&legs);
-        if !(kappa < 1e6) {
+        if kappa.is_nan() || kappa >= 1e6 {
             return Err(Error::parameter(
                 "geometry",
                 format!("the home pose is singular (scaled condition number {kappa:.3e})"),

@@ -66,7 +66,7 @@ impl SampledTrajectory {
         for (k, p) in poses.iter().enumerate() {
             crate::error::check_finite(&format!("poses[{k}]"), p.as_slice())?;
         }
-        if let Some(k) = times.windows(2).position(|w| !(w[1] > w[0])) {
+        if let Some(k) = times.windows(2).position(|w| w[1] <= w[0]) {
             return Err(Error::input(
                 "times",
                 format!(
@@ -363,12 +363,8 @@ mod tests {
         let traj = Trajectory::case2_printed(&p.home_pose);
         let end = p.joint_reference(&traj.sample(1.0)).unwrap();
         let expect = [0.030, 0.071, 0.076, 0.076, 0.089, 0.084];
-        for i in 0..6 {
-            assert!(
-                (end.qd[i].abs() - expect[i]).abs() < 1.5e-3,
-                "leg {i}: {}",
-                end.qd[i]
-            );
+        for (qd, e) in end.qd.iter().zip(expect) {
+            assert!((qd.abs() - e).abs() < 1.5e-3, "{qd} vs {e}");
         }
     }
 

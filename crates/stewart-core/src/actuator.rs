@@ -1,0 +1,173 @@
+//! DC motor and ball-screw actuators (dynamics.md §3) and their inner current loop.
+
+use nalgebra::Vector6;
+
+use crate::error::{Error, Result};
+use crate::platform::DcMotorParams;
+
+impl DcMotorParams {
+    /// Armature current derivative `di/dt = (V − R_a i − k_b N L̇) / L_a` (A/s), per leg.
+    pub fn current_rate(
+        &self,
+        voltage: &Vector6<f64>,
+        current: &Vector6<f64>,
+        leg_rate: &Vector6<f64>,
+    ) -> Vector6<f64> {
+        let emf = self.back_emf_constant * self.ratio();
+        (voltage - current * self.armature_resistance - leg_rate * emf) / self.armature_inductance
+    }
+
+    /// Axial force per leg from the motor torque alone, `N k_T i` (N); the rotor's inertia and
+    /// damping enter the equations of motion separately.
+    pub fn torque_force(&self, current: &Vector6<f64>) -> Vector6<f64> {
+        current * self.force_constant()
+    }
+
+    /// Steady-state current and leg speed under a constant voltage `v` against a constant
+    /// external axial load `load` (N, resisting extension), from seed eq. 9–10 with `L̈ = 0`:
+    /// `N k_T i = load + b_r L̇` and `V = R_a i + k_b N L̇`.
+    pub fn steady_state(&self, v: f64, load: f64) -> (f64, f64) {
+        let n = self.ratio();
+        let kt = self.torque_constant;
+        let kb = self.back_emf_constant;
+        let br = self.reflected_damping();
+        // Unknowns i, s: [N kT, -br; R, kb N] [i; s] = [load; v]
+        let det = n * kt * kb * n + br * self.armature_resistance;
+        let i = (load * kb * n + br * v) / det;
+        let s = (n * kt * v - self.armature_resistance * load) / det;
+        (i, s)
+    }
+}
+
+/// PI current control per leg with back-EMF feed-forward, voltage saturation and
+/// back-calculation anti-windup (dynamics.md §3.4). Runs once per plant substep.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CurrentLoop {
+    /// Proportional gain `K_pi = L_a ω_c` (V/A).
+    pub kp: f64,
+    /// Integral gain `K_ii = R_a ω_c` (V/(A·s)).
+    pub ki: f64,
+    /// Anti-windup gain `K_aw = K_ii / K_pi` (1/s).
+    pub kaw: f64,
+    /// Integrator state `x_I` per leg (V).
+    pub integrator: Vector6<f64>,
+}
+
+/// The default current-loop bandwidth, rad/s (300 Hz: `ω_c h` = 0.19 at 10 kHz substeps).
+pub const DEFAULT_CURRENT_BANDWIDTH: f64 = 2.0 * std::f64::consts::PI * 300.0;
+
+impl CurrentLoop {
+    /// Pole-zero cancelling gains for a bandwidth `omega_c` (rad/s): `i/i* ≈ ω_c/(s + ω_c)`.
+    pub fn new(motor: &DcMotorParams, omega_c: f64) -> Result<Self> {
+        if !(omega_c.is_finite() && omega_c > 0.0) {
+            return Err(Error::input(
+                "current_bandwidth",
+                format!("{omega_c} must be finite and positive (rad/s)"),
+            ));
+        }
+        let kp = motor.armature_inductance * omega_c;
+        let ki = motor.armature_resistance * omega_c;
+        Ok(CurrentLoop {
+            kp,
+            ki,
+            kaw: ki / kp,
+            integrator: Vector6::zeros(),
+        })
+    }
+
+    /// One update over a substep `h` (s): returns the saturated voltage to hold over it.
+    pub fn update(
+        &mut self,
+        motor: &DcMotorParams,
+        reference: &Vector6<f64>,
+        current: &Vector6<f64>,
+        leg_rate: &Vector6<f64>,
+        h: f64,
+    ) -> Vector6<f64> {
+        let emf = motor.back_emf_constant * motor.ratio();
+        let err = reference - current;
+        let unsat = err * self.kp + self.integrator + leg_rate * emf;
+        let vmax = motor.max_voltage;
+        let sat = unsat.map(|v| v.clamp(-vmax, vmax));
+        self.integrator += (err * self.ki + (sat - unsat) * self.kaw) * h;
+        sat
+    }
+
+    /// Clears the integrator.
+    pub fn reset(&mut self) {
+        self.integrator = Vector6::zeros();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::platform::{Actuator, Platform};
+
+    fn motor() -> DcMotorParams {
+        match Platform::default().actuator {
+            Actuator::DcMotor(m) => m,
+            Actuator::Ideal => unreachable!(),
+        }
+    }
+
+    #[test]
+    fn reference_numbers_of_the_default_motor() {
+        let m = motor();
+        assert!((m.ratio() - 1570.8).abs() < 0.1);
+        assert!((m.reflected_inertia() - 2.467).abs() < 1e-3);
+        assert!((m.force_constant() - 78.54).abs() < 0.01);
+        // No-load leg speed at 24 V.
+        let (_, s) = m.steady_state(24.0, 0.0);
+        assert!((s - 0.306).abs() < 1e-3, "{s}");
+    }
+
+    #[test]
+    fn free_motor_settles_at_the_analytic_steady_state() {
+        // A single leg as a mass-less load: (J_r) L̈ = N kT i − b_r L̇ − load.
+        let m = motor();
+        let (v, load) = (6.0, 3.0);
+        let (i_ss, s_ss) = m.steady_state(v, load);
+        let (jr, br, nkt) = (
+            m.reflected_inertia(),
+            m.reflected_damping(),
+            m.force_constant(),
+        );
+        let (mut i, mut s) = (0.0, 0.0);
+        let h = 1e-5;
+        let f = |i: f64, s: f64| {
+            let di = m.current_rate(
+                &Vector6::repeat(v),
+                &Vector6::repeat(i),
+                &Vector6::repeat(s),
+            )[0];
+            let ds = (nkt * i - br * s - load) / jr;
+            (di, ds)
+        };
+        for _ in 0..200_000 {
+            let (a1, b1) = f(i, s);
+            let (a2, b2) = f(i + 0.5 * h * a1, s + 0.5 * h * b1);
+            let (a3, b3) = f(i + 0.5 * h * a2, s + 0.5 * h * b2);
+            let (a4, b4) = f(i + h * a3, s + h * b3);
+            i += h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4);
+            s += h / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4);
+        }
+        assert!((i - i_ss).abs() < 1e-9 * (1.0 + i_ss.abs()), "{i} {i_ss}");
+        assert!((s - s_ss).abs() < 1e-9, "{s} {s_ss}");
+    }
+
+    #[test]
+    fn current_loop_saturates_and_does_not_wind_up() {
+        let m = motor();
+        let mut cl = CurrentLoop::new(&m, DEFAULT_CURRENT_BANDWIDTH).unwrap();
+        let big = Vector6::repeat(1e3);
+        let v = cl.update(&m, &big, &Vector6::zeros(), &Vector6::zeros(), 1e-4);
+        assert!(v.iter().all(|x| (*x - m.max_voltage).abs() < 1e-12));
+        for _ in 0..10_000 {
+            cl.update(&m, &big, &Vector6::zeros(), &Vector6::zeros(), 1e-4);
+        }
+        // Back-calculation bounds the integrator near the saturation level.
+        assert!(cl.integrator.amax() < 2.0 * m.max_voltage + big[0] * cl.kp);
+        assert!(CurrentLoop::new(&m, -1.0).is_err());
+    }
+}

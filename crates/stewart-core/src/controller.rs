@@ -1,0 +1,255 @@
+//! Joint-space controllers (dynamics.md §4) behind one trait.
+//!
+//! Every law is built on the model the actuators present to it: `M_q + J_r I` and
+//! `(c_v + b_r) q̇`, where `J_r`, `b_r` are the reflected rotor inertia and damping of DC-motor
+//! actuators (zero for ideal actuators). The tracking laws cancel that friction.
+
+use nalgebra::Vector6;
+
+use crate::dynamics::JointDynamics;
+use crate::error::{Error, Result};
+use crate::platform::{Actuator, Platform};
+use crate::trajectory::JointReference;
+
+/// What a controller sees at one tick.
+#[derive(Debug, Clone)]
+pub struct ControlInput<'a> {
+    /// The platform model.
+    pub platform: &'a Platform,
+    /// The joint-space model at the (measured or estimated) pose.
+    pub model: &'a JointDynamics,
+    /// Measured leg lengths `q` (m).
+    pub q: Vector6<f64>,
+    /// Measured leg rates `q̇` (m/s).
+    pub qdot: Vector6<f64>,
+    /// The reference `q_d, q̇_d, q̈_d`.
+    pub reference: JointReference,
+}
+
+impl ControlInput<'_> {
+    fn rotor(&self) -> (f64, f64) {
+        match &self.platform.actuator {
+            Actuator::Ideal => (0.0, 0.0),
+            Actuator::DcMotor(m) => (m.reflected_inertia(), m.reflected_damping()),
+        }
+    }
+
+    /// `(M_q + J_r I) y`.
+    pub fn mass_times(&self, y: &Vector6<f64>) -> Vector6<f64> {
+        self.model.mass_times(y) + y * self.rotor().0
+    }
+
+    /// `yᵀ (M_q + J_r I) y`.
+    pub fn mass_quadratic(&self, y: &Vector6<f64>) -> f64 {
+        self.model.mass_quadratic(y) + y.norm_squared() * self.rotor().0
+    }
+
+    /// The friction that the tracking laws cancel, `(c_v + b_r) q̇` (N).
+    pub fn friction(&self) -> Vector6<f64> {
+        self.qdot * (self.platform.legs.viscous_friction + self.rotor().1)
+    }
+
+    /// `C_q(q, q̇) y` (N), the Christoffel product.
+    pub fn christoffel(&self, y: &Vector6<f64>) -> Vector6<f64> {
+        self.model.christoffel_product(self.platform, &self.qdot, y)
+    }
+
+    /// Tracking error `e = q − q_d` and its rate `ė = q̇ − q̇_d`.
+    pub fn errors(&self) -> (Vector6<f64>, Vector6<f64>) {
+        (self.q - self.reference.q, self.qdot - self.reference.qd)
+    }
+}
+
+/// A joint-space control law. `force` gives the leg forces before any limit.
+pub trait Controller: Send + std::fmt::Debug {
+    /// Short name of the law.
+    fn name(&self) -> &'static str;
+    /// The leg forces `u` (N) of the law, unsaturated.
+    fn force(&mut self, input: &ControlInput) -> Vector6<f64>;
+    /// The law's Lyapunov function `V` (J) at this input.
+    fn lyapunov(&self, input: &ControlInput) -> f64;
+    /// The symmetric force limit per leg (N), if any.
+    fn force_limit(&self) -> Option<f64>;
+    /// Clears any internal state.
+    fn reset(&mut self) {}
+
+    /// The command: the law's forces clamped to the force limit.
+    fn command(&mut self, input: &ControlInput) -> Vector6<f64> {
+        let u = self.force(input);
+        match self.force_limit() {
+            Some(f) => u.map(|x| x.clamp(-f, f)),
+            None => u,
+        }
+    }
+}
+
+/// Checks a diagonal gain: every entry finite and strictly positive.
+pub fn check_gain(name: &str, g: &Vector6<f64>) -> Result<()> {
+    match g.iter().position(|x| !(x.is_finite() && *x > 0.0)) {
+        None => Ok(()),
+        Some(i) => Err(Error::input(
+            name,
+            format!(
+                "gain entry {i} is {}; gains must be finite and positive",
+                g[i]
+            ),
+        )),
+    }
+}
+
+fn check_limit(limit: Option<f64>) -> Result<()> {
+    match limit {
+        Some(f) if !(f.is_finite() && f > 0.0) => Err(Error::input(
+            "force_limit",
+            format!("{f} must be finite and positive (N)"),
+        )),
+        _ => Ok(()),
+    }
+}
+
+/// PD with gravity compensation for a set point `q* = q_d` (seed eq. 14 corrected; §4.1):
+/// `u = G_q(q) − K_p (q − q*) − K_d q̇`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PdGravity {
+    pub kp: Vector6<f64>,
+    pub kd: Vector6<f64>,
+    pub force_limit: Option<f64>,
+}
+
+/// PD+ (Paden & Panja 1988), the seed's tracking controller (§4.2):
+/// `u = M q̈_d + C_q(q, q̇) q̇_d + G_q + (c_v + b_r) q̇ − K_p e − K_d ė`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PdPlus {
+    pub kp: Vector6<f64>,
+    pub kd: Vector6<f64>,
+    pub force_limit: Option<f64>,
+}
+
+/// Slotine–Li passivity-based tracking (§4.3), with `q̇_r = q̇_d − Λ e`, `s = ė + Λ e`:
+/// `u = M q̈_r + C_q(q, q̇) q̇_r + G_q + (c_v + b_r) q̇ − K_D s`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SlotineLi {
+    pub lambda: Vector6<f64>,
+    pub kd: Vector6<f64>,
+    pub force_limit: Option<f64>,
+}
+
+/// Computed torque (§4.4), for comparison:
+/// `u = M (q̈_d − K_d ė − K_p e) + c_q(q, q̇) + G_q + (c_v + b_r) q̇`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ComputedTorque {
+    pub kp: Vector6<f64>,
+    pub kd: Vector6<f64>,
+    pub force_limit: Option<f64>,
+}
+
+macro_rules! two_gain_constructor {
+    ($t:ident, $a:ident, $b:ident) => {
+        impl $t {
+            /// Refuses non-positive or non-finite gains and limits.
+            pub fn new(
+                $a: Vector6<f64>,
+                $b: Vector6<f64>,
+                force_limit: Option<f64>,
+            ) -> Result<Self> {
+                check_gain(stringify!($a), &$a)?;
+                check_gain(stringify!($b), &$b)?;
+                check_limit(force_limit)?;
+                Ok($t {
+                    $a,
+                    $b,
+                    force_limit,
+                })
+            }
+        }
+    };
+}
+two_gain_constructor!(PdGravity, kp, kd);
+two_gain_constructor!(PdPlus, kp, kd);
+two_gain_constructor!(SlotineLi, lambda, kd);
+two_gain_constructor!(ComputedTorque, kp, kd);
+
+impl Controller for PdGravity {
+    fn name(&self) -> &'static str {
+        "pd_gravity"
+    }
+    fn force(&mut self, input: &ControlInput) -> Vector6<f64> {
+        let e = input.q - input.reference.q;
+        input.model.gravity - self.kp.component_mul(&e) - self.kd.component_mul(&input.qdot)
+    }
+    fn lyapunov(&self, input: &ControlInput) -> f64 {
+        let e = input.q - input.reference.q;
+        0.5 * input.mass_quadratic(&input.qdot) + 0.5 * e.dot(&self.kp.component_mul(&e))
+    }
+    fn force_limit(&self) -> Option<f64> {
+        self.force_limit
+    }
+}
+
+impl Controller for PdPlus {
+    fn name(&self) -> &'static str {
+        "pd_plus"
+    }
+    fn force(&mut self, input: &ControlInput) -> Vector6<f64> {
+        let (e, ed) = input.errors();
+        let r = &input.reference;
+        input.mass_times(&r.qdd) + input.christoffel(&r.qd) + input.model.gravity + input.friction()
+            - self.kp.component_mul(&e)
+            - self.kd.component_mul(&ed)
+    }
+    fn lyapunov(&self, input: &ControlInput) -> f64 {
+        let (e, ed) = input.errors();
+        0.5 * input.mass_quadratic(&ed) + 0.5 * e.dot(&self.kp.component_mul(&e))
+    }
+    fn force_limit(&self) -> Option<f64> {
+        self.force_limit
+    }
+}
+
+impl Controller for SlotineLi {
+    fn name(&self) -> &'static str {
+        "slotine_li"
+    }
+    fn force(&mut self, input: &ControlInput) -> Vector6<f64> {
+        let (e, ed) = input.errors();
+        let r = &input.reference;
+        let qr_dot = r.qd - self.lambda.component_mul(&e);
+        let qr_ddot = r.qdd - self.lambda.component_mul(&ed);
+        let s = ed + self.lambda.component_mul(&e);
+        input.mass_times(&qr_ddot)
+            + input.christoffel(&qr_dot)
+            + input.model.gravity
+            + input.friction()
+            - self.kd.component_mul(&s)
+    }
+    fn lyapunov(&self, input: &ControlInput) -> f64 {
+        let (e, ed) = input.errors();
+        let s = ed + self.lambda.component_mul(&e);
+        0.5 * input.mass_quadratic(&s)
+            + e.dot(&self.lambda.component_mul(&self.kd).component_mul(&e))
+    }
+    fn force_limit(&self) -> Option<f64> {
+        self.force_limit
+    }
+}
+
+impl Controller for ComputedTorque {
+    fn name(&self) -> &'static str {
+        "computed_torque"
+    }
+    fn force(&mut self, input: &ControlInput) -> Vector6<f64> {
+        let (e, ed) = input.errors();
+        let a = input.reference.qdd - self.kd.component_mul(&ed) - self.kp.component_mul(&e);
+        input.mass_times(&a)
+            + input.model.coriolis(input.platform, &input.qdot)
+            + input.model.gravity
+            + input.friction()
+    }
+    fn lyapunov(&self, input: &ControlInput) -> f64 {
+        let (e, ed) = input.errors();
+        0.5 * ed.norm_squared() + 0.5 * e.dot(&self.kp.component_mul(&e))
+    }
+    fn force_limit(&self) -> Option<f64> {
+        self.force_limit
+    }
+}

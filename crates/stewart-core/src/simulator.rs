@@ -1,0 +1,246 @@
+//! The fixed-step closed loop: sample, control, hold, integrate (dynamics.md §6).
+
+use nalgebra::Vector6;
+
+use crate::controller::{ControlInput, Controller};
+use crate::error::{Error, Result};
+use crate::kinematics::Pose;
+use crate::plant::{Measurement, Plant, PlantOptions};
+use crate::platform::Platform;
+use crate::trajectory::{JointReference, Trajectory};
+
+/// One controller update from a measurement: the command and the law's Lyapunov function.
+pub fn control_step(
+    platform: &Platform,
+    controller: &mut dyn Controller,
+    measurement: &Measurement,
+    reference: &JointReference,
+) -> Result<(Vector6<f64>, f64)> {
+    let model = platform.joint_dynamics(&measurement.pose)?;
+    let input = ControlInput {
+        platform,
+        model: &model,
+        q: measurement.q,
+        qdot: measurement.qdot,
+        reference: *reference,
+    };
+    let v = controller.lyapunov(&input);
+    let u = controller.command(&input);
+    Ok((u, v))
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RunStatus {
+    /// It ran for the whole duration.
+    Completed,
+    /// An event stopped it.
+    Stopped {
+        time: f64,
+        leg: Option<usize>,
+        reason: String,
+    },
+    /// The caller interrupted it (e.g. Ctrl-C).
+    Interrupted { time: f64 },
+}
+
+/// Settings of a closed-loop run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimOptions {
+    /// The plant's settings (rates, substeps, disturbance, sensors, events).
+    pub plant: PlantOptions,
+    /// Duration (s); the run has `round(duration / T_c)` control periods.
+    pub duration: f64,
+    /// Initial pose; `None` starts on the trajectory at `t = 0`.
+    pub initial_pose: Option<Pose>,
+    /// Initial twist; `None` takes the trajectory's at `t = 0` (zero with `initial_pose`).
+    pub initial_twist: Option<Vector6<f64>>,
+    /// Evaluate the law at every RK4 stage on the true state instead of holding it over the
+    /// control period. Only for the checks of dynamics.md §7; ideal actuators only.
+    pub continuous_control: bool,
+}
+
+impl Default for SimOptions {
+    fn default() -> Self {
+        SimOptions {
+            plant: PlantOptions::default(),
+            duration: 1.0,
+            initial_pose: None,
+            initial_twist: None,
+            continuous_control: false,
+        }
+    }
+}
+
+/// The record of a run, one row per control tick `t_k = k T_c` (the state before `u_k` acts).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct SimResult {
+    /// Time (s).
+    pub time: Vec<f64>,
+    /// True pose `[px, py, pz, roll, pitch, yaw]` (m, rad).
+    pub pose: Vec<Vector6<f64>>,
+    /// True twist `[v; w]` in B (m/s, rad/s).
+    pub twist: Vec<Vector6<f64>>,
+    /// Desired leg lengths (m), rates (m/s) and accelerations (m/s²).
+    pub q_desired: Vec<Vector6<f64>>,
+    pub qd_desired: Vec<Vector6<f64>>,
+    pub qdd_desired: Vec<Vector6<f64>>,
+    /// True leg lengths (m) and rates (m/s).
+    pub q: Vec<Vector6<f64>>,
+    pub qd: Vec<Vector6<f64>>,
+    /// Measured leg lengths (m) and rates (m/s), as the controller saw them.
+    pub q_measured: Vec<Vector6<f64>>,
+    pub qd_measured: Vec<Vector6<f64>>,
+    /// Commanded leg forces `u_k` (N), held over `[t_k, t_{k+1})`.
+    pub force: Vec<Vector6<f64>>,
+    /// Armature currents (A) at `t_k`.
+    pub current: Vec<Vector6<f64>>,
+    /// Mean armature voltage over `[t_{k-1}, t_k)` (V).
+    pub voltage: Vec<Vector6<f64>>,
+    /// Disturbance over `[t_k, t_{k+1})` (N).
+    pub disturbance: Vec<Vector6<f64>>,
+    /// Mechanical energy of platform and legs (J).
+    pub energy: Vec<f64>,
+    /// Energy stored in the actuators, `½ J_r |q̇|² + ½ L_a |i|²` (J).
+    pub actuator_energy: Vec<f64>,
+    /// The controller's Lyapunov function (J).
+    pub lyapunov: Vec<f64>,
+    /// How the run ended.
+    pub status: Option<RunStatus>,
+}
+
+/// Runs the closed loop `controller` → plant along `trajectory` for `options.duration`.
+///
+/// `interrupt(t)` is called every `interrupt_every` ticks; returning `true` ends the run
+/// with [`RunStatus::Interrupted`]. Events end it with [`RunStatus::Stopped`]; invalid
+/// settings return an error before anything runs.
+pub fn simulate(
+    platform: &Platform,
+    trajectory: &Trajectory,
+    controller: &mut dyn Controller,
+    options: &SimOptions,
+    interrupt: &mut dyn FnMut(f64) -> bool,
+    interrupt_every: usize,
+) -> Result<SimResult> {
+    let tc = options.plant.control_period;
+    if !(options.duration.is_finite() && options.duration >= 0.0) {
+        return Err(Error::input(
+            "duration",
+            format!("{} must be finite and non-negative (s)", options.duration),
+        ));
+    }
+    let ticks = (options.duration / tc).round() as usize;
+    if ticks > 100_000_000 {
+        return Err(Error::input(
+            "duration",
+            format!("{} s is too many control periods", options.duration),
+        ));
+    }
+    let mut plant = Plant::new(platform.clone(), options.plant.clone())?;
+    let start = trajectory.sample(0.0).to_task();
+    let pose0 = options.initial_pose.unwrap_or(start.pose);
+    let twist0 = options
+        .initial_twist
+        .unwrap_or(if options.initial_pose.is_some() {
+            Vector6::zeros()
+        } else {
+            start.twist
+        });
+    let mut meas = plant.reset(&pose0, &twist0)?;
+    controller.reset();
+    let mut r = SimResult::default();
+    let n = ticks + 1;
+    for v in [
+        &mut r.pose,
+        &mut r.twist,
+        &mut r.q_desired,
+        &mut r.qd_desired,
+        &mut r.qdd_desired,
+        &mut r.q,
+        &mut r.qd,
+        &mut r.q_measured,
+        &mut r.qd_measured,
+        &mut r.force,
+        &mut r.current,
+        &mut r.voltage,
+        &mut r.disturbance,
+    ] {
+        v.reserve(n);
+    }
+    r.time.reserve(n);
+    let mut status = RunStatus::Completed;
+    for k in 0..n {
+        let t = k as f64 * tc;
+        let reference = platform.joint_reference(&trajectory.sample(t))?;
+        let stop = |e: Error| match e {
+            Error::Simulation { time, leg, reason } => RunStatus::Stopped { time, leg, reason },
+            other => RunStatus::Stopped {
+                time: t,
+                leg: None,
+                reason: other.to_string(),
+            },
+        };
+        let (u, lyap) = match control_step(platform, controller, &meas, &reference) {
+            Ok(x) => x,
+            Err(e) => {
+                status = stop(e);
+                break;
+            }
+        };
+        let state = *plant.state();
+        let (q, qd) = plant.true_joint_state()?;
+        let (energy, stored) = plant.energy()?;
+        r.time.push(t);
+        r.pose.push(state.pose().to_vector());
+        r.twist.push(state.twist);
+        r.q_desired.push(reference.q);
+        r.qd_desired.push(reference.qd);
+        r.qdd_desired.push(reference.qdd);
+        r.q.push(q);
+        r.qd.push(qd);
+        r.q_measured.push(meas.q);
+        r.qd_measured.push(meas.qdot);
+        r.force.push(u);
+        r.current.push(state.current);
+        r.voltage.push(plant.last_voltage());
+        r.disturbance
+            .push(plant.options().disturbance.at(t, 1e-9 * tc));
+        r.energy.push(energy);
+        r.actuator_energy.push(stored);
+        r.lyapunov.push(lyap);
+        if k == ticks {
+            break;
+        }
+        if interrupt_every > 0 && k % interrupt_every == 0 && k > 0 && interrupt(t) {
+            status = RunStatus::Interrupted { time: t };
+            break;
+        }
+        let stepped = if options.continuous_control {
+            let mut law = |tt: f64, pose: &Pose, twist: &Vector6<f64>| -> Result<Vector6<f64>> {
+                let legs = platform.inverse_kinematics(pose)?;
+                let m = Measurement {
+                    time: tt,
+                    q: legs.length,
+                    qdot: legs.rates(twist),
+                    pose: *pose,
+                    current: Vector6::zeros(),
+                    fk_iterations: 0,
+                };
+                let reference = platform.joint_reference(&trajectory.sample(tt))?;
+                Ok(control_step(platform, controller, &m, &reference)?.0)
+            };
+            plant.step_continuous(&mut law)
+        } else {
+            plant.step(&u)
+        };
+        match stepped {
+            Ok(m) => meas = m,
+            Err(e) => {
+                status = stop(e);
+                break;
+            }
+        }
+    }
+    r.status = Some(status);
+    Ok(r)
+}
