@@ -1,0 +1,74 @@
+//! Runs N PD+ control ticks along Case 2 for instruction counting:
+//!
+//! ```text
+//! cargo build --release -p stewart-core --example tick_count
+//! valgrind --tool=callgrind --callgrind-out-file=cg.1000 target/release/examples/tick_count 1000 ideal
+//! valgrind --tool=callgrind --callgrind-out-file=cg.2000 target/release/examples/tick_count 2000 ideal
+//! ```
+//!
+//! The difference of the two totals divided by 1000 is the cost of one tick without the setup.
+//! A tick is what a real-time loop does at 1 kHz: the reference (`joint_reference` of the
+//! trajectory sample), the law (`control_step`) and one control period of the plant
+//! (`Plant::step`, default substeps: 2 with ideal actuators, 10 with DC motors). The loop
+//! restarts at Case 2's start after every 1000 ticks.
+//!
+//! Arguments: `N` (default 1000) and `ideal` or `dc` (default `ideal`).
+
+use std::hint::black_box;
+use std::process::ExitCode;
+
+use nalgebra::Vector6;
+use stewart_core::{control_step, Controller, PdPlus, Plant, PlantOptions, Platform, Trajectory};
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().collect();
+    let usage = "usage: tick_count [N] [ideal|dc]";
+    let ticks: usize = match args.get(1).map(|s| s.parse()) {
+        None => 1000,
+        Some(Ok(n)) => n,
+        Some(Err(_)) => {
+            eprintln!("{usage}");
+            return ExitCode::FAILURE;
+        }
+    };
+    let platform = match args.get(2).map(String::as_str) {
+        None | Some("ideal") => Platform::default().with_ideal_actuators(),
+        Some("dc") => Platform::default(),
+        Some(other) => {
+            eprintln!("unknown actuator `{other}`; {usage}");
+            return ExitCode::FAILURE;
+        }
+    };
+    let period = 1e-3;
+    let trajectory = Trajectory::case2_printed(&platform.home_pose);
+    let start = trajectory.sample(0.0).to_task();
+    let mut plant = Plant::new(platform.clone(), PlantOptions::default()).unwrap();
+    let mut law = PdPlus::new(Vector6::repeat(4000.0), Vector6::repeat(150.0), None).unwrap();
+    let mut measurement = plant.reset(&start.pose, &start.twist).unwrap();
+    let mut k = 0usize;
+    let mut worst: f64 = 0.0;
+    for _ in 0..ticks {
+        let reference = platform
+            .joint_reference(&trajectory.sample(k as f64 * period))
+            .unwrap();
+        worst = worst.max((measurement.q - reference.q).amax());
+        let (u, _) = control_step(&platform, &mut law, &measurement, &reference).unwrap();
+        measurement = plant.step(black_box(&u)).unwrap();
+        k += 1;
+        if k == 1000 {
+            measurement = plant.reset(&start.pose, &start.twist).unwrap();
+            law.reset();
+            k = 0;
+        }
+    }
+    println!(
+        "{ticks} PD+ ticks ({}, {} substeps): max |e| {worst:.3e} m",
+        if matches!(platform.actuator, stewart_core::Actuator::Ideal) {
+            "ideal"
+        } else {
+            "dc"
+        },
+        plant.substeps()
+    );
+    ExitCode::SUCCESS
+}

@@ -1,0 +1,285 @@
+//! `stewart.Controller` and `stewart.Measurement`.
+
+use nalgebra::Vector6;
+use numpy::PyArray1;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use stewart_core::{
+    ComputedTorque, ControlInput, Controller, FkOptions, Measurement, PdGravity, PdPlus, Pose,
+    SlotineLi,
+};
+
+use crate::convert::*;
+use crate::errors::IntoPy;
+use crate::platform::PyPlatform;
+use crate::trajectory::PyJointReference;
+
+/// The four laws as one value the bindings can hold and clone.
+#[derive(Debug, Clone)]
+pub enum Law {
+    PdGravity(PdGravity),
+    PdPlus(PdPlus),
+    SlotineLi(SlotineLi),
+    ComputedTorque(ComputedTorque),
+}
+
+impl Law {
+    pub fn as_dyn(&mut self) -> &mut dyn Controller {
+        match self {
+            Law::PdGravity(c) => c,
+            Law::PdPlus(c) => c,
+            Law::SlotineLi(c) => c,
+            Law::ComputedTorque(c) => c,
+        }
+    }
+    fn as_ref(&self) -> &dyn Controller {
+        match self {
+            Law::PdGravity(c) => c,
+            Law::PdPlus(c) => c,
+            Law::SlotineLi(c) => c,
+            Law::ComputedTorque(c) => c,
+        }
+    }
+    fn gains(&self) -> Vec<(&'static str, Vector6<f64>)> {
+        match self {
+            Law::PdGravity(c) => vec![("kp", c.kp), ("kd", c.kd)],
+            Law::PdPlus(c) => vec![("kp", c.kp), ("kd", c.kd)],
+            Law::SlotineLi(c) => vec![("lambda", c.lambda), ("kd", c.kd)],
+            Law::ComputedTorque(c) => vec![("kp", c.kp), ("kd", c.kd)],
+        }
+    }
+}
+
+/// A joint-space control law: PD with gravity compensation, PD+, Slotine–Li or computed
+/// torque (dynamics.md §4). Gains are diagonal: a number for all legs or six values.
+#[pyclass(name = "Controller", module = "stewart._core")]
+#[derive(Clone)]
+pub struct PyController {
+    pub law: Law,
+}
+
+/// What the sensors report at a control tick.
+#[pyclass(name = "Measurement", module = "stewart._core", frozen)]
+pub struct PyMeasurement {
+    pub inner: Measurement,
+    pub platform: Py<PyPlatform>,
+}
+
+#[pymethods]
+impl PyMeasurement {
+    /// A measurement from outside (a rig): leg lengths `q` (m), rates `qdot` (m/s), and the pose
+    /// (6,) if known; without it the pose comes from forward kinematics of `q`, started from
+    /// `guess` (default home).
+    #[new]
+    #[pyo3(signature = (platform, q, qdot, pose=None, time=0.0, guess=None))]
+    fn new(
+        py: Python<'_>,
+        platform: Py<PyPlatform>,
+        q: &Bound<'_, PyAny>,
+        qdot: &Bound<'_, PyAny>,
+        pose: Option<&Bound<'_, PyAny>>,
+        time: f64,
+        guess: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let qv = vec6(q, "q")?;
+        let qd = vec6(qdot, "qdot")?;
+        let p = &platform.get().inner;
+        let (pose, iterations) = match opt_vec6(pose, "pose")? {
+            Some(x) => (Pose::from_vector(&x), 0),
+            None => {
+                let g = opt_vec6(guess, "guess")?.unwrap_or(p.home_pose);
+                let sol = p.forward_kinematics(&qv, &Pose::from_vector(&g), &FkOptions::default());
+                let it = sol.iterations;
+                (sol.into_result().py_err(py)?, it)
+            }
+        };
+        Ok(PyMeasurement {
+            inner: Measurement {
+                time,
+                q: qv,
+                qdot: qd,
+                pose,
+                current: Vector6::zeros(),
+                fk_iterations: iterations,
+            },
+            platform,
+        })
+    }
+    /// Time (s).
+    #[getter]
+    fn time(&self) -> f64 {
+        self.inner.time
+    }
+    /// Measured leg lengths (m).
+    #[getter]
+    fn q<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        py6(py, &self.inner.q)
+    }
+    /// Measured leg rates (m/s).
+    #[getter]
+    fn qdot<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        py6(py, &self.inner.qdot)
+    }
+    /// The pose the controller uses (true, or estimated by forward kinematics).
+    #[getter]
+    fn pose<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        py6(py, &self.inner.pose.to_vector())
+    }
+    /// Armature currents (A); zeros with ideal actuators.
+    #[getter]
+    fn current<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        py6(py, &self.inner.current)
+    }
+    /// Forward-kinematics iterations of the pose estimate (0 when not estimated).
+    #[getter]
+    fn fk_iterations(&self) -> usize {
+        self.inner.fk_iterations
+    }
+    /// The platform measured.
+    #[getter]
+    fn platform(&self, py: Python<'_>) -> Py<PyPlatform> {
+        self.platform.clone_ref(py)
+    }
+    fn __repr__(&self) -> String {
+        format!(
+            "Measurement(time={}, q={:?})",
+            self.inner.time,
+            self.inner.q.as_slice()
+        )
+    }
+}
+
+#[pymethods]
+impl PyController {
+    /// PD with gravity compensation for a set point (seed eq. 14 corrected):
+    /// `u = G_q(q) − K_p (q − q*) − K_d q̇`, with `q*` the reference's `q`.
+    #[staticmethod]
+    #[pyo3(signature = (kp, kd, force_limit=None))]
+    fn pd_gravity(
+        py: Python<'_>,
+        kp: &Bound<'_, PyAny>,
+        kd: &Bound<'_, PyAny>,
+        force_limit: Option<f64>,
+    ) -> PyResult<Self> {
+        let c = PdGravity::new(per_leg(kp, "kp")?, per_leg(kd, "kd")?, force_limit).py_err(py)?;
+        Ok(PyController {
+            law: Law::PdGravity(c),
+        })
+    }
+
+    /// PD+ (Paden & Panja), the seed's tracking law:
+    /// `u = M q̈_d + C_q(q, q̇) q̇_d + G_q + (c_v + b_r) q̇ − K_p e − K_d ė`.
+    #[staticmethod]
+    #[pyo3(signature = (kp, kd, force_limit=None))]
+    fn pd_plus(
+        py: Python<'_>,
+        kp: &Bound<'_, PyAny>,
+        kd: &Bound<'_, PyAny>,
+        force_limit: Option<f64>,
+    ) -> PyResult<Self> {
+        let c = PdPlus::new(per_leg(kp, "kp")?, per_leg(kd, "kd")?, force_limit).py_err(py)?;
+        Ok(PyController {
+            law: Law::PdPlus(c),
+        })
+    }
+
+    /// Slotine–Li: `u = M q̈_r + C_q(q, q̇) q̇_r + G_q + (c_v + b_r) q̇ − K_D s`,
+    /// `q̇_r = q̇_d − Λ e`, `s = ė + Λ e`.
+    #[staticmethod]
+    #[pyo3(signature = (lambda_, kd, force_limit=None))]
+    fn slotine_li(
+        py: Python<'_>,
+        lambda_: &Bound<'_, PyAny>,
+        kd: &Bound<'_, PyAny>,
+        force_limit: Option<f64>,
+    ) -> PyResult<Self> {
+        let c = SlotineLi::new(per_leg(lambda_, "lambda")?, per_leg(kd, "kd")?, force_limit)
+            .py_err(py)?;
+        Ok(PyController {
+            law: Law::SlotineLi(c),
+        })
+    }
+
+    /// Computed torque: `u = M (q̈_d − K_d ė − K_p e) + c_q(q, q̇) + G_q + (c_v + b_r) q̇`.
+    #[staticmethod]
+    #[pyo3(signature = (kp, kd, force_limit=None))]
+    fn computed_torque(
+        py: Python<'_>,
+        kp: &Bound<'_, PyAny>,
+        kd: &Bound<'_, PyAny>,
+        force_limit: Option<f64>,
+    ) -> PyResult<Self> {
+        let c =
+            ComputedTorque::new(per_leg(kp, "kp")?, per_leg(kd, "kd")?, force_limit).py_err(py)?;
+        Ok(PyController {
+            law: Law::ComputedTorque(c),
+        })
+    }
+
+    /// The law's name: `pd_gravity`, `pd_plus`, `slotine_li` or `computed_torque`.
+    #[getter]
+    fn kind(&self) -> &'static str {
+        self.law.as_ref().name()
+    }
+
+    /// The gains as a dict of `(6,)` arrays.
+    #[getter]
+    fn gains<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for (k, v) in self.law.gains() {
+            d.set_item(k, py6(py, &v))?;
+        }
+        Ok(d)
+    }
+
+    /// The symmetric force limit (N), or None.
+    #[getter]
+    fn force_limit(&self) -> Option<f64> {
+        self.law.as_ref().force_limit()
+    }
+
+    /// The command (leg forces, N) for a measurement and a reference (`JointReference` or
+    /// `(q, qd, qdd)`), on the measurement's platform; limited to `force_limit`.
+    fn update<'py>(
+        &mut self,
+        py: Python<'py>,
+        measurement: &PyMeasurement,
+        reference: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let r = PyJointReference::from_any(reference)?;
+        let p = &measurement.platform.get().inner;
+        let (u, _) =
+            stewart_core::control_step(p, self.law.as_dyn(), &measurement.inner, &r).py_err(py)?;
+        Ok(py6(py, &u))
+    }
+
+    /// The law's Lyapunov function `V` (J) at a measurement and reference.
+    fn lyapunov(
+        &self,
+        py: Python<'_>,
+        measurement: &PyMeasurement,
+        reference: &Bound<'_, PyAny>,
+    ) -> PyResult<f64> {
+        let r = PyJointReference::from_any(reference)?;
+        let p = &measurement.platform.get().inner;
+        let model = p.joint_dynamics(&measurement.inner.pose).py_err(py)?;
+        let input = ControlInput {
+            platform: p,
+            model: &model,
+            q: measurement.inner.q,
+            qdot: measurement.inner.qdot,
+            reference: r,
+        };
+        Ok(self.law.as_ref().lyapunov(&input))
+    }
+
+    fn __repr__(&self) -> String {
+        let gains: Vec<String> = self
+            .law
+            .gains()
+            .iter()
+            .map(|(k, v)| format!("{k}={:?}", v.as_slice()))
+            .collect();
+        format!("Controller.{}({})", self.kind(), gains.join(", "))
+    }
+}

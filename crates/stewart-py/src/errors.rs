@@ -1,0 +1,77 @@
+//! Raising the exception classes of `stewart.errors` from Rust.
+//!
+//! The tree is defined in Python (so it can be documented, subclassed and
+//! pickled like any Python exception) and looked up here by name.
+
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+
+/// Builds an instance of `stewart.errors.<class_name>(msg)` as a `PyErr`.
+///
+/// If the module cannot be imported or the name is not an exception class
+/// there, the message is kept and raised as a plain `ValueError` instead, so
+/// a binding never loses the core's explanation.
+pub fn raise(py: Python<'_>, class_name: &str, msg: String) -> PyErr {
+    let instance = py
+        .import("stewart.errors")
+        .and_then(|module| module.getattr(class_name))
+        .and_then(|class| class.call1((msg.as_str(),)));
+    match instance {
+        Ok(value) if value.is_instance_of::<pyo3::exceptions::PyBaseException>() => {
+            PyErr::from_value(value)
+        }
+        _ => PyValueError::new_err(msg),
+    }
+}
+
+/// The Python exception for a core error: one mapping for every binding.
+pub fn to_pyerr(py: Python<'_>, e: &stewart_core::Error) -> PyErr {
+    use stewart_core::Error as E;
+    let class = match e {
+        E::Parameter { .. } => "ParameterError",
+        E::InvalidInput { .. } => "InputError",
+        E::UnreachablePose { .. } => "UnreachablePoseError",
+        E::Singular { .. } => "SingularityError",
+        E::ForwardKinematics { .. } => "ConvergenceError",
+        E::Simulation { time, leg, reason } => {
+            return simulation_error(py, e.to_string(), *time, *leg, reason);
+        }
+        _ => "StewartError",
+    };
+    raise(py, class, e.to_string())
+}
+
+/// A `SimulationError` with its `time`, `leg` (1 to 6, or None) and `reason` attributes.
+pub fn simulation_error(
+    py: Python<'_>,
+    message: String,
+    time: f64,
+    leg: Option<usize>,
+    reason: &str,
+) -> PyErr {
+    let built = py
+        .import("stewart.errors")
+        .and_then(|m| m.getattr("SimulationError"))
+        .and_then(|cls| {
+            let kwargs = pyo3::types::PyDict::new(py);
+            kwargs.set_item("time", time)?;
+            kwargs.set_item("leg", leg)?;
+            kwargs.set_item("reason", reason)?;
+            cls.call((message.as_str(),), Some(&kwargs))
+        });
+    match built {
+        Ok(v) => PyErr::from_value(v),
+        Err(_) => pyo3::exceptions::PyRuntimeError::new_err(message),
+    }
+}
+
+/// Shorthand: a core result into a Python result.
+pub trait IntoPy<T> {
+    fn py_err(self, py: Python<'_>) -> PyResult<T>;
+}
+
+impl<T> IntoPy<T> for stewart_core::Result<T> {
+    fn py_err(self, py: Python<'_>) -> PyResult<T> {
+        self.map_err(|e| to_pyerr(py, &e))
+    }
+}

@@ -1,0 +1,393 @@
+//! `stewart.Plant`, `stewart.Disturbance`, `stewart.Sensors` and the batch `simulate`.
+
+use nalgebra::Vector6;
+use numpy::ndarray::Array1;
+use numpy::{IntoPyArray, PyArray1};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use stewart_core::{
+    CommandKind, Disturbance, Plant, PlantOptions, Pose, RunStatus, SensorOptions, SimOptions,
+};
+
+use crate::control::{PyController, PyMeasurement};
+use crate::convert::*;
+use crate::errors::{simulation_error, IntoPy};
+use crate::platform::PyPlatform;
+use crate::trajectory::PyTrajectory;
+
+/// A joint-space disturbance added to the leg forces in the plant only (the controller's
+/// model never sees it).
+#[pyclass(name = "Disturbance", module = "stewart._core", frozen)]
+#[derive(Clone)]
+pub struct PyDisturbance {
+    pub inner: Disturbance,
+}
+
+#[pymethods]
+impl PyDisturbance {
+    /// A step `d(t) = amplitude` for `t ≥ time` (N per leg; a number for all legs). The seed's
+    /// "unit step" is `step(0.0, 1.0)`. Put `time` on a control tick.
+    #[staticmethod]
+    #[pyo3(signature = (time=0.0, amplitude=None))]
+    fn step(py: Python<'_>, time: f64, amplitude: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+        let a = match amplitude {
+            Some(a) => per_leg(a, "amplitude")?,
+            None => Vector6::repeat(1.0),
+        };
+        Ok(PyDisturbance {
+            inner: Disturbance::step(time, a).py_err(py)?,
+        })
+    }
+
+    /// Samples `values` `(N, 6)` (N) at `times` `(N,)` (s), each held until the next.
+    #[staticmethod]
+    fn series(
+        py: Python<'_>,
+        times: &Bound<'_, PyAny>,
+        values: &Bound<'_, PyAny>,
+    ) -> PyResult<Self> {
+        let (t, _) = crate::convert::times(times, "times")?;
+        let (v, _) = batch6(values, "values")?;
+        Ok(PyDisturbance {
+            inner: Disturbance::series(t, v).py_err(py)?,
+        })
+    }
+
+    /// The disturbance (N per leg) at time `t`.
+    fn at<'py>(&self, py: Python<'py>, t: f64) -> Bound<'py, PyArray1<f64>> {
+        py6(py, &self.inner.at(t, 0.0))
+    }
+}
+
+/// Sensor models: quantization and seeded Gaussian noise of the leg lengths and rates, and
+/// pose estimation by forward kinematics of the measured lengths.
+#[pyclass(name = "Sensors", module = "stewart._core", frozen)]
+#[derive(Clone)]
+pub struct PySensors {
+    pub inner: SensorOptions,
+}
+
+#[pymethods]
+impl PySensors {
+    #[new]
+    #[pyo3(signature = (quantization=0.0, length_noise=0.0, rate_noise=0.0, seed=0, estimate_pose=false))]
+    fn new(
+        quantization: f64,
+        length_noise: f64,
+        rate_noise: f64,
+        seed: u64,
+        estimate_pose: bool,
+    ) -> Self {
+        PySensors {
+            inner: SensorOptions {
+                quantization,
+                length_noise,
+                rate_noise,
+                seed,
+                estimate_pose,
+            },
+        }
+    }
+    #[getter]
+    fn quantization(&self) -> f64 {
+        self.inner.quantization
+    }
+    #[getter]
+    fn length_noise(&self) -> f64 {
+        self.inner.length_noise
+    }
+    #[getter]
+    fn rate_noise(&self) -> f64 {
+        self.inner.rate_noise
+    }
+    #[getter]
+    fn seed(&self) -> u64 {
+        self.inner.seed
+    }
+    #[getter]
+    fn estimate_pose(&self) -> bool {
+        self.inner.estimate_pose
+    }
+}
+
+fn command_kind(py: Python<'_>, s: &str) -> PyResult<CommandKind> {
+    match s {
+        "force" => Ok(CommandKind::Force),
+        "current" => Ok(CommandKind::Current),
+        "voltage" => Ok(CommandKind::Voltage),
+        other => Err(input_error(
+            py,
+            "command",
+            format!("{other:?}; expected \"force\", \"current\" or \"voltage\""),
+        )),
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn plant_options(
+    py: Python<'_>,
+    command: &str,
+    control_period: f64,
+    substeps: Option<usize>,
+    disturbance: Option<&PyDisturbance>,
+    sensors: Option<&PySensors>,
+    kappa_max: f64,
+    kappa_check_every: usize,
+    current_bandwidth: Option<f64>,
+) -> PyResult<PlantOptions> {
+    let d = PlantOptions::default();
+    Ok(PlantOptions {
+        control_period,
+        substeps,
+        command: command_kind(py, command)?,
+        current_bandwidth: current_bandwidth.unwrap_or(d.current_bandwidth),
+        kappa_max,
+        kappa_check_every,
+        disturbance: disturbance.map(|x| x.inner.clone()).unwrap_or_default(),
+        sensors: sensors.map(|x| x.inner.clone()).unwrap_or_default(),
+    })
+}
+
+/// The platform as a sampled plant for hardware-in-the-loop style use: `step(command)`
+/// advances one control period holding the command (ZOH) and returns the measurement.
+///
+/// `command` is `"force"` (leg forces, N: applied by ideal actuators, or tracked by the
+/// DC motors' own current loop), `"current"` (A) or `"voltage"` (V), DC motors only.
+#[pyclass(name = "Plant", module = "stewart._core")]
+pub struct PyPlant {
+    inner: Plant,
+    platform: Py<PyPlatform>,
+}
+
+#[pymethods]
+impl PyPlant {
+    #[new]
+    #[pyo3(signature = (platform, command="force", control_period=1e-3, substeps=None, disturbance=None, sensors=None, kappa_max=1e3, kappa_check_every=1, current_bandwidth=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        py: Python<'_>,
+        platform: Py<PyPlatform>,
+        command: &str,
+        control_period: f64,
+        substeps: Option<usize>,
+        disturbance: Option<PyRef<'_, PyDisturbance>>,
+        sensors: Option<PyRef<'_, PySensors>>,
+        kappa_max: f64,
+        kappa_check_every: usize,
+        current_bandwidth: Option<f64>,
+    ) -> PyResult<Self> {
+        let opts = plant_options(
+            py,
+            command,
+            control_period,
+            substeps,
+            disturbance.as_deref(),
+            sensors.as_deref(),
+            kappa_max,
+            kappa_check_every,
+            current_bandwidth,
+        )?;
+        let plant = Plant::new(platform.get().inner.clone(), opts).py_err(py)?;
+        Ok(PyPlant {
+            inner: plant,
+            platform,
+        })
+    }
+
+    /// Puts the plant at `pose` (default home) with `twist` (default rest) at time 0 and
+    /// returns the first measurement. DC-motor currents start at their gravity-holding values.
+    #[pyo3(signature = (pose=None, twist=None))]
+    fn reset(
+        &mut self,
+        py: Python<'_>,
+        pose: Option<&Bound<'_, PyAny>>,
+        twist: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<PyMeasurement> {
+        let x = opt_vec6(pose, "pose")?.unwrap_or(self.inner.platform().home_pose);
+        let t = opt_vec6(twist, "twist")?.unwrap_or_else(Vector6::zeros);
+        let m = self.inner.reset(&Pose::from_vector(&x), &t).py_err(py)?;
+        Ok(self.wrap(py, m))
+    }
+
+    /// Advances one control period holding `command` (6,) and returns the measurement at
+    /// the next tick. An event raises `SimulationError` with its time and leg; the plant then
+    /// keeps its last valid state.
+    fn step(&mut self, py: Python<'_>, command: &Bound<'_, PyAny>) -> PyResult<PyMeasurement> {
+        let u = vec6(command, "command")?;
+        let m = self.inner.step(&u).py_err(py)?;
+        Ok(self.wrap(py, m))
+    }
+
+    /// A fresh sensor reading now, without advancing time.
+    fn measure(&mut self, py: Python<'_>) -> PyResult<PyMeasurement> {
+        let m = self.inner.measure().py_err(py)?;
+        Ok(self.wrap(py, m))
+    }
+
+    /// Time of the current tick (s).
+    #[getter]
+    fn time(&self) -> f64 {
+        self.inner.time()
+    }
+
+    /// RK4 substeps per control period.
+    #[getter]
+    fn substeps(&self) -> usize {
+        self.inner.substeps()
+    }
+
+    /// Control period (s).
+    #[getter]
+    fn control_period(&self) -> f64 {
+        self.inner.options().control_period
+    }
+
+    /// The platform.
+    #[getter]
+    fn platform(&self, py: Python<'_>) -> Py<PyPlatform> {
+        self.platform.clone_ref(py)
+    }
+
+    /// The true state: `pose` (6,), `quaternion` (4, scalar first), `twist` (6,), `current` (6,),
+    /// `q` and `qd` (true leg lengths and rates).
+    #[getter]
+    fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let s = self.inner.state();
+        let d = PyDict::new(py);
+        d.set_item("time", self.inner.time())?;
+        d.set_item("pose", py6(py, &s.pose().to_vector()))?;
+        let q = s.orientation.quaternion();
+        d.set_item(
+            "quaternion",
+            Array1::from_vec(vec![q.w, q.i, q.j, q.k]).into_pyarray(py),
+        )?;
+        d.set_item("twist", py6(py, &s.twist))?;
+        d.set_item("current", py6(py, &s.current))?;
+        let (ql, qd) = self.inner.true_joint_state().py_err(py)?;
+        d.set_item("q", py6(py, &ql))?;
+        d.set_item("qd", py6(py, &qd))?;
+        Ok(d)
+    }
+
+    /// Mean armature voltage over the last period (V).
+    #[getter]
+    fn last_voltage<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        py6(py, &self.inner.last_voltage())
+    }
+
+    /// `(mechanical, actuator)` energy (J): platform and legs; rotor and inductors.
+    fn energy(&self, py: Python<'_>) -> PyResult<(f64, f64)> {
+        self.inner.energy().py_err(py)
+    }
+}
+
+impl PyPlant {
+    fn wrap(&self, py: Python<'_>, m: stewart_core::Measurement) -> PyMeasurement {
+        PyMeasurement {
+            inner: m,
+            platform: self.platform.clone_ref(py),
+        }
+    }
+}
+
+/// Runs the closed loop wholly in Rust with the GIL released and returns
+/// `(arrays, status)`: a dict of numpy arrays and `(kind, time, leg, reason)`.
+#[pyfunction]
+#[pyo3(signature = (platform, trajectory, controller, duration, control_period=1e-3, substeps=None, disturbance=None, sensors=None, initial_pose=None, initial_twist=None, kappa_max=1e3, kappa_check_every=1, current_bandwidth=None, continuous_control=false))]
+#[allow(clippy::too_many_arguments)]
+pub fn simulate<'py>(
+    py: Python<'py>,
+    platform: &PyPlatform,
+    trajectory: &PyTrajectory,
+    controller: &mut PyController,
+    duration: f64,
+    control_period: f64,
+    substeps: Option<usize>,
+    disturbance: Option<PyRef<'py, PyDisturbance>>,
+    sensors: Option<PyRef<'py, PySensors>>,
+    initial_pose: Option<&Bound<'py, PyAny>>,
+    initial_twist: Option<&Bound<'py, PyAny>>,
+    kappa_max: f64,
+    kappa_check_every: usize,
+    current_bandwidth: Option<f64>,
+    continuous_control: bool,
+) -> PyResult<(Bound<'py, PyDict>, (String, f64, Option<usize>, String))> {
+    let plant = plant_options(
+        py,
+        "force",
+        control_period,
+        substeps,
+        disturbance.as_deref(),
+        sensors.as_deref(),
+        kappa_max,
+        kappa_check_every,
+        current_bandwidth,
+    )?;
+    let options = SimOptions {
+        plant,
+        duration,
+        initial_pose: opt_vec6(initial_pose, "initial_pose")?.map(|x| Pose::from_vector(&x)),
+        initial_twist: opt_vec6(initial_twist, "initial_twist")?,
+        continuous_control,
+    };
+    let p = &platform.inner;
+    let t = &trajectory.inner;
+    let law = controller.law.as_dyn();
+    let mut pending: Option<PyErr> = None;
+    // Ctrl-C: every 50 ticks the loop takes the GIL for a moment to let Python see signals.
+    let result = py.detach(|| {
+        let mut interrupt = |_t: f64| {
+            Python::attach(|py| match py.check_signals() {
+                Ok(()) => false,
+                Err(e) => {
+                    pending = Some(e);
+                    true
+                }
+            })
+        };
+        stewart_core::simulate(p, t, law, &options, &mut interrupt, 50)
+    });
+    if let Some(e) = pending {
+        return Err(e);
+    }
+    let r = result.py_err(py)?;
+    let d = PyDict::new(py);
+    d.set_item("time", Array1::from_vec(r.time).into_pyarray(py))?;
+    for (name, rows) in [
+        ("pose", &r.pose),
+        ("twist", &r.twist),
+        ("q_desired", &r.q_desired),
+        ("qd_desired", &r.qd_desired),
+        ("qdd_desired", &r.qdd_desired),
+        ("q", &r.q),
+        ("qd", &r.qd),
+        ("q_measured", &r.q_measured),
+        ("qd_measured", &r.qd_measured),
+        ("force", &r.force),
+        ("current", &r.current),
+        ("voltage", &r.voltage),
+        ("disturbance", &r.disturbance),
+    ] {
+        d.set_item(name, py_rows(py, rows))?;
+    }
+    d.set_item("energy", Array1::from_vec(r.energy).into_pyarray(py))?;
+    d.set_item(
+        "actuator_energy",
+        Array1::from_vec(r.actuator_energy).into_pyarray(py),
+    )?;
+    d.set_item("lyapunov", Array1::from_vec(r.lyapunov).into_pyarray(py))?;
+    let status = match r.status.unwrap_or(RunStatus::Completed) {
+        RunStatus::Completed => ("completed".to_string(), duration, None, String::new()),
+        RunStatus::Stopped { time, leg, reason } => ("stopped".to_string(), time, leg, reason),
+        RunStatus::Interrupted { time } => (
+            "interrupted".to_string(),
+            time,
+            None,
+            "interrupted".to_string(),
+        ),
+        #[allow(unreachable_patterns)]
+        _ => ("stopped".to_string(), f64::NAN, None, "unknown".to_string()),
+    };
+    let _ = simulation_error;
+    Ok((d, status))
+}

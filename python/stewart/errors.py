@@ -1,0 +1,88 @@
+"""Exceptions raised by stewart.
+
+Every error derives from :class:`StewartError`, so ``except StewartError``
+catches anything the library raises on purpose. Each class also derives from
+the built-in exception that describes the same kind of failure, so code that
+already catches ``ValueError`` or ``RuntimeError`` keeps working.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "ConvergenceError",
+    "InputError",
+    "ParameterError",
+    "SimulationError",
+    "SingularityError",
+    "StewartError",
+    "UnreachablePoseError",
+]
+
+
+class StewartError(Exception):
+    """Base class of every exception raised by stewart."""
+
+
+class ParameterError(StewartError, ValueError):
+    """A platform parameter file or dictionary is invalid.
+
+    Raised for a missing or unknown key, a value of the wrong type, or a
+    physical quantity outside its meaningful range (a negative mass, say).
+    """
+
+
+class UnreachablePoseError(StewartError, ValueError):
+    """A requested pose needs a leg length outside the actuator's stroke."""
+
+
+class SingularityError(StewartError, ValueError):
+    """The platform is at, or too close to, a singular configuration.
+
+    Near a singularity the Jacobian cannot be inverted reliably, so velocities
+    or forces cannot be mapped between leg space and task space.
+    """
+
+
+class ConvergenceError(StewartError, RuntimeError):
+    """The forward-kinematics iteration did not converge to a pose."""
+
+
+class SimulationError(StewartError, RuntimeError):
+    """A simulation run was stopped by an event.
+
+    Attributes:
+        time: simulation time at which the run stopped, in seconds.
+        leg: number (1 to 6, as in the parameter file's row order) of the leg that
+            caused the stop, or ``None`` if the event does not concern a single leg.
+        reason: what happened, e.g. ``"leg 6 left its stroke [0.18, 0.32] m: ..."``.
+        result: with :func:`stewart.simulate`, the partial
+            :class:`~stewart.SimulationResult` up to the stop.
+    """
+
+    def __init__(
+        self,
+        message: str,
+        *,
+        time: float | None = None,
+        leg: int | None = None,
+        reason: str | None = None,
+    ) -> None:
+        super().__init__(message)
+        self.time = time
+        self.leg = leg
+        self.reason = reason
+
+    def __reduce__(self) -> tuple[object, ...]:
+        # Keyword-only attributes are not in self.args, so the default pickling
+        # would drop them; rebuild through a helper that restores all of them.
+        return (_rebuild_simulation_error, (str(self), self.time, self.leg, self.reason))
+
+
+def _rebuild_simulation_error(
+    message: str, time: float | None, leg: int | None, reason: str | None
+) -> SimulationError:
+    return SimulationError(message, time=time, leg=leg, reason=reason)
+
+
+class InputError(StewartError, ValueError):
+    """An array argument has the wrong shape, or contains NaN or infinity."""

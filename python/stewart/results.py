@@ -1,0 +1,150 @@
+"""The record of a closed-loop run, with named arrays in SI units."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+#: Per-tick arrays of a result: name -> (unit, description). Rows are control ticks.
+ARRAYS: dict[str, tuple[str, str]] = {
+    "time": ("s", "time of the control tick t_k = k T_c"),
+    "pose": ("m, rad", "true pose [px, py, pz, roll, pitch, yaw]"),
+    "twist": ("m/s, rad/s", "true twist [v; w], both in the base frame"),
+    "q_desired": ("m", "desired leg lengths"),
+    "qd_desired": ("m/s", "desired leg rates"),
+    "qdd_desired": ("m/s^2", "desired leg accelerations"),
+    "q": ("m", "true leg lengths"),
+    "qd": ("m/s", "true leg rates"),
+    "q_measured": ("m", "leg lengths as the controller measured them"),
+    "qd_measured": ("m/s", "leg rates as the controller measured them"),
+    "force": ("N", "commanded leg forces u_k, held over [t_k, t_k+1)"),
+    "current": ("A", "armature currents (zero with ideal actuators)"),
+    "voltage": ("V", "mean armature voltage over the previous period"),
+    "disturbance": ("N", "leg-force disturbance over [t_k, t_k+1)"),
+    "energy": ("J", "mechanical energy of platform and legs"),
+    "actuator_energy": ("J", "energy stored in rotors and inductors"),
+    "lyapunov": ("J", "the controller's Lyapunov function"),
+}
+
+
+@dataclass
+class SimulationResult:
+    """Arrays of a run (see :data:`ARRAYS` for units) and how it ended.
+
+    ``status`` is ``"completed"``, ``"stopped"`` (an event; ``stop_time``, ``stop_leg`` 1–6 or
+    None, ``stop_reason`` say which) or ``"interrupted"``.
+    """
+
+    arrays: dict[str, np.ndarray]
+    status: str = "completed"
+    stop_time: float | None = None
+    stop_leg: int | None = None
+    stop_reason: str = ""
+    metadata: dict[str, Any] = field(default_factory=dict)
+
+    def __getattr__(self, name: str) -> np.ndarray:
+        arrays = self.__dict__.get("arrays", {})
+        if name in arrays:
+            return arrays[name]
+        raise AttributeError(f"SimulationResult has no attribute {name!r}")
+
+    def __dir__(self) -> list[str]:
+        return sorted(set(super().__dir__()) | set(self.arrays))
+
+    @property
+    def completed(self) -> bool:
+        """Whether the run covered its whole duration."""
+        return self.status == "completed"
+
+    @property
+    def error(self) -> np.ndarray:
+        """Tracking error e = q − q_desired (m), per tick and leg."""
+        return self.arrays["q"] - self.arrays["q_desired"]
+
+    @property
+    def rate_error(self) -> np.ndarray:
+        """Rate error ė = q̇ − q̇_desired (m/s)."""
+        return self.arrays["qd"] - self.arrays["qd_desired"]
+
+    def max_abs_error(self, t_from: float = 0.0, t_to: float = np.inf) -> float:
+        """Largest |e| over all legs for t_from ≤ t ≤ t_to (m)."""
+        t = self.arrays["time"]
+        sel = (t >= t_from - 1e-12) & (t <= t_to + 1e-12)
+        if not sel.any():
+            raise ValueError(f"no samples between {t_from} s and {t_to} s")
+        return float(np.abs(self.error[sel]).max())
+
+    def __len__(self) -> int:
+        return len(self.arrays["time"])
+
+    def __repr__(self) -> str:
+        t = self.arrays["time"]
+        end = f"{t[-1]:.3f} s" if len(t) else "no samples"
+        extra = f", stopped at {self.stop_time} s: {self.stop_reason}" if self.status == "stopped" else ""
+        return f"SimulationResult({len(t)} ticks to {end}, {self.status}{extra})"
+
+    def save(self, path: str | Path) -> Path:
+        """Writes the arrays and status to a compressed ``.npz`` file; returns its path."""
+        path = Path(path)
+        meta = {
+            "status": self.status,
+            "stop_time": self.stop_time,
+            "stop_leg": self.stop_leg,
+            "stop_reason": self.stop_reason,
+            "metadata": self.metadata,
+        }
+        np.savez_compressed(path, __meta__=np.array(json.dumps(meta)), **self.arrays)
+        return path if path.suffix == ".npz" else path.with_name(path.name + ".npz")
+
+    def to_dataframe(self) -> Any:
+        """The per-tick arrays as a pandas DataFrame (needs pandas), one column per component."""
+        try:
+            import pandas as pd
+        except ImportError as exc:  # pragma: no cover - depends on the environment
+            raise ImportError("to_dataframe needs pandas: pip install pandas") from exc
+        cols: dict[str, np.ndarray] = {}
+        names6 = {"pose": ["px", "py", "pz", "roll", "pitch", "yaw"], "twist": ["vx", "vy", "vz", "wx", "wy", "wz"]}
+        for name, arr in self.arrays.items():
+            if arr.ndim == 1:
+                cols[name] = arr
+            else:
+                labels = names6.get(name, [f"{i + 1}" for i in range(arr.shape[1])])
+                for i, lab in enumerate(labels):
+                    cols[f"{name}_{lab}"] = arr[:, i]
+        return pd.DataFrame(cols).set_index("time")
+
+    def to_csv(self, path: str | Path) -> Path:
+        """Writes the per-tick arrays as CSV (one column per component, header with units)."""
+        path = Path(path)
+        header: list[str] = []
+        columns: list[np.ndarray] = []
+        for name, arr in self.arrays.items():
+            unit = ARRAYS.get(name, ("", ""))[0]
+            if arr.ndim == 1:
+                header.append(f"{name} [{unit}]")
+                columns.append(arr)
+            else:
+                for i in range(arr.shape[1]):
+                    header.append(f"{name}_{i + 1} [{unit}]")
+                    columns.append(arr[:, i])
+        np.savetxt(path, np.column_stack(columns), delimiter=",", header=",".join(header), comments="")
+        return path
+
+
+def load(path: str | Path) -> SimulationResult:
+    """Reads a result written by :meth:`SimulationResult.save`."""
+    with np.load(Path(path), allow_pickle=False) as data:
+        meta = json.loads(str(data["__meta__"]))
+        arrays = {k: data[k] for k in data.files if k != "__meta__"}
+    return SimulationResult(
+        arrays=arrays,
+        status=meta["status"],
+        stop_time=meta["stop_time"],
+        stop_leg=meta["stop_leg"],
+        stop_reason=meta["stop_reason"],
+        metadata=meta.get("metadata", {}),
+    )

@@ -1,0 +1,95 @@
+"""The batch closed-loop run."""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+import numpy as np
+
+from stewart import _core
+from stewart.errors import SimulationError
+from stewart.results import SimulationResult
+
+
+def simulate(
+    platform: _core.Platform,
+    trajectory: _core.Trajectory,
+    controller: _core.Controller,
+    duration: float,
+    *,
+    control_rate: float = 1000.0,
+    substeps: int | None = None,
+    disturbance: _core.Disturbance | None = None,
+    sensors: _core.Sensors | None = None,
+    initial_pose: Any = None,
+    initial_twist: Any = None,
+    kappa_max: float = 1e3,
+    kappa_check_every: int = 1,
+    current_bandwidth: float | None = None,
+    continuous_control: bool = False,
+    on_event: Literal["raise", "return"] = "raise",
+) -> SimulationResult:
+    """Runs ``controller`` against the plant along ``trajectory`` for ``duration`` seconds.
+
+    The loop runs wholly in Rust with the GIL released: the controller at ``control_rate``
+    (Hz) with a zero-order hold, the plant integrated by RK4 in ``substeps`` per period
+    (default: 10 with DC motors, 2 with ideal actuators). With DC motors the controller's
+    force command goes through the drive's current loop (bandwidth ``current_bandwidth``
+    rad/s, default 2π·300 Hz).
+
+    ``initial_pose``/``initial_twist`` default to the trajectory's start (at rest when only
+    the pose is given). ``disturbance`` acts on the plant only; ``sensors`` adds
+    quantization, noise or pose estimation by forward kinematics.
+
+    An event (a leg leaving its stroke, κ above ``kappa_max``, a non-finite state, forward
+    kinematics failing) stops the run: with ``on_event="raise"`` (default) a
+    :class:`~stewart.SimulationError` carries ``time``, ``leg`` and the partial ``result``;
+    with ``"return"`` the result says so in ``status``. Ctrl-C raises ``KeyboardInterrupt``.
+    """
+    if on_event not in ("raise", "return"):
+        raise ValueError(f"on_event must be 'raise' or 'return', got {on_event!r}")
+    rate = float(control_rate)
+    if not np.isfinite(rate) or rate <= 0:
+        raise _input_error("control_rate", f"{control_rate} must be a positive rate in Hz")
+    arrays, (status, time, leg, reason) = _core.simulate(
+        platform,
+        trajectory,
+        controller,
+        float(duration),
+        control_period=1.0 / rate,
+        substeps=substeps,
+        disturbance=disturbance,
+        sensors=sensors,
+        initial_pose=initial_pose,
+        initial_twist=initial_twist,
+        kappa_max=kappa_max,
+        kappa_check_every=kappa_check_every,
+        current_bandwidth=current_bandwidth,
+        continuous_control=continuous_control,
+    )
+    result = SimulationResult(
+        arrays=arrays,
+        status=status,
+        stop_time=None if status == "completed" else time,
+        stop_leg=leg,
+        stop_reason=reason,
+        metadata={
+            "controller": controller.kind,
+            "control_rate": rate,
+            "duration": float(duration),
+            "actuator": platform.actuator_kind,
+        },
+    )
+    if status == "stopped" and on_event == "raise":
+        err = SimulationError(
+            f"simulation stopped at t = {time:.6f} s: {reason}", time=time, leg=leg, reason=reason
+        )
+        err.result = result  # type: ignore[attr-defined]
+        raise err
+    return result
+
+
+def _input_error(name: str, reason: str) -> Exception:
+    from stewart.errors import InputError
+
+    return InputError(f"invalid `{name}`: {reason}")

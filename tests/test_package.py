@@ -1,0 +1,69 @@
+"""The installed package imports, reports one version and exposes its exception tree."""
+
+import pickle
+from importlib.metadata import version
+from pathlib import Path
+
+import pytest
+
+import stewart
+import stewart._core
+import stewart.cli
+
+REPO = Path(__file__).resolve().parent.parent
+
+BUILTIN_BASE = {
+    stewart.ParameterError: ValueError,
+    stewart.UnreachablePoseError: ValueError,
+    stewart.SingularityError: ValueError,
+    stewart.InputError: ValueError,
+    stewart.ConvergenceError: RuntimeError,
+    stewart.SimulationError: RuntimeError,
+}
+
+
+def test_the_extension_module_is_loaded_and_answers():
+    assert stewart._core._ping() == "pong"
+
+
+def test_the_version_is_the_cargo_workspace_version_everywhere():
+    tomllib = pytest.importorskip("tomllib")  # standard library from Python 3.11
+    with open(REPO / "Cargo.toml", "rb") as f:
+        cargo_version = tomllib.load(f)["workspace"]["package"]["version"]
+    assert stewart.__version__ == cargo_version
+    assert version("stewart") == cargo_version
+
+
+@pytest.mark.parametrize("cls", sorted(BUILTIN_BASE, key=lambda c: c.__name__))
+def test_each_error_is_a_stewart_error_and_its_builtin(cls):
+    assert issubclass(cls, stewart.StewartError)
+    assert issubclass(cls, BUILTIN_BASE[cls])
+    assert cls.__doc__
+    with pytest.raises(BUILTIN_BASE[cls], match="boom"):
+        raise cls("boom")
+
+
+def test_every_public_error_is_covered_above():
+    public = {getattr(stewart.errors, name) for name in stewart.errors.__all__}
+    assert public == set(BUILTIN_BASE) | {stewart.StewartError}
+
+
+def test_simulation_error_keeps_where_and_why_it_stopped_through_pickle():
+    err = stewart.SimulationError("leg 3 hit its stroke limit", time=1.25, leg=3, reason="stroke")
+    copy = pickle.loads(pickle.dumps(err))
+    assert (str(copy), copy.time, copy.leg, copy.reason) == (
+        "leg 3 hit its stroke limit",
+        1.25,
+        3,
+        "stroke",
+    )
+
+
+def test_cli_prints_the_version(capsys):
+    assert stewart.cli.main(["--version"]) == 0
+    assert capsys.readouterr().out.strip() == f"stewart {stewart.__version__}"
+
+
+def test_cli_rejects_an_unknown_option_with_exit_code_2(capsys):
+    assert stewart.cli.main(["--no-such-option"]) == 2
+    assert "usage: stewart" in capsys.readouterr().err
