@@ -84,7 +84,11 @@ class SimulationResult:
     def __repr__(self) -> str:
         t = self.arrays["time"]
         end = f"{t[-1]:.3f} s" if len(t) else "no samples"
-        extra = f", stopped at {self.stop_time} s: {self.stop_reason}" if self.status == "stopped" else ""
+        extra = (
+            f", stopped at {self.stop_time} s: {self.stop_reason}"
+            if self.status == "stopped"
+            else ""
+        )
         return f"SimulationResult({len(t)} ticks to {end}, {self.status}{extra})"
 
     def save(self, path: str | Path) -> Path:
@@ -107,32 +111,52 @@ class SimulationResult:
         except ImportError as exc:  # pragma: no cover - depends on the environment
             raise ImportError("to_dataframe needs pandas: pip install pandas") from exc
         cols: dict[str, np.ndarray] = {}
-        names6 = {"pose": ["px", "py", "pz", "roll", "pitch", "yaw"], "twist": ["vx", "vy", "vz", "wx", "wy", "wz"]}
         for name, arr in self.arrays.items():
-            if arr.ndim == 1:
-                cols[name] = arr
-            else:
-                labels = names6.get(name, [f"{i + 1}" for i in range(arr.shape[1])])
-                for i, lab in enumerate(labels):
-                    cols[f"{name}_{lab}"] = arr[:, i]
+            for k, (label, _) in enumerate(_components(name, arr)):
+                cols[label] = arr if arr.ndim == 1 else arr[:, k]
         return pd.DataFrame(cols).set_index("time")
 
     def to_csv(self, path: str | Path) -> Path:
-        """Writes the per-tick arrays as CSV (one column per component, header with units)."""
+        """Writes the per-tick arrays as CSV: one column per component, named with its unit."""
         path = Path(path)
         header: list[str] = []
         columns: list[np.ndarray] = []
         for name, arr in self.arrays.items():
-            unit = ARRAYS.get(name, ("", ""))[0]
-            if arr.ndim == 1:
-                header.append(f"{name} [{unit}]")
-                columns.append(arr)
-            else:
-                for i in range(arr.shape[1]):
-                    header.append(f"{name}_{i + 1} [{unit}]")
-                    columns.append(arr[:, i])
-        np.savetxt(path, np.column_stack(columns), delimiter=",", header=",".join(header), comments="")
+            for label, unit in _components(name, arr):
+                header.append(f"{label} [{unit}]")
+            columns.append(arr.reshape(len(arr), -1))
+        np.savetxt(path, np.hstack(columns), delimiter=",", header=",".join(header), comments="")
         return path
+
+
+def _components(name: str, arr: np.ndarray) -> list[tuple[str, str]]:
+    """Column labels and units of one array: ``pose_px [m]``, ``q_3 [m]``, ``energy [J]``."""
+    if arr.ndim == 1:
+        return [(name, ARRAYS.get(name, ("", ""))[0])]
+    if name in _LABELS:
+        return [(f"{name}_{lab}", unit) for lab, unit in _LABELS[name]]
+    unit = ARRAYS.get(name, ("", ""))[0]
+    return [(f"{name}_{i + 1}", unit) for i in range(arr.shape[1])]
+
+
+_LABELS = {
+    "pose": [
+        ("px", "m"),
+        ("py", "m"),
+        ("pz", "m"),
+        ("roll", "rad"),
+        ("pitch", "rad"),
+        ("yaw", "rad"),
+    ],
+    "twist": [
+        ("vx", "m/s"),
+        ("vy", "m/s"),
+        ("vz", "m/s"),
+        ("wx", "rad/s"),
+        ("wy", "rad/s"),
+        ("wz", "rad/s"),
+    ],
+}
 
 
 def load(path: str | Path) -> SimulationResult:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import threading
 from typing import Any, Literal
 
 import numpy as np
@@ -66,6 +67,7 @@ def simulate(
         kappa_check_every=kappa_check_every,
         current_bandwidth=current_bandwidth,
         continuous_control=continuous_control,
+        check_signals=threading.current_thread() is threading.main_thread(),
     )
     result = SimulationResult(
         arrays=arrays,

@@ -33,8 +33,12 @@ struct Loop {
 
 impl Loop {
     fn new(platform: Platform) -> Self {
+        Self::with_options(platform, PlantOptions::default())
+    }
+
+    fn with_options(platform: Platform, options: PlantOptions) -> Self {
         let trajectory = Trajectory::case2_printed(&platform.home_pose);
-        let plant = Plant::new(platform.clone(), PlantOptions::default()).unwrap();
+        let plant = Plant::new(platform.clone(), options).unwrap();
         let mut l = Loop {
             measurement: Measurement {
                 time: 0.0,
@@ -130,6 +134,37 @@ fn tick(c: &mut Criterion) {
                 })
             });
         }
+    }
+    g.finish();
+
+    // The same tick with other plant settings, to price the parts that settings control: the
+    // per-tick condition-number check (an SVD of J D) and the number of RK4 substeps.
+    let mut g = c.benchmark_group("control_tick_settings");
+    let rare_kappa = PlantOptions {
+        kappa_check_every: 1000,
+        ..PlantOptions::default()
+    };
+    for (name, platform, substeps) in [
+        (
+            "ideal_2_substeps",
+            Platform::default().with_ideal_actuators(),
+            2,
+        ),
+        (
+            "ideal_1_substep",
+            Platform::default().with_ideal_actuators(),
+            1,
+        ),
+        ("dc_motor_10_substeps", Platform::default(), 10),
+    ] {
+        let options = PlantOptions {
+            substeps: Some(substeps),
+            ..rare_kappa.clone()
+        };
+        let mut l = Loop::with_options(platform, options);
+        g.bench_function(format!("pd_plus_tick_{name}_kappa_check_every_1000"), |b| {
+            b.iter(|| l.tick())
+        });
     }
     g.finish();
 

@@ -347,7 +347,7 @@ impl Plant {
             voltage: Vector6::zeros(),
             disturbance: Vector6::zeros(),
         };
-        plant.reset(&home, &Vector6::zeros())?;
+        plant.reset_state(&home, &Vector6::zeros())?;
         Ok(plant)
     }
 
@@ -355,9 +355,15 @@ impl Plant {
     /// the values that hold gravity (`i = G_q / (N k_T)`) and the current loop's integrator at
     /// the matching voltage, so that a plant reset at rest stays there under a hold command.
     pub fn reset(&mut self, pose: &Pose, twist: &Vector6<f64>) -> Result<Measurement> {
+        self.reset_state(pose, twist)?;
+        self.measure()
+    }
+
+    /// [`Plant::reset`] without the first sensor reading.
+    fn reset_state(&mut self, pose: &Pose, twist: &Vector6<f64>) -> Result<()> {
         crate::error::check_finite("twist", twist.as_slice())?;
         crate::error::check_finite("pose", pose.position.as_slice())?;
-        let legs = self.platform.checked_legs(pose, self.options.kappa_max)?;
+        self.platform.checked_legs(pose, self.options.kappa_max)?;
         let mut current = Vector6::zeros();
         if let (Actuator::DcMotor(m), Some(cl)) = (&self.platform.actuator, &mut self.current_loop)
         {
@@ -371,13 +377,12 @@ impl Plant {
             twist: *twist,
             current,
         };
-        let _ = legs;
         self.tick = 0;
         self.noise = Noise::new(self.options.sensors.seed);
         self.estimate = None;
         self.voltage = Vector6::zeros();
         self.disturbance = Vector6::zeros();
-        self.measure()
+        Ok(())
     }
 
     /// The platform.
@@ -659,7 +664,13 @@ impl Plant {
                     }
                 }
             }
-            .map_err(|e| self.event(ts + h, None, e.to_string()))?;
+            .map_err(|e| {
+                self.event(
+                    ts + h,
+                    None,
+                    format!("the integration failed, the state diverged ({e})"),
+                )
+            })?;
             raw = Raw {
                 q: next.q.normalize(),
                 ..next
@@ -710,14 +721,25 @@ impl Plant {
                 ));
             }
         }
+        // Commit the step only if the sensors can read the new state (forward kinematics of
+        // the measured legs may fail); otherwise the plant keeps its last valid state.
+        let saved = (self.state, self.tick, self.noise.clone(), self.estimate);
         self.state = new_state;
-        self.current_loop = cl;
         self.tick += 1;
-        if command.is_some() {
-            self.voltage = vsum / self.substeps as f64;
-            self.disturbance = dsum / self.substeps as f64;
+        match self.measure() {
+            Ok(m) => {
+                self.current_loop = cl;
+                if command.is_some() {
+                    self.voltage = vsum / self.substeps as f64;
+                    self.disturbance = dsum / self.substeps as f64;
+                }
+                Ok(m)
+            }
+            Err(e) => {
+                (self.state, self.tick, self.noise, self.estimate) = saved;
+                Err(e)
+            }
         }
-        self.measure()
     }
 
     fn event(&self, time: f64, leg: Option<usize>, reason: String) -> Error {

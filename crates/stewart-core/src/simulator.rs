@@ -136,6 +136,12 @@ pub fn simulate(
             format!("{} s is too many control periods", options.duration),
         ));
     }
+    if options.continuous_control && platform.actuator != crate::platform::Actuator::Ideal {
+        return Err(Error::input(
+            "continuous_control",
+            "continuous control applies forces directly: it needs ideal actuators",
+        ));
+    }
     let mut plant = Plant::new(platform.clone(), options.plant.clone())?;
     let start = trajectory.sample(0.0).to_task();
     let pose0 = options.initial_pose.unwrap_or(start.pose);
@@ -146,9 +152,17 @@ pub fn simulate(
         } else {
             start.twist
         });
-    let mut meas = plant.reset(&pose0, &twist0)?;
-    controller.reset();
     let mut r = SimResult::default();
+    let mut meas = match plant.reset(&pose0, &twist0) {
+        Ok(m) => m,
+        // The first reading can fail (forward kinematics of noisy legs): a stop at t = 0.
+        Err(Error::Simulation { time, leg, reason }) => {
+            r.status = Some(RunStatus::Stopped { time, leg, reason });
+            return Ok(r);
+        }
+        Err(e) => return Err(e),
+    };
+    controller.reset();
     let n = ticks + 1;
     for v in [
         &mut r.pose,

@@ -139,7 +139,8 @@ fn with_input<R>(
 /// The closed loops are stiff (`K_p/m` up to ~2e4 s⁻²), so a plain central difference carries
 /// an `O(ε²)` error of ~7e4·ε² relative, which swamps the identities below ε ~ 1e-6, where
 /// rounding starts to grow. One extrapolation step removes the `ε²` term; at ε = 3e-5 the
-/// remaining gap is 1e-11 to 2e-9 relative (plain central differences reach 3e-8 to 1e-7 at best).
+/// remaining gap is 1e-11 to 2e-9 relative (plain central differences reach 3e-8 to 1e-7 at
+/// best, at ε ≈ 3e-7).
 fn vdot_by_differences(
     p: &Platform,
     law: &mut dyn Controller,

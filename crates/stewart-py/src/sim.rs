@@ -11,7 +11,7 @@ use stewart_core::{
 
 use crate::control::{PyController, PyMeasurement};
 use crate::convert::*;
-use crate::errors::{simulation_error, IntoPy};
+use crate::errors::IntoPy;
 use crate::platform::PyPlatform;
 use crate::trajectory::PyTrajectory;
 
@@ -290,10 +290,13 @@ impl PyPlant {
     }
 }
 
+/// How a run ended: `(kind, time, leg, reason)`, kind `completed`, `stopped` or `interrupted`.
+type RunOutcome = (String, f64, Option<usize>, String);
+
 /// Runs the closed loop wholly in Rust with the GIL released and returns
 /// `(arrays, status)`: a dict of numpy arrays and `(kind, time, leg, reason)`.
 #[pyfunction]
-#[pyo3(signature = (platform, trajectory, controller, duration, control_period=1e-3, substeps=None, disturbance=None, sensors=None, initial_pose=None, initial_twist=None, kappa_max=1e3, kappa_check_every=1, current_bandwidth=None, continuous_control=false))]
+#[pyo3(signature = (platform, trajectory, controller, duration, control_period=1e-3, substeps=None, disturbance=None, sensors=None, initial_pose=None, initial_twist=None, kappa_max=1e3, kappa_check_every=1, current_bandwidth=None, continuous_control=false, check_signals=true))]
 #[allow(clippy::too_many_arguments)]
 pub fn simulate<'py>(
     py: Python<'py>,
@@ -311,7 +314,8 @@ pub fn simulate<'py>(
     kappa_check_every: usize,
     current_bandwidth: Option<f64>,
     continuous_control: bool,
-) -> PyResult<(Bound<'py, PyDict>, (String, f64, Option<usize>, String))> {
+    check_signals: bool,
+) -> PyResult<(Bound<'py, PyDict>, RunOutcome)> {
     let plant = plant_options(
         py,
         "force",
@@ -334,9 +338,15 @@ pub fn simulate<'py>(
     let t = &trajectory.inner;
     let law = controller.law.as_dyn();
     let mut pending: Option<PyErr> = None;
-    // Ctrl-C: every 50 ticks the loop takes the GIL for a moment to let Python see signals.
+    // Ctrl-C: at most every 20 ms of wall time the loop takes the GIL for a moment so that
+    // Python sees signals. Only the main thread receives them, so elsewhere it never does.
+    let mut last = std::time::Instant::now();
     let result = py.detach(|| {
         let mut interrupt = |_t: f64| {
+            if !check_signals || last.elapsed() < std::time::Duration::from_millis(20) {
+                return false;
+            }
+            last = std::time::Instant::now();
             Python::attach(|py| match py.check_signals() {
                 Ok(()) => false,
                 Err(e) => {
@@ -385,9 +395,6 @@ pub fn simulate<'py>(
             None,
             "interrupted".to_string(),
         ),
-        #[allow(unreachable_patterns)]
-        _ => ("stopped".to_string(), f64::NAN, None, "unknown".to_string()),
     };
-    let _ = simulation_error;
     Ok((d, status))
 }
