@@ -1,11 +1,41 @@
-"""Command-line entry point: ``stewart``."""
+"""Command-line entry point: ``stewart``.
+
+``stewart list`` names the built-in scenarios; ``stewart run SCENARIO|FILE`` runs one and writes
+its result; ``stewart report`` runs the seed paper's scenarios and writes ``report.md``.
+
+Exit codes: 0 success; 1 a scenario's ``[expect]`` not met, or another failure; 2 a usage error,
+a missing scenario or a bad key in a scenario file; 3 an unreachable (or singular) pose; 4 a run
+stopped by an event (a leg leaving its stroke, a singularity, forward kinematics failing).
+Errors are one line on stderr.
+"""
 
 from __future__ import annotations
 
 import argparse
 import sys
+import time
+from pathlib import Path
+from typing import TYPE_CHECKING
 
 from stewart import __version__
+from stewart.errors import (
+    ParameterError,
+    SimulationError,
+    SingularityError,
+    StewartError,
+    UnreachablePoseError,
+)
+
+if TYPE_CHECKING:
+    from stewart._progress import Progress
+    from stewart.results import SimulationResult
+    from stewart.scenarios import Scenario
+
+EXIT_OK = 0
+EXIT_FAILED = 1
+EXIT_USAGE = 2
+EXIT_UNREACHABLE = 3
+EXIT_STOPPED = 4
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -14,7 +44,36 @@ def _parser() -> argparse.ArgumentParser:
         description="Simulate and control Gough-Stewart platforms.",
     )
     parser.add_argument("--version", action="store_true", help="print the version and exit")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+
+    sub.add_parser("list", help="list the built-in scenarios")
+
+    run = sub.add_parser("run", help="run a scenario and write its result")
+    run.add_argument("scenario", metavar="SCENARIO|FILE", help="a built-in name or a .toml file")
+    run.add_argument(
+        "--out", type=Path, default=None, help="output directory (default: out/<scenario name>)"
+    )
+    run.add_argument("--plot", action="store_true", help="also write the figures (matplotlib)")
+    run.add_argument("--animate", action="store_true", help="also write an animation (GIF or MP4)")
+    run.add_argument("--no-progress", action="store_true", help="draw no progress bar")
+
+    report = sub.add_parser("report", help="run the paper's scenarios and write report.md")
+    report.add_argument(
+        "--out", type=Path, default=Path("report"), help="output directory (default: report)"
+    )
+    report.add_argument("--no-figures", action="store_true", help="write no figures")
+    report.add_argument("--no-animation", action="store_true", help="write no animation")
+    report.add_argument("--no-progress", action="store_true", help="draw no progress bar")
     return parser
+
+
+def _error(message: str) -> None:
+    one_line = " ".join(str(message).split())
+    print(f"stewart: error: {one_line}", file=sys.stderr)
+
+
+def _notice(message: str) -> None:
+    print(f"stewart: {message}", file=sys.stderr)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -28,9 +87,146 @@ def main(argv: list[str] | None = None) -> int:
         return exit_.code if isinstance(exit_.code, int) else 1
     if args.version:
         print(f"stewart {__version__}")
-        return 0
-    parser.print_usage(sys.stderr)
-    return 2
+        return EXIT_OK
+    if args.command is None:
+        parser.print_usage(sys.stderr)
+        return EXIT_USAGE
+    try:
+        if args.command == "list":
+            return _list()
+        if args.command == "run":
+            return _run(args)
+        if args.command == "report":
+            return _report(args)
+    except SimulationError as exc:
+        _error(_stopped(exc))
+        return EXIT_STOPPED
+    except (UnreachablePoseError, SingularityError) as exc:
+        _error(f"unreachable pose: {exc}")
+        return EXIT_UNREACHABLE
+    except ParameterError as exc:  # includes ScenarioError and ScenarioNotFoundError
+        _error(str(exc))
+        return EXIT_USAGE
+    except (StewartError, ImportError, OSError) as exc:
+        _error(str(exc))
+        return EXIT_FAILED
+    parser.print_usage(sys.stderr)  # pragma: no cover - argparse refuses unknown commands
+    return EXIT_USAGE
+
+
+def _stopped(exc: SimulationError) -> str:
+    when = f"t = {exc.time:.3f} s" if exc.time is not None else "an unknown time"
+    leg = f", leg {exc.leg}" if exc.leg is not None else ""
+    return f"run stopped at {when}{leg}: {exc.reason or exc}"
+
+
+def _list() -> int:
+    from stewart.scenarios import list_builtin, load_scenario
+
+    names = list_builtin()
+    width = max(len(n) for n in names)
+    for name in names:
+        print(f"{name:<{width}}  {load_scenario(name).description}")
+    return EXIT_OK
+
+
+def _run(args: argparse.Namespace) -> int:
+    from stewart._progress import Progress
+    from stewart.scenarios import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    out: Path = args.out if args.out is not None else Path("out") / scenario.name
+    steps = 2 + (6 if args.plot else 0) + (1 if args.animate else 0)
+    t0 = time.perf_counter()
+    with Progress(steps, enabled=False if args.no_progress else None) as bar:
+        bar.start(f"run {scenario.name}")
+        try:
+            result = scenario.run()
+        except SimulationError as exc:
+            partial = getattr(exc, "result", None)
+            if partial is not None:
+                out.mkdir(parents=True, exist_ok=True)
+                partial.save(out / "result.npz")
+                partial.to_csv(out / "result.csv")
+                exc.reason = f"{exc.reason}; partial result in {out}"
+            raise
+        elapsed = time.perf_counter() - t0
+        bar.advance()
+        bar.start("write result")
+        out.mkdir(parents=True, exist_ok=True)
+        written = [result.save(out / "result.npz"), result.to_csv(out / "result.csv")]
+        bar.advance()
+        if args.plot or args.animate:
+            written += _plots(scenario, result, out, bar, args.plot, args.animate)
+    checks = scenario.check(result)
+    failed = [c for c in checks if not c.passed]
+    f = result.arrays["force"]
+    print(
+        f"{scenario.name}: {result.status} {result.arrays['time'][-1]:.3f} s "
+        f"({len(result)} ticks) in {elapsed:.2f} s; max |e| {result.max_abs_error():.3g} m; "
+        f"forces {f.min():.2f} to {f.max():.2f} N; "
+        f"checks {len(checks) - len(failed)}/{len(checks)} met; "
+        f"wrote {len(written)} files to {out}"
+    )
+    for check in failed:
+        _error(f"{scenario.name}: expectation not met: {check}")
+    return EXIT_FAILED if failed else EXIT_OK
+
+
+def _plots(
+    scenario: Scenario,
+    result: SimulationResult,
+    out: Path,
+    bar: Progress,
+    plot: bool,
+    animate: bool,
+) -> list[Path]:
+    from stewart import plotting as pl
+
+    written: list[Path] = []
+    if plot:
+        jobs = [
+            ("leg_lengths.png", lambda p: pl.leg_lengths(result, p)),
+            ("leg_speeds.png", lambda p: pl.leg_speeds(result, p)),
+            ("tracking_errors.png", lambda p: pl.tracking_errors(result, p)),
+            ("actuator_forces.png", lambda p: pl.actuator_forces(result, p)),
+            ("lyapunov_energy.png", lambda p: pl.lyapunov_energy(result, p)),
+            ("platform.png", lambda p: pl.platform_drawing(result, scenario.platform, p)),
+        ]
+        for name, job in jobs:
+            bar.start(name)
+            written.append(job(out / name))
+            bar.advance()
+    if animate:
+        if pl.animation_writer() is None:
+            _notice("animation skipped: neither pillow (GIF) nor ffmpeg (MP4) is available")
+        else:
+            bar.start("animation")
+            written.append(pl.animation(result, scenario.platform, out / "animation.gif"))
+            bar.advance()
+    return written
+
+
+def _report(args: argparse.Namespace) -> int:
+    from stewart.report import write_report
+
+    t0 = time.perf_counter()
+    report = write_report(
+        args.out,
+        figures=not args.no_figures,
+        animation=not args.no_animation,
+        progress=False if args.no_progress else None,
+        say=_notice,
+    )
+    failed = [(name, c) for name, run in report.runs.items() for c in run.checks if not c.passed]
+    print(
+        f"wrote {report.path} ({len(report.figures)} figures) in "
+        f"{time.perf_counter() - t0:.1f} s; scenario checks: "
+        + ("all met" if not failed else f"{len(failed)} not met")
+    )
+    for name, check in failed:
+        _error(f"{name}: expectation not met: {check}")
+    return EXIT_FAILED if failed else EXIT_OK
 
 
 if __name__ == "__main__":

@@ -1,0 +1,744 @@
+"""Scenarios: a whole run (platform, reference, controller, disturbance, checks) in one TOML file.
+
+The paper's cases ship as data files in ``stewart/scenarios/*.toml``; a user's file follows the
+same schema. Every table and key is optional unless marked, unknown keys are refused, and poses
+may be given absolutely or as offsets from the platform's home pose (m, rad)::
+
+    [scenario]        name, description, duration (s, required), control_rate (Hz, 1000),
+                      substeps, kappa_max (1e3), current_bandwidth (rad/s), continuous_control
+    [platform]        file = "params.toml" (relative to the scenario file), or the tables of the
+                      parameter file inline (gravity, geometry, platform, legs, actuator; a
+                      missing actuator table means ideal actuators, as in a parameter file), or
+                      absent (the default platform). Either form may add
+                      ideal_actuators = true or massless_legs = true.
+    [trajectory]      kind (required) and its keys:
+                      kane:          start | start_offset (default home), target | target_offset,
+                                     t0 (0), tf (1)
+                      hold:          pose | offset
+                      case2_printed, case2_kane: home (default the platform's home pose)
+                      ramp_sine:     base | base_offset (default home), a, b, omega (pi)
+                      sampled:       times, poses | offsets
+    [controller]      kind (required: pd_gravity, pd_plus, slotine_li, computed_torque),
+                      kp and kd (lambda and kd for slotine_li), force_limit; a gain is a number
+                      for every leg or a list of six
+    [disturbance]     kind = "step": time (s, 0), amplitude (N per leg, 1);
+                      kind = "series": times, values (N x 6)
+    [sensors]         quantization, length_noise, rate_noise, seed, estimate_pose
+    [initial]         pose | offset (default the reference's start), twist
+    [expect]          status ("completed"), max_error_after = {t, max},
+                      max_error_between = {from, to, max} (each a table or an array of them),
+                      settling_time = {band (0.02), max}, force_range = [min, max]
+
+Use :func:`list_builtin` and :func:`load_scenario`; :meth:`Scenario.run` returns the
+:class:`~stewart.SimulationResult` and :meth:`Scenario.check` tests it against ``[expect]``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from stewart import _core
+from stewart.errors import ParameterError, StewartError, UnreachablePoseError
+from stewart.results import SimulationResult
+from stewart.simulation import simulate
+
+try:  # Python 3.11+
+    import tomllib as _toml
+except ModuleNotFoundError:  # pragma: no cover - Python 3.10 needs the tomli backport
+    try:
+        import tomli as _toml  # type: ignore[no-redef]
+    except ModuleNotFoundError:
+        _toml = None  # type: ignore[assignment]
+
+__all__ = [
+    "Check",
+    "Scenario",
+    "ScenarioError",
+    "ScenarioNotFoundError",
+    "builtin_path",
+    "list_builtin",
+    "load_scenario",
+    "parse_scenario",
+]
+
+#: Top-level tables of a scenario file.
+SECTIONS = (
+    "scenario",
+    "platform",
+    "trajectory",
+    "controller",
+    "disturbance",
+    "sensors",
+    "initial",
+    "expect",
+)
+
+_SCENARIO_KEYS = (
+    "name",
+    "description",
+    "duration",
+    "control_rate",
+    "substeps",
+    "kappa_max",
+    "current_bandwidth",
+    "continuous_control",
+)
+_PLATFORM_TABLES = ("gravity", "geometry", "platform", "legs", "actuator")
+_PLATFORM_FLAGS = ("ideal_actuators", "massless_legs")
+_TRAJECTORY_KEYS = {
+    "kane": ("start", "start_offset", "target", "target_offset", "t0", "tf"),
+    "hold": ("pose", "offset"),
+    "case2_printed": ("home",),
+    "case2_kane": ("home",),
+    "ramp_sine": ("base", "base_offset", "a", "b", "omega"),
+    "sampled": ("times", "poses", "offsets"),
+}
+_CONTROLLER_GAINS = {
+    "pd_gravity": ("kp", "kd"),
+    "pd_plus": ("kp", "kd"),
+    "slotine_li": ("lambda", "kd"),
+    "computed_torque": ("kp", "kd"),
+}
+_SENSOR_KEYS = ("quantization", "length_noise", "rate_noise", "seed", "estimate_pose")
+_EXPECT_KEYS = ("status", "max_error_after", "max_error_between", "settling_time", "force_range")
+
+
+class ScenarioError(ParameterError):
+    """A scenario file is malformed: a TOML syntax error, or a key that is unknown, missing or
+    has a bad value. The message names the file and the key (``controller.kp``, say)."""
+
+
+class ScenarioNotFoundError(ScenarioError, LookupError):
+    """Neither a built-in scenario nor a file has the given name."""
+
+
+@dataclass(frozen=True)
+class Check:
+    """The outcome of one ``[expect]`` entry on a result."""
+
+    name: str
+    measured: str
+    limit: str
+    passed: bool
+
+    def __str__(self) -> str:
+        verdict = "ok" if self.passed else "FAILED"
+        return f"{self.name}: {self.measured} (limit {self.limit}) {verdict}"
+
+
+@dataclass
+class Scenario:
+    """A parsed scenario: everything :func:`stewart.simulate` needs, and the checks.
+
+    ``data`` keeps the file's tables as read, ``path`` the file (None when built from a dict).
+    """
+
+    name: str
+    description: str
+    duration: float
+    platform: _core.Platform
+    trajectory: _core.Trajectory
+    controller_kind: str
+    gains: dict[str, Any]
+    force_limit: float | None = None
+    control_rate: float = 1000.0
+    substeps: int | None = None
+    kappa_max: float = 1e3
+    current_bandwidth: float | None = None
+    continuous_control: bool = False
+    disturbance: _core.Disturbance | None = None
+    sensors: _core.Sensors | None = None
+    initial_pose: np.ndarray | None = None
+    initial_twist: np.ndarray | None = None
+    expect: dict[str, Any] = field(default_factory=dict)
+    data: dict[str, Any] = field(default_factory=dict)
+    path: Path | None = None
+
+    def controller(self) -> _core.Controller:
+        """A fresh controller built from ``[controller]``."""
+        build = getattr(_core.Controller, self.controller_kind)
+        if self.controller_kind == "slotine_li":
+            return build(self.gains["lambda"], self.gains["kd"], force_limit=self.force_limit)
+        return build(self.gains["kp"], self.gains["kd"], force_limit=self.force_limit)
+
+    def times(self) -> np.ndarray:
+        """The control ticks of the run (s)."""
+        n = int(round(self.duration * self.control_rate))
+        return np.arange(n + 1) / self.control_rate
+
+    def check_reachable(self) -> None:
+        """Refuses a reference that needs a leg outside the stroke, or a pose beyond
+        ``kappa_max``, at any control tick: raises :class:`~stewart.UnreachablePoseError` (or
+        :class:`~stewart.SingularityError`) naming the time and the leg."""
+        t = self.times()
+        q, _, _ = self.trajectory.joint_references(self.platform, t)
+        lo, hi = self.platform.stroke
+        bad = (q < lo) | (q > hi)
+        if bad.any():
+            k, leg = np.argwhere(bad)[0]
+            raise UnreachablePoseError(
+                f"scenario {self.name!r}: the reference needs leg {leg + 1} = {q[k, leg]:.6f} m "
+                f"at t = {t[k]:.3f} s, outside the stroke [{lo}, {hi}] m"
+            )
+        poses, _, _ = self.trajectory.sample(t)
+        for k in np.linspace(0, len(t) - 1, min(len(t), 101)).astype(int):
+            self.platform.check_pose(poses[k], kappa_max=self.kappa_max)
+        if self.initial_pose is not None:
+            self.platform.check_pose(self.initial_pose, kappa_max=self.kappa_max)
+
+    def run(self, *, on_event: str = "raise", check_reference: bool = True) -> SimulationResult:
+        """Runs the scenario. With ``check_reference`` an unreachable reference is refused
+        before the run (:meth:`check_reachable`); an event during the run raises
+        :class:`~stewart.SimulationError` (``on_event="raise"``) or ends the result early."""
+        if check_reference:
+            self.check_reachable()
+        result = simulate(
+            self.platform,
+            self.trajectory,
+            self.controller(),
+            self.duration,
+            control_rate=self.control_rate,
+            substeps=self.substeps,
+            disturbance=self.disturbance,
+            sensors=self.sensors,
+            initial_pose=self.initial_pose,
+            initial_twist=self.initial_twist,
+            kappa_max=self.kappa_max,
+            current_bandwidth=self.current_bandwidth,
+            continuous_control=self.continuous_control,
+            on_event=on_event,  # type: ignore[arg-type]
+        )
+        result.metadata["scenario"] = self.name
+        return result
+
+    def check(self, result: SimulationResult) -> list[Check]:
+        """Each ``[expect]`` entry evaluated on ``result`` (status first)."""
+        return _evaluate(self, result)
+
+    def __repr__(self) -> str:
+        return f"Scenario({self.name!r}, {self.controller_kind}, {self.duration} s)"
+
+
+# ---------------------------------------------------------------------------------------------
+# Finding and loading
+
+
+def _builtin_dir() -> Any:
+    return resources.files("stewart").joinpath("scenarios")
+
+
+def list_builtin() -> list[str]:
+    """Names of the scenarios shipped with the package, sorted."""
+    return sorted(
+        entry.name[: -len(".toml")]
+        for entry in _builtin_dir().iterdir()
+        if entry.name.endswith(".toml")
+    )
+
+
+def builtin_path(name: str) -> Path:
+    """The file of a built-in scenario."""
+    if name not in list_builtin():
+        raise ScenarioNotFoundError(
+            f"no built-in scenario {name!r}; built-ins: {', '.join(list_builtin())}"
+        )
+    return Path(str(_builtin_dir().joinpath(f"{name}.toml")))
+
+
+def load_scenario(name_or_path: str | Path) -> Scenario:
+    """A built-in scenario by name (see :func:`list_builtin`) or a scenario file by path."""
+    text_path = Path(name_or_path)
+    looks_like_file = isinstance(name_or_path, Path) or text_path.suffix == ".toml"
+    looks_like_file = looks_like_file or len(text_path.parts) > 1
+    if text_path.is_file():
+        path = text_path
+    elif not looks_like_file and str(name_or_path) in list_builtin():
+        path = builtin_path(str(name_or_path))
+    elif looks_like_file:
+        raise ScenarioNotFoundError(f"no scenario file {str(name_or_path)!r}")
+    else:
+        raise ScenarioNotFoundError(
+            f"no scenario {str(name_or_path)!r}: not a file, nor a built-in "
+            f"({', '.join(list_builtin())})"
+        )
+    if _toml is None:  # pragma: no cover - Python 3.10 without tomli
+        raise StewartError("reading scenario files on Python 3.10 needs tomli: pip install tomli")
+    try:
+        with open(path, "rb") as f:
+            data = _toml.load(f)
+    except _toml.TOMLDecodeError as exc:
+        raise ScenarioError(f"{path}: not valid TOML: {exc}") from exc
+    except OSError as exc:
+        raise ScenarioNotFoundError(f"cannot read scenario file {path}: {exc}") from exc
+    return parse_scenario(data, path=path)
+
+
+def parse_scenario(data: Mapping[str, Any], *, path: str | Path | None = None) -> Scenario:
+    """A :class:`Scenario` from the tables of a scenario file as a dict. ``path`` names the
+    file in messages and anchors a relative ``[platform] file``."""
+    p = _Parser(Path(path) if path is not None else None)
+    return p.scenario(data)
+
+
+# ---------------------------------------------------------------------------------------------
+# Parsing
+
+
+class _Parser:
+    def __init__(self, path: Path | None) -> None:
+        self.path = path
+        self.where = str(path) if path is not None else "scenario"
+
+    def fail(self, key: str, reason: str) -> ScenarioError:
+        return ScenarioError(f"{self.where}: `{key}`: {reason}")
+
+    # -- value readers ------------------------------------------------------------------------
+
+    def table(self, data: Mapping[str, Any], key: str) -> dict[str, Any]:
+        value = data.get(key, {})
+        if not isinstance(value, Mapping):
+            raise self.fail(key, f"expected a table, got {_describe(value)}")
+        return dict(value)
+
+    def known(self, table: Mapping[str, Any], section: str, allowed: Sequence[str]) -> None:
+        for key in table:
+            if key not in allowed:
+                expected = ", ".join(f"`{k}`" for k in allowed) or "no keys"
+                raise self.fail(f"{section}.{key}", f"unknown key; expected one of {expected}")
+
+    def number(
+        self,
+        table: Mapping[str, Any],
+        section: str,
+        key: str,
+        default: float | None = None,
+        *,
+        positive: bool = False,
+        required: bool = False,
+    ) -> float | None:
+        if key not in table:
+            if required:
+                raise self.fail(f"{section}.{key}", "missing; it is required")
+            return default
+        value = table[key]
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise self.fail(f"{section}.{key}", f"expected a number, got {_describe(value)}")
+        value = float(value)
+        if not math.isfinite(value):
+            raise self.fail(f"{section}.{key}", f"{value} is not finite")
+        if positive and value <= 0:
+            raise self.fail(f"{section}.{key}", f"{value} must be positive")
+        return value
+
+    def integer(self, table: Mapping[str, Any], section: str, key: str) -> int | None:
+        if key not in table:
+            return None
+        value = table[key]
+        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+            raise self.fail(f"{section}.{key}", f"expected a positive integer, got {value!r}")
+        return value
+
+    def boolean(self, table: Mapping[str, Any], section: str, key: str) -> bool:
+        value = table.get(key, False)
+        if not isinstance(value, bool):
+            raise self.fail(f"{section}.{key}", f"expected true or false, got {_describe(value)}")
+        return value
+
+    def string(self, table: Mapping[str, Any], section: str, key: str, default: str) -> str:
+        value = table.get(key, default)
+        if not isinstance(value, str):
+            raise self.fail(f"{section}.{key}", f"expected a string, got {_describe(value)}")
+        return value
+
+    def array(self, value: Any, key: str, shape: tuple[int | None, ...]) -> np.ndarray:
+        try:
+            arr = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            raise self.fail(key, f"expected numbers of shape {_shape(shape)}") from None
+        if arr.ndim != len(shape) or any(
+            n is not None and n != m for n, m in zip(shape, arr.shape, strict=True)
+        ):
+            raise self.fail(key, f"expected shape {_shape(shape)}, got {_shape(arr.shape)}")
+        if not np.isfinite(arr).all():
+            raise self.fail(key, "contains a non-finite value")
+        return arr
+
+    def per_leg(self, value: Any, key: str) -> float | np.ndarray:
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            return float(value)
+        return self.array(value, key, (6,))
+
+    def pose(
+        self, table: Mapping[str, Any], section: str, absolute: str, offset: str, home: np.ndarray
+    ) -> np.ndarray | None:
+        if absolute in table and offset in table:
+            raise self.fail(
+                f"{section}.{offset}", f"give either `{absolute}` or `{offset}`, not both"
+            )
+        if absolute in table:
+            return self.array(table[absolute], f"{section}.{absolute}", (6,))
+        if offset in table:
+            return home + self.array(table[offset], f"{section}.{offset}", (6,))
+        return None
+
+    # -- sections -----------------------------------------------------------------------------
+
+    def scenario(self, data: Mapping[str, Any]) -> Scenario:
+        if not isinstance(data, Mapping):
+            raise ScenarioError(f"{self.where}: expected a table of tables")
+        for key in data:
+            if key not in SECTIONS:
+                expected = ", ".join(f"[{s}]" for s in SECTIONS)
+                raise self.fail(key, f"unknown table; expected one of {expected}")
+        head = self.table(data, "scenario")
+        self.known(head, "scenario", _SCENARIO_KEYS)
+        default_name = self.path.stem if self.path is not None else "scenario"
+        name = self.string(head, "scenario", "name", default_name)
+        self.where = str(self.path) if self.path is not None else f"scenario {name!r}"
+        duration = self.number(head, "scenario", "duration", required=True, positive=True)
+        rate = self.number(head, "scenario", "control_rate", 1000.0, positive=True)
+        kappa_max = self.number(head, "scenario", "kappa_max", 1e3, positive=True)
+        bandwidth = self.number(head, "scenario", "current_bandwidth", None, positive=True)
+
+        platform = self.platform(self.table(data, "platform"))
+        home = np.asarray(platform.home_pose, dtype=float)
+        trajectory = self.trajectory(self.table(data, "trajectory"), home)
+        kind, gains, force_limit = self.controller(self.table(data, "controller"))
+        disturbance = self.disturbance(self.table(data, "disturbance"))
+        sensors = self.sensors(self.table(data, "sensors"))
+        initial = self.table(data, "initial")
+        self.known(initial, "initial", ("pose", "offset", "twist"))
+        initial_pose = self.pose(initial, "initial", "pose", "offset", home)
+        initial_twist = None
+        if "twist" in initial:
+            initial_twist = self.array(initial["twist"], "initial.twist", (6,))
+        expect = self.expect(self.table(data, "expect"))
+        assert duration is not None and rate is not None and kappa_max is not None
+        return Scenario(
+            name=name,
+            description=self.string(head, "scenario", "description", ""),
+            duration=duration,
+            platform=platform,
+            trajectory=trajectory,
+            controller_kind=kind,
+            gains=gains,
+            force_limit=force_limit,
+            control_rate=rate,
+            substeps=self.integer(head, "scenario", "substeps"),
+            kappa_max=kappa_max,
+            current_bandwidth=bandwidth,
+            continuous_control=self.boolean(head, "scenario", "continuous_control"),
+            disturbance=disturbance,
+            sensors=sensors,
+            initial_pose=initial_pose,
+            initial_twist=initial_twist,
+            expect=expect,
+            data={k: v for k, v in data.items()},
+            path=self.path,
+        )
+
+    def platform(self, table: dict[str, Any]) -> _core.Platform:
+        self.known(table, "platform", ("file", *_PLATFORM_TABLES, *_PLATFORM_FLAGS))
+        flags = {k: self.boolean(table, "platform", k) for k in _PLATFORM_FLAGS}
+        params = {k: v for k, v in table.items() if k in _PLATFORM_TABLES}
+        if "file" in table:
+            if params:
+                first = next(iter(params))
+                raise self.fail(
+                    f"platform.{first}", "give either `platform.file` or inline tables, not both"
+                )
+            file = table["file"]
+            if not isinstance(file, str):
+                raise self.fail("platform.file", f"expected a path, got {_describe(file)}")
+            base = self.path.parent if self.path is not None else Path.cwd()
+            target = (base / file).resolve()
+            if not target.is_file():
+                raise self.fail("platform.file", f"no such parameter file {target}")
+            try:
+                platform = _core.Platform.from_toml(str(target))
+            except ParameterError as exc:
+                raise ScenarioError(f"{self.where}: `platform.file`: {exc}") from exc
+        elif params:
+            try:
+                platform = _core.Platform.from_dict(params)
+            except ParameterError as exc:
+                raise ScenarioError(
+                    f"{self.where}: [platform] {_prefixed(exc, 'platform')}"
+                ) from exc
+        else:
+            platform = _core.Platform.default()
+        if flags["ideal_actuators"]:
+            platform = platform.with_ideal_actuators()
+        if flags["massless_legs"]:
+            platform = platform.with_massless_legs()
+        return platform
+
+    def trajectory(self, table: dict[str, Any], home: np.ndarray) -> _core.Trajectory:
+        if not table:
+            raise self.fail("trajectory", "missing; a scenario needs a [trajectory] table")
+        kind = table.get("kind")
+        if kind not in _TRAJECTORY_KEYS:
+            kinds = ", ".join(f'"{k}"' for k in _TRAJECTORY_KEYS)
+            raise self.fail("trajectory.kind", f"{kind!r} is not one of {kinds}")
+        self.known(table, "trajectory", ("kind", *_TRAJECTORY_KEYS[kind]))
+        s = "trajectory"
+        try:
+            if kind == "kane":
+                start = self.pose(table, s, "start", "start_offset", home)
+                target = self.pose(table, s, "target", "target_offset", home)
+                if target is None:
+                    raise self.fail(
+                        f"{s}.target_offset", "missing: give `target` or `target_offset`"
+                    )
+                t0 = self.number(table, s, "t0", 0.0)
+                tf = self.number(table, s, "tf", 1.0)
+                return _core.Trajectory.kane(home if start is None else start, target, t0, tf)
+            if kind == "hold":
+                pose = self.pose(table, s, "pose", "offset", home)
+                if pose is None:
+                    raise self.fail(f"{s}.offset", "missing: give `pose` or `offset`")
+                return _core.Trajectory.hold(pose)
+            if kind in ("case2_printed", "case2_kane"):
+                base = home
+                if "home" in table:
+                    base = self.array(table["home"], f"{s}.home", (6,))
+                return getattr(_core.Trajectory, kind)(base)
+            if kind == "ramp_sine":
+                base = self.pose(table, s, "base", "base_offset", home)
+                for key in ("a", "b"):
+                    if key not in table:
+                        raise self.fail(f"{s}.{key}", "missing; ramp_sine needs `a` and `b`")
+                a = self.array(table["a"], f"{s}.a", (6,))
+                b = self.array(table["b"], f"{s}.b", (6,))
+                omega = self.number(table, s, "omega", math.pi)
+                return _core.Trajectory.ramp_sine(home if base is None else base, a, b, omega)
+            # sampled
+            if "times" not in table:
+                raise self.fail(f"{s}.times", "missing; sampled needs `times`")
+            times = self.array(table["times"], f"{s}.times", (None,))
+            if "poses" in table and "offsets" in table:
+                raise self.fail(f"{s}.offsets", "give either `poses` or `offsets`, not both")
+            if "poses" in table:
+                poses = self.array(table["poses"], f"{s}.poses", (len(times), 6))
+            elif "offsets" in table:
+                poses = home + self.array(table["offsets"], f"{s}.offsets", (len(times), 6))
+            else:
+                raise self.fail(f"{s}.poses", "missing: give `poses` or `offsets`")
+            return _core.Trajectory.sampled(times, poses)
+        except ScenarioError:
+            raise
+        except StewartError as exc:
+            raise ScenarioError(f"{self.where}: [trajectory] {exc}") from exc
+
+    def controller(self, table: dict[str, Any]) -> tuple[str, dict[str, Any], float | None]:
+        if not table:
+            raise self.fail("controller", "missing; a scenario needs a [controller] table")
+        kind = table.get("kind")
+        if kind not in _CONTROLLER_GAINS:
+            kinds = ", ".join(f'"{k}"' for k in _CONTROLLER_GAINS)
+            raise self.fail("controller.kind", f"{kind!r} is not one of {kinds}")
+        names = _CONTROLLER_GAINS[kind]
+        self.known(table, "controller", ("kind", *names, "force_limit"))
+        gains: dict[str, Any] = {}
+        for name in names:
+            if name not in table:
+                raise self.fail(
+                    f"controller.{name}", f"missing; {kind} needs {' and '.join(names)}"
+                )
+            gains[name] = self.per_leg(table[name], f"controller.{name}")
+        force_limit = self.number(table, "controller", "force_limit", None, positive=True)
+        build = getattr(_core.Controller, kind)
+        try:  # the core validates the gains (positive, finite)
+            build(gains[names[0]], gains[names[1]], force_limit=force_limit)
+        except StewartError as exc:
+            raise ScenarioError(f"{self.where}: [controller] {exc}") from exc
+        return kind, gains, force_limit
+
+    def disturbance(self, table: dict[str, Any]) -> _core.Disturbance | None:
+        if not table:
+            return None
+        kind = table.get("kind")
+        s = "disturbance"
+        try:
+            if kind == "step":
+                self.known(table, s, ("kind", "time", "amplitude"))
+                amplitude = self.per_leg(table.get("amplitude", 1.0), f"{s}.amplitude")
+                return _core.Disturbance.step(self.number(table, s, "time", 0.0), amplitude)
+            if kind == "series":
+                self.known(table, s, ("kind", "times", "values"))
+                for key in ("times", "values"):
+                    if key not in table:
+                        raise self.fail(f"{s}.{key}", "missing; series needs `times` and `values`")
+                times = self.array(table["times"], f"{s}.times", (None,))
+                values = self.array(table["values"], f"{s}.values", (len(times), 6))
+                return _core.Disturbance.series(times, values)
+        except ScenarioError:
+            raise
+        except StewartError as exc:
+            raise ScenarioError(f"{self.where}: [disturbance] {exc}") from exc
+        raise self.fail(f"{s}.kind", f'{kind!r} is not one of "step", "series"')
+
+    def sensors(self, table: dict[str, Any]) -> _core.Sensors | None:
+        if not table:
+            return None
+        self.known(table, "sensors", _SENSOR_KEYS)
+        kwargs: dict[str, Any] = {}
+        for key in ("quantization", "length_noise", "rate_noise"):
+            value = self.number(table, "sensors", key, 0.0)
+            if value is not None and value < 0:
+                raise self.fail(f"sensors.{key}", f"{value} must not be negative")
+            kwargs[key] = value
+        seed = table.get("seed", 0)
+        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+            raise self.fail("sensors.seed", f"expected a non-negative integer, got {seed!r}")
+        kwargs["seed"] = seed
+        kwargs["estimate_pose"] = self.boolean(table, "sensors", "estimate_pose")
+        return _core.Sensors(**kwargs)
+
+    def expect(self, table: dict[str, Any]) -> dict[str, Any]:
+        self.known(table, "expect", _EXPECT_KEYS)
+        out: dict[str, Any] = {}
+        status = self.string(table, "expect", "status", "completed")
+        if status not in ("completed", "stopped"):
+            raise self.fail("expect.status", f'{status!r} is not "completed" or "stopped"')
+        out["status"] = status
+        for key, fields, required in (
+            ("max_error_after", ("t", "max"), ("t", "max")),
+            ("max_error_between", ("from", "to", "max"), ("from", "to", "max")),
+        ):
+            if key not in table:
+                continue
+            entries = table[key] if isinstance(table[key], list) else [table[key]]
+            parsed = []
+            for i, entry in enumerate(entries):
+                label = f"expect.{key}" + (f"[{i}]" if isinstance(table[key], list) else "")
+                if not isinstance(entry, Mapping):
+                    raise self.fail(label, f"expected a table {{{', '.join(fields)}}}")
+                self.known(entry, label, fields)
+                parsed.append(
+                    {f: self.number(entry, label, f, required=f in required) for f in fields}
+                )
+            out[key] = parsed
+        if "settling_time" in table:
+            entry = table["settling_time"]
+            if not isinstance(entry, Mapping):
+                raise self.fail("expect.settling_time", "expected a table {band, max}")
+            self.known(entry, "expect.settling_time", ("band", "max"))
+            out["settling_time"] = {
+                "band": self.number(entry, "expect.settling_time", "band", 0.02, positive=True),
+                "max": self.number(entry, "expect.settling_time", "max", required=True),
+            }
+        if "force_range" in table:
+            lo, hi = self.array(table["force_range"], "expect.force_range", (2,))
+            if lo >= hi:
+                raise self.fail("expect.force_range", f"[{lo}, {hi}] is empty")
+            out["force_range"] = (float(lo), float(hi))
+        return out
+
+
+# ---------------------------------------------------------------------------------------------
+# Checks
+
+
+def settling_time(result: SimulationResult, band: float = 0.02) -> float | None:
+    """The earliest time after which every leg stays within ``band`` of its total move
+    ``|q_d(end) − q(0)|`` of the final desired length ``q_d(end)`` (s); None if it never does."""
+    q = result.arrays["q"]
+    target = result.arrays["q_desired"][-1]
+    move = np.abs(target - q[0])
+    tol = band * np.where(move > 0, move, 1.0)
+    outside = (np.abs(q - target) > tol).any(axis=1)
+    if not outside.any():
+        return float(result.arrays["time"][0])
+    last = int(np.nonzero(outside)[0][-1])
+    if last + 1 >= len(q):
+        return None
+    return float(result.arrays["time"][last + 1])
+
+
+def _evaluate(scenario: Scenario, result: SimulationResult) -> list[Check]:
+    e = scenario.expect
+    checks = [
+        Check(
+            "status",
+            result.status,
+            e.get("status", "completed"),
+            result.status == e.get("status", "completed"),
+        )
+    ]
+    for bound in e.get("max_error_after", []):
+        measured = _max_error(result, bound["t"], math.inf)
+        checks.append(
+            Check(
+                f"max |e| for t >= {bound['t']:g} s",
+                f"{measured:.3g} m",
+                f"{bound['max']:.3g} m",
+                measured <= bound["max"],
+            )
+        )
+    for bound in e.get("max_error_between", []):
+        measured = _max_error(result, bound["from"], bound["to"])
+        checks.append(
+            Check(
+                f"max |e| for {bound['from']:g} <= t <= {bound['to']:g} s",
+                f"{measured:.3g} m",
+                f"{bound['max']:.3g} m",
+                measured <= bound["max"],
+            )
+        )
+    if "settling_time" in e:
+        s = e["settling_time"]
+        ts = settling_time(result, s["band"])
+        checks.append(
+            Check(
+                f"settling time ({s['band']:.0%} band)",
+                "never" if ts is None else f"{ts:.3f} s",
+                f"{s['max']:.3f} s",
+                ts is not None and ts <= s["max"],
+            )
+        )
+    if "force_range" in e:
+        lo, hi = e["force_range"]
+        f = result.arrays["force"]
+        fmin, fmax = (float(f.min()), float(f.max())) if f.size else (math.nan, math.nan)
+        checks.append(
+            Check(
+                "actuator forces",
+                f"[{fmin:.2f}, {fmax:.2f}] N",
+                f"[{lo:g}, {hi:g}] N",
+                f.size > 0 and lo <= fmin and fmax <= hi,
+            )
+        )
+    return checks
+
+
+def _max_error(result: SimulationResult, t_from: float, t_to: float) -> float:
+    try:
+        return result.max_abs_error(t_from, t_to)
+    except ValueError:  # no samples in the window (a run stopped early)
+        return math.inf
+
+
+def _describe(value: Any) -> str:
+    if isinstance(value, Mapping):
+        return "a table"
+    if isinstance(value, list):
+        return "an array"
+    return f"{type(value).__name__} {value!r}"
+
+
+def _shape(shape: Sequence[int | None]) -> str:
+    inner = ", ".join("N" if n is None else str(n) for n in shape)
+    return f"({inner},)" if len(shape) == 1 else f"({inner})"
+
+
+def _prefixed(exc: Exception, section: str) -> str:
+    """The core's message with its parameter path prefixed by the scenario table name."""
+    return str(exc).replace("parameter `", f"parameter `{section}.", 1)

@@ -1,0 +1,192 @@
+"""The `stewart` command line, called in-process through `stewart.cli.main`."""
+
+from __future__ import annotations
+
+import io
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import stewart
+from stewart._progress import Progress
+from stewart.cli import main
+from stewart.scenarios import list_builtin
+
+HOLD = """
+[scenario]
+duration = 0.5
+
+[trajectory]
+kind = "hold"
+offset = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+
+[controller]
+kind = "pd_plus"
+kp = 4000.0
+kd = 150.0
+"""
+
+
+def write(tmp_path: Path, text: str, name: str = "user.toml") -> Path:
+    path = tmp_path / name
+    path.write_text(textwrap.dedent(text), encoding="utf-8")
+    return path
+
+
+def one_error_line(capsys) -> str:
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1, err
+    assert err[0].startswith("stewart: error: ")
+    return err[0]
+
+
+def test_list_prints_every_builtin_scenario_with_its_description(capsys):
+    assert main(["list"]) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert [line.split()[0] for line in lines] == list_builtin()
+    assert all(len(line.split(maxsplit=1)) == 2 for line in lines)
+
+
+def test_run_writes_npz_and_csv_and_prints_a_one_line_summary(tmp_path, capsys):
+    out = tmp_path / "case2"
+    assert main(["run", "case2", "--out", str(out), "--no-progress"]) == 0
+    summary = capsys.readouterr().out.strip().splitlines()
+    assert len(summary) == 1
+    assert summary[0].startswith("case2: completed 1.000 s (1001 ticks)")
+    assert "max |e|" in summary[0] and "checks 5/5 met" in summary[0]
+    result = stewart.load(out / "result.npz")
+    assert result.completed and len(result) == 1001
+    csv = (out / "result.csv").read_text().splitlines()
+    header = csv[0].split(",")
+    assert header[0] == "time [s]" and any(h.startswith("pose_") for h in header)
+    assert len(csv) == 1002 and len(csv[-1].split(",")) == len(header)
+    np.testing.assert_allclose(float(csv[-1].split(",")[0]), 1.0)
+
+
+def test_run_accepts_a_scenario_file_and_names_the_output_after_it(tmp_path, capsys, monkeypatch):
+    path = write(tmp_path, HOLD, name="hold_here.toml")
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", str(path), "--no-progress"]) == 0
+    assert (tmp_path / "out" / "hold_here" / "result.npz").is_file()
+    assert capsys.readouterr().out.startswith("hold_here: completed")
+
+
+def test_run_with_plot_writes_the_figures(tmp_path, capsys):
+    pytest.importorskip("matplotlib")
+    out = tmp_path / "plots"
+    assert main(["run", str(write(tmp_path, HOLD)), "--out", str(out), "--plot"]) == 0
+    for name in (
+        "leg_lengths",
+        "leg_speeds",
+        "tracking_errors",
+        "actuator_forces",
+        "lyapunov_energy",
+        "platform",
+    ):
+        png = out / f"{name}.png"
+        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name
+    assert "wrote 8 files" in capsys.readouterr().out
+
+
+def test_report_writes_the_table_and_says_the_leg_speeds_cannot_be_reproduced(tmp_path, capsys):
+    out = tmp_path / "report"
+    assert main(["report", "--out", str(out), "--no-figures", "--no-progress"]) == 0
+    assert "scenario checks: all met" in capsys.readouterr().out
+    text = (out / "report.md").read_text(encoding="utf-8")
+    assert "| Quantity | Paper | Ours | Scenario |" in text
+    for claim in ("0.4 s", "0.006 m", "0.43, 0.49, 0.48, 0.50, 0.50, 0.49 m/s", "-15 to 22 N"):
+        assert claim in text, claim
+    assert "not reproducible" in text
+    assert "do not follow from its trajectory" in text
+    # The computed desired maxima (dynamics.md §5), at the end of the window.
+    assert "0.030, 0.071, 0.076, 0.076, 0.089, 0.084 m/s at t = 1.00 s" in text
+    assert "d₀/K_p = 2.5e-4 m" in text
+    assert "**FAILED**" not in text
+    for name in ("case1", "case2", "case2_disturbed", "case2_kane"):
+        assert (out / "results" / f"{name}.npz").is_file()
+    assert not (out / "figures").exists()
+
+
+def test_report_figures_are_embedded_and_exist(tmp_path, capsys):
+    pytest.importorskip("matplotlib")
+    out = tmp_path / "report"
+    assert main(["report", "--out", str(out), "--no-animation", "--no-progress"]) == 0
+    text = (out / "report.md").read_text(encoding="utf-8")
+    links = [line[line.index("](") + 2 : -1] for line in text.splitlines() if line.startswith("![")]
+    assert len(links) >= 10
+    for link in links:
+        assert (out / link).stat().st_size > 10_000, link
+
+
+def test_a_missing_scenario_exits_2_with_one_line(capsys):
+    assert main(["run", "no_such_case"]) == 2
+    line = one_error_line(capsys)
+    assert "no scenario 'no_such_case'" in line and "case2" in line
+
+
+def test_a_missing_scenario_file_exits_2(tmp_path, capsys):
+    assert main(["run", str(tmp_path / "nowhere.toml")]) == 2
+    assert "no scenario file" in one_error_line(capsys)
+
+
+def test_a_bad_key_exits_2_and_names_the_key(tmp_path, capsys):
+    path = write(tmp_path, HOLD.replace("kd = 150.0", "kd = 150.0\nki = 10.0"))
+    assert main(["run", str(path), "--out", str(tmp_path / "o")]) == 2
+    line = one_error_line(capsys)
+    assert "`controller.ki`" in line and "user.toml" in line
+    assert not (tmp_path / "o").exists()
+
+
+def test_an_unreachable_pose_exits_3(tmp_path, capsys):
+    path = write(tmp_path, HOLD.replace("offset = [0.0, 0.0, 0.0,", "offset = [0.0, 0.0, 0.2,"))
+    assert main(["run", str(path), "--out", str(tmp_path / "o")]) == 3
+    line = one_error_line(capsys)
+    assert "unreachable pose" in line and "leg 1" in line
+
+
+def test_a_run_stopped_by_an_event_exits_4_with_time_and_leg(tmp_path, capsys):
+    # A 0.5 N force limit cannot hold the platform up: it sinks until leg 1 leaves its stroke.
+    path = write(tmp_path, HOLD + "force_limit = 0.5\n")
+    out = tmp_path / "o"
+    assert main(["run", str(path), "--out", str(out)]) == 4
+    line = one_error_line(capsys)
+    assert "run stopped at t = 0.262 s, leg 1: leg 1 left its stroke" in line
+    partial = stewart.load(out / "result.npz")
+    assert partial.status == "stopped" and partial.stop_leg == 1
+
+
+def test_an_unmet_expectation_exits_1(tmp_path, capsys):
+    path = write(tmp_path, HOLD + "\n[expect]\nforce_range = [-1.0, 1.0]\n")
+    assert main(["run", str(path), "--out", str(tmp_path / "o")]) == 1
+    captured = capsys.readouterr()
+    assert "checks 1/2 met" in captured.out
+    assert "expectation not met: actuator forces" in captured.err
+
+
+def test_no_command_prints_usage_and_exits_2(capsys):
+    assert main([]) == 2
+    assert "usage: stewart" in capsys.readouterr().err
+
+
+def test_the_progress_bar_draws_only_after_its_delay():
+    quiet = io.StringIO()
+    with Progress(2, stream=quiet, enabled=True, delay=60.0) as bar:
+        bar.start("one")
+        bar.advance()
+    assert quiet.getvalue() == ""
+    shown = io.StringIO()
+    with Progress(2, stream=shown, enabled=True, delay=0.0) as bar:
+        bar.start("step one")
+        bar.advance()
+    text = shown.getvalue()
+    assert "\r[" in text and "1/2  step one" in text and text.endswith("\n")
+
+
+def test_the_progress_bar_stays_silent_off_a_terminal():
+    stream = io.StringIO()  # not a tty
+    with Progress(1, stream=stream, delay=0.0) as bar:
+        bar.start("x")
+        bar.advance()
+    assert stream.getvalue() == ""
