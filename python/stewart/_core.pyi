@@ -1,6 +1,383 @@
-"""Type stubs for the compiled extension ``stewart._core``."""
+"""Type stubs for the compiled extension ``stewart._core``.
+
+Conventions (SI units): a pose is ``[px, py, pz, roll, pitch, yaw]`` (m, rad) with
+``R = Rz(yaw) Ry(pitch) Rx(roll)``; a twist ``[v; w]`` is the velocity of the platform frame's
+origin and the angular velocity, both in the base frame. Methods taking a pose accept shape
+``(6,)`` for one result or ``(N, 6)`` for N, unless documented as single-state.
+"""
+
+import os
+from typing import Any, ClassVar, final
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+__all__ = [
+    "__version__",
+    "_ping",
+    "Platform",
+    "Trajectory",
+    "JointReference",
+    "Controller",
+    "Measurement",
+    "Plant",
+    "Disturbance",
+    "Sensors",
+    "simulate",
+    "rotation_matrix",
+    "euler_angles",
+    "euler_rates_to_angular_velocity",
+    "angular_velocity_to_euler_rates",
+]
+
+_Array = NDArray[np.float64]
 
 __version__: str
 
 def _ping() -> str:
     """Return ``"pong"``; proves the extension loaded."""
+
+def rotation_matrix(angles: ArrayLike) -> _Array:
+    """Rotation matrix ``R = Rz(yaw) Ry(pitch) Rx(roll)`` (3×3) of ``[roll, pitch, yaw]`` (rad)."""
+
+def euler_angles(rotation: ArrayLike) -> _Array:
+    """Z-Y-X Euler angles ``[roll, pitch, yaw]`` of a 3×3 rotation matrix (pitch in [−π/2, π/2])."""
+
+def euler_rates_to_angular_velocity(angles: ArrayLike, rates: ArrayLike) -> _Array:
+    """Angular velocity ``w = E(η) η̇`` (base frame, rad/s) from Euler angles and their rates."""
+
+def angular_velocity_to_euler_rates(angles: ArrayLike, omega: ArrayLike) -> _Array:
+    """Euler-angle rates ``η̇ = E(η)⁻¹ w``; raises ``SingularityError`` at pitch ±90°."""
+
+@final
+class Platform:
+    """A Stewart platform: geometry, bodies, legs, actuators and gravity (SI units)."""
+
+    __hash__: ClassVar[None]  # type: ignore[assignment]
+
+    # construction and the parameter file
+    @staticmethod
+    def default() -> Platform:
+        """The built-in default platform (model.md §2)."""
+    @staticmethod
+    def from_dict(d: dict[str, Any]) -> Platform:
+        """A platform from the parameter file's keys as a dict; raises ``ParameterError``."""
+    @staticmethod
+    def from_toml_string(text: str) -> Platform:
+        """A platform from TOML text of the parameter file; raises ``ParameterError``."""
+    @staticmethod
+    def from_toml(path: str | os.PathLike[str]) -> Platform:
+        """A platform from a TOML parameter file; raises ``ParameterError``."""
+    def to_toml(self, path: str | os.PathLike[str]) -> None:
+        """Writes the parameter file as TOML (every key written)."""
+    def to_toml_string(self) -> str:
+        """The parameter file as TOML text (every key written)."""
+    def to_dict(self) -> dict[str, Any]:
+        """The parameter file as a dict, exactly the schema of model.md §5."""
+    def with_ideal_actuators(self) -> Platform:
+        """The same platform with ideal force actuators."""
+    def with_massless_legs(self) -> Platform:
+        """The same platform with massless legs."""
+    def __eq__(self, value: object, /) -> bool: ...
+    def __reduce__(self) -> tuple[Any, tuple[dict[str, Any]]]: ...
+
+    # parameters
+    @property
+    def home_pose(self) -> _Array:
+        """Home pose ``[px, py, pz, roll, pitch, yaw]`` (m, rad)."""
+    @property
+    def base_joints(self) -> _Array:
+        """Base joint centres in B, ``(6, 3)`` m."""
+    @property
+    def platform_joints(self) -> _Array:
+        """Platform joint centres in T, ``(6, 3)`` m."""
+    @property
+    def stroke(self) -> tuple[float, float]:
+        """Stroke limits ``(L_min, L_max)``, m."""
+    @property
+    def platform_radius(self) -> float:
+        """Platform radius ``ℓ`` used to scale the condition number, m."""
+    @property
+    def actuator_kind(self) -> str:
+        """``"ideal"`` or ``"dc_motor_ball_screw"``."""
+    @property
+    def reflected_inertia(self) -> float:
+        """Rotor inertia reflected to each leg ``J_r = J_m (2π/p_s)²`` (kg); 0 if ideal."""
+
+    # kinematics
+    def inverse_kinematics(self, pose: ArrayLike) -> _Array:
+        """Leg lengths (m): ``(6,)`` for a pose, ``(N, 6)`` for N poses."""
+    def leg_vectors(self, pose: ArrayLike) -> _Array:
+        """Leg vectors ``l_i = R p_i + P − b_i`` in B, ``(6, 3)`` m, at one pose."""
+    def jacobian(self, pose: ArrayLike) -> _Array:
+        """``J`` (6×6) with ``dL/dt = J [v; w]``, or ``(N, 6, 6)`` at N poses."""
+    def leg_rates(self, pose: ArrayLike, twist: ArrayLike) -> _Array:
+        """Leg rates ``dL/dt = J t`` (m/s)."""
+    def leg_accelerations(self, pose: ArrayLike, twist: ArrayLike, accel: ArrayLike) -> _Array:
+        """Leg accelerations ``L̈ = J ṫ + J̇ t`` (m/s²)."""
+    def forward_kinematics(
+        self,
+        lengths: ArrayLike,
+        guess: ArrayLike | None = None,
+        tolerance: float = 1e-12,
+        max_iterations: int = 20,
+        kappa_max: float = 1000.0,
+        raise_on_failure: bool = True,
+    ) -> tuple[_Array, bool, int, float]:
+        """Newton–Raphson on SE(3): ``(pose, converged, iterations, residual)``.
+
+        With ``raise_on_failure`` a failure raises ``ConvergenceError``; ``guess`` defaults to
+        the home pose.
+        """
+    def condition_number(self, pose: ArrayLike) -> float:
+        """Scaled condition number ``κ = cond₂(J D)``, ``D = diag(1, 1, 1, 1/ℓ, 1/ℓ, 1/ℓ)``."""
+    def stroke_violations(self, lengths: ArrayLike) -> list[tuple[int, float, float]]:
+        """Legs outside the stroke as ``(leg, length, excess)``, legs numbered 1 to 6."""
+    def check_pose(self, pose: ArrayLike, kappa_max: float = 1000.0) -> _Array:
+        """Leg lengths at a reachable, non-singular pose; raises ``UnreachablePoseError`` or
+        ``SingularityError`` otherwise."""
+
+    # dynamics
+    def forward_dynamics(self, pose: ArrayLike, twist: ArrayLike, leg_forces: ArrayLike) -> _Array:
+        """Platform acceleration ``[v̇; ẇ]`` (base frame) under axial leg forces (N)."""
+    def inverse_dynamics(self, pose: ArrayLike, twist: ArrayLike, accel: ArrayLike) -> _Array:
+        """Leg forces (N) that give the acceleration ``[v̇; ẇ]`` at this pose and twist."""
+    def mass_matrix(self, pose: ArrayLike) -> _Array:
+        """Task-space mass matrix ``M_x`` (6×6, or ``(N, 6, 6)``)."""
+    def joint_mass_matrix(self, pose: ArrayLike) -> _Array:
+        """Joint-space mass matrix ``M_q = J⁻ᵀ M_x J⁻¹`` (kg), without rotor inertia."""
+    def gravity_wrench(self, pose: ArrayLike) -> _Array:
+        """Task-space gravity wrench ``g_x`` (N, N·m)."""
+    def gravity_forces(self, pose: ArrayLike) -> _Array:
+        """``G_q = J⁻ᵀ g_x`` (N): the leg forces that hold the platform against gravity."""
+    def bias_wrench(self, pose: ArrayLike, twist: ArrayLike) -> _Array:
+        """Task-space velocity-product wrench ``h_x(x, t)`` (N, N·m)."""
+    def coriolis_forces(self, pose: ArrayLike, leg_rates: ArrayLike) -> _Array:
+        """Joint-space Coriolis vector ``c_q(q, q̇)`` (N)."""
+    def christoffel_product(self, pose: ArrayLike, leg_rates: ArrayLike, y: ArrayLike) -> _Array:
+        """``C_q(q, q̇) y`` (N) by exact polarisation."""
+    def christoffel_matrix(self, pose: ArrayLike, leg_rates: ArrayLike) -> _Array:
+        """The Christoffel matrix ``C_q(q, q̇)`` (6×6, kg/s) at one state."""
+    def energy(self, pose: ArrayLike, twist: ArrayLike) -> dict[str, float]:
+        """Energy of platform and legs: ``{"kinetic", "potential", "total"}`` (J)."""
+
+@final
+class JointReference:
+    """Desired leg lengths ``q`` (m), rates ``qd`` (m/s) and accelerations ``qdd`` (m/s²)."""
+
+    def __new__(cls, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike) -> JointReference: ...
+    @property
+    def q(self) -> _Array:
+        """Desired leg lengths (m)."""
+    @property
+    def qd(self) -> _Array:
+        """Desired leg rates (m/s)."""
+    @property
+    def qdd(self) -> _Array:
+        """Desired leg accelerations (m/s²)."""
+
+@final
+class Trajectory:
+    """A reference trajectory in pose space, exact in its first two derivatives."""
+
+    @staticmethod
+    def kane(start: ArrayLike, end: ArrayLike, t0: float = 0.0, tf: float = 1.0) -> Trajectory:
+        """Kane's (cycloidal) transition from ``start`` at ``t0`` to ``end`` at ``tf``."""
+    @staticmethod
+    def hold(pose: ArrayLike) -> Trajectory:
+        """A constant pose (a set point)."""
+    @staticmethod
+    def ramp_sine(base: ArrayLike, a: ArrayLike, b: ArrayLike, omega: float = ...) -> Trajectory:
+        """``x(t) = base + a t − b sin(omega t)`` per pose coordinate (``omega`` defaults to π)."""
+    @staticmethod
+    def sampled(times: ArrayLike, poses: ArrayLike) -> Trajectory:
+        """Poses at strictly increasing ``times``, interpolated by a natural cubic spline."""
+    @staticmethod
+    def case2_printed(home: ArrayLike | None = None) -> Trajectory:
+        """The seed's Case 2 time law as printed, as offsets from ``home``."""
+    @staticmethod
+    def case2_kane(home: ArrayLike | None = None) -> Trajectory:
+        """The exact Kane law that Case 2 rounds: a transition to ``home + 2A`` over 2 s."""
+    def sample(self, t: ArrayLike) -> tuple[_Array, _Array, _Array]:
+        """``(pose, rate, accel)`` at ``t`` (Euler-angle rates); ``(N, 6)`` for a 1-D ``t``."""
+    def task(self, t: ArrayLike) -> tuple[_Array, _Array, _Array]:
+        """``(pose, twist, accel)`` at ``t``, with the twist ``[v; w]`` and ``[v̇; ẇ]`` in B."""
+    def joint_reference(self, platform: Platform, t: float) -> JointReference:
+        """The desired leg lengths, rates and accelerations at time ``t``."""
+    def joint_references(
+        self, platform: Platform, times: ArrayLike
+    ) -> tuple[_Array, _Array, _Array]:
+        """``(q, qd, qdd)`` as ``(N, 6)`` arrays at the times ``(N,)``."""
+
+_Reference = JointReference | tuple[ArrayLike, ArrayLike, ArrayLike]
+
+@final
+class Measurement:
+    """What the sensors report at a control tick."""
+
+    def __new__(
+        cls,
+        platform: Platform,
+        q: ArrayLike,
+        qdot: ArrayLike,
+        pose: ArrayLike | None = None,
+        time: float = 0.0,
+        guess: ArrayLike | None = None,
+    ) -> Measurement: ...
+    @property
+    def time(self) -> float:
+        """Time (s)."""
+    @property
+    def q(self) -> _Array:
+        """Measured leg lengths (m)."""
+    @property
+    def qdot(self) -> _Array:
+        """Measured leg rates (m/s)."""
+    @property
+    def pose(self) -> _Array:
+        """The pose the controller uses (true, or estimated by forward kinematics)."""
+    @property
+    def current(self) -> _Array:
+        """Armature currents (A); zeros with ideal actuators."""
+    @property
+    def fk_iterations(self) -> int:
+        """Forward-kinematics iterations of the pose estimate (0 when not estimated)."""
+    @property
+    def platform(self) -> Platform:
+        """The platform measured."""
+
+@final
+class Controller:
+    """A joint-space control law (dynamics.md §4) with diagonal gains."""
+
+    @staticmethod
+    def pd_gravity(kp: ArrayLike, kd: ArrayLike, force_limit: float | None = None) -> Controller:
+        """PD with gravity compensation for a set point: ``u = G_q − K_p (q − q*) − K_d q̇``."""
+    @staticmethod
+    def pd_plus(kp: ArrayLike, kd: ArrayLike, force_limit: float | None = None) -> Controller:
+        """PD+ (Paden & Panja), the seed's tracking law."""
+    @staticmethod
+    def slotine_li(
+        lambda_: ArrayLike, kd: ArrayLike, force_limit: float | None = None
+    ) -> Controller:
+        """Slotine–Li with ``q̇_r = q̇_d − Λ e`` and ``s = ė + Λ e``."""
+    @staticmethod
+    def computed_torque(
+        kp: ArrayLike, kd: ArrayLike, force_limit: float | None = None
+    ) -> Controller:
+        """Computed torque: ``u = M (q̈_d − K_d ė − K_p e) + c_q + G_q``."""
+    @property
+    def kind(self) -> str:
+        """``pd_gravity``, ``pd_plus``, ``slotine_li`` or ``computed_torque``."""
+    @property
+    def gains(self) -> dict[str, _Array]:
+        """The gains as a dict of ``(6,)`` arrays."""
+    @property
+    def force_limit(self) -> float | None:
+        """The symmetric force limit (N), or None."""
+    def update(self, measurement: Measurement, reference: _Reference) -> _Array:
+        """The command (leg forces, N) for a measurement and a reference."""
+    def lyapunov(self, measurement: Measurement, reference: _Reference) -> float:
+        """The law's Lyapunov function ``V`` (J) at a measurement and reference."""
+
+@final
+class Disturbance:
+    """A joint-space disturbance added to the leg forces in the plant only."""
+
+    @staticmethod
+    def step(time: float = 0.0, amplitude: ArrayLike | None = None) -> Disturbance:
+        """A step ``d(t) = amplitude`` (N per leg, default 1) for ``t ≥ time``."""
+    @staticmethod
+    def series(times: ArrayLike, values: ArrayLike) -> Disturbance:
+        """Samples ``values`` ``(N, 6)`` at ``times`` ``(N,)``, each held until the next."""
+    def at(self, t: float) -> _Array:
+        """The disturbance (N per leg) at time ``t``."""
+
+@final
+class Sensors:
+    """Quantization and seeded noise of leg lengths and rates, and pose estimation by FK."""
+
+    def __new__(
+        cls,
+        quantization: float = 0.0,
+        length_noise: float = 0.0,
+        rate_noise: float = 0.0,
+        seed: int = 0,
+        estimate_pose: bool = False,
+    ) -> Sensors: ...
+    @property
+    def quantization(self) -> float: ...
+    @property
+    def length_noise(self) -> float: ...
+    @property
+    def rate_noise(self) -> float: ...
+    @property
+    def seed(self) -> int: ...
+    @property
+    def estimate_pose(self) -> bool: ...
+
+@final
+class Plant:
+    """The platform as a sampled plant: ``step(command)`` advances one control period (ZOH)."""
+
+    def __new__(
+        cls,
+        platform: Platform,
+        command: str = "force",
+        control_period: float = 0.001,
+        substeps: int | None = None,
+        disturbance: Disturbance | None = None,
+        sensors: Sensors | None = None,
+        kappa_max: float = 1000.0,
+        kappa_check_every: int = 1,
+        current_bandwidth: float | None = None,
+    ) -> Plant: ...
+    def reset(self, pose: ArrayLike | None = None, twist: ArrayLike | None = None) -> Measurement:
+        """Puts the plant at ``pose`` (default home) with ``twist`` (default rest) at time 0."""
+    def step(self, command: ArrayLike) -> Measurement:
+        """Advances one control period holding ``command``; an event raises ``SimulationError``."""
+    def measure(self) -> Measurement:
+        """A fresh sensor reading now, without advancing time."""
+    @property
+    def time(self) -> float:
+        """Time of the current tick (s)."""
+    @property
+    def substeps(self) -> int:
+        """RK4 substeps per control period."""
+    @property
+    def control_period(self) -> float:
+        """Control period (s)."""
+    @property
+    def platform(self) -> Platform:
+        """The platform."""
+    @property
+    def state(self) -> dict[str, Any]:
+        """The true state: ``time`` (s) and the arrays ``pose``, ``quaternion`` (scalar first),
+        ``twist``, ``current``, and the true leg lengths ``q`` and rates ``qd``."""
+    @property
+    def last_voltage(self) -> _Array:
+        """Mean armature voltage over the last period (V)."""
+    def energy(self) -> tuple[float, float]:
+        """``(mechanical, actuator)`` energy (J)."""
+
+def simulate(
+    platform: Platform,
+    trajectory: Trajectory,
+    controller: Controller,
+    duration: float,
+    control_period: float = 0.001,
+    substeps: int | None = None,
+    disturbance: Disturbance | None = None,
+    sensors: Sensors | None = None,
+    initial_pose: ArrayLike | None = None,
+    initial_twist: ArrayLike | None = None,
+    kappa_max: float = 1000.0,
+    kappa_check_every: int = 1,
+    current_bandwidth: float | None = None,
+    continuous_control: bool = False,
+    check_signals: bool = True,
+) -> tuple[dict[str, _Array], tuple[str, float, int | None, str]]:
+    """Runs the closed loop in Rust with the GIL released.
+
+    Returns ``(arrays, (kind, time, leg, reason))``: a dict of numpy arrays and the run status.
+    """

@@ -86,15 +86,12 @@ impl PoseDynamics {
     }
 
     /// The LU factorisation of `J`, or a singularity error.
-    pub fn jacobian_lu(&self) -> Result<LU<f64, U6, U6>> {
+    pub fn jacobian_lu(&self, platform: &Platform) -> Result<LU<f64, U6, U6>> {
         let lu = self.legs.jacobian.lu();
         if lu.is_invertible() {
             Ok(lu)
         } else {
-            Err(Error::Singular {
-                kappa: f64::INFINITY,
-                limit: f64::INFINITY,
-            })
+            Err(platform.numerically_singular(&self.legs))
         }
     }
 }
@@ -323,10 +320,9 @@ impl Platform {
         let d = self.pose_dynamics(pose)?;
         let wrench = d.mass_matrix * accel + d.bias(self, twist) + d.gravity;
         let lu_t = d.legs.jacobian.transpose().lu();
-        let u = lu_t.solve(&wrench).ok_or(Error::Singular {
-            kappa: f64::INFINITY,
-            limit: f64::INFINITY,
-        })?;
+        let u = lu_t
+            .solve(&wrench)
+            .ok_or_else(|| self.numerically_singular(&d.legs))?;
         Ok(u + d.legs.jacobian * twist * self.legs.viscous_friction)
     }
 
@@ -338,18 +334,26 @@ impl Platform {
 
     /// The joint-space model from already computed pose terms.
     pub fn joint_dynamics_of(&self, task: PoseDynamics) -> Result<JointDynamics> {
-        let lu = task.jacobian_lu()?;
+        let lu = task.jacobian_lu(self)?;
         let lu_t = task.legs.jacobian.transpose().lu();
-        let gravity = lu_t.solve(&task.gravity).ok_or(Error::Singular {
-            kappa: f64::INFINITY,
-            limit: f64::INFINITY,
-        })?;
+        let gravity = lu_t
+            .solve(&task.gravity)
+            .ok_or_else(|| self.numerically_singular(&task.legs))?;
         Ok(JointDynamics {
             task,
             gravity,
             lu,
             lu_t,
         })
+    }
+
+    /// The error for a Jacobian that LU cannot invert: its scaled condition number against
+    /// the limit of double precision, `1/ε`.
+    pub fn numerically_singular(&self, legs: &Legs) -> Error {
+        Error::Singular {
+            kappa: self.condition_number_of(legs),
+            limit: 1.0 / f64::EPSILON,
+        }
     }
 
     /// Potential energy of platform and legs (J), zero with every centre of mass at B's origin.

@@ -172,7 +172,10 @@ impl Trajectory {
     pub fn kane(start: Vector6<f64>, end: Vector6<f64>, t0: f64, tf: f64) -> Result<Self> {
         crate::error::check_finite("start", start.as_slice())?;
         crate::error::check_finite("end", end.as_slice())?;
-        if !(t0.is_finite() && tf.is_finite() && tf > t0) {
+        if !t0.is_finite() {
+            return Err(Error::input("t0", format!("{t0} is not finite")));
+        }
+        if !(tf.is_finite() && tf > t0) {
             return Err(Error::input(
                 "tf",
                 format!("must be finite and later than t0 (t0 = {t0}, tf = {tf})"),

@@ -16,6 +16,14 @@ pub fn input_error(py: Python<'_>, name: &str, reason: impl std::fmt::Display) -
 /// The values of an array-like argument, its shape, refusing NaN and inf.
 pub fn floats(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<(Vec<f64>, Vec<usize>)> {
     let py = obj.py();
+    // Complex values would lose their imaginary part in the cast: refuse them.
+    let complex = match obj.getattr("dtype").and_then(|d| d.getattr("kind")) {
+        Ok(kind) => kind.extract::<String>().is_ok_and(|k| k == "c"),
+        Err(_) => obj.is_instance_of::<pyo3::types::PyComplex>(),
+    };
+    if complex {
+        return Err(input_error(py, name, "complex values are not accepted"));
+    }
     let arr: PyArrayLikeDyn<'_, f64, AllowTypeChange> = obj
         .extract()
         .map_err(|e| input_error(py, name, format!("not an array of numbers ({e})")))?;
@@ -100,7 +108,13 @@ pub fn times(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<(Vec<f64>, bool)> {
 
 /// Checks that batches agree in length (a single row broadcasts).
 pub fn broadcast(py: Python<'_>, sizes: &[(&str, usize)]) -> PyResult<usize> {
-    let n = sizes.iter().map(|s| s.1).max().unwrap_or(1);
+    let largest = sizes.iter().map(|s| s.1).max().unwrap_or(1);
+    // An empty batch beside single rows gives an empty result.
+    let n = if largest <= 1 && sizes.iter().any(|s| s.1 == 0) {
+        0
+    } else {
+        largest
+    };
     for (name, s) in sizes {
         if *s != n && *s != 1 {
             return Err(input_error(

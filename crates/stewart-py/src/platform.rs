@@ -333,7 +333,7 @@ impl PyPlatform {
         lengths: &Bound<'py, PyAny>,
         guess: Option<&Bound<'py, PyAny>>,
         tolerance: f64,
-        max_iterations: usize,
+        max_iterations: i64,
         kappa_max: f64,
         raise_on_failure: bool,
     ) -> PyResult<(Bound<'py, PyArray1<f64>>, bool, usize, f64)> {
@@ -344,6 +344,14 @@ impl PyPlatform {
                 format!("{tolerance} must be positive"),
             ));
         }
+        check_kappa_max(py, kappa_max)?;
+        let max_iterations = usize::try_from(max_iterations).map_err(|_| {
+            input_error(
+                py,
+                "max_iterations",
+                format!("{max_iterations} must be >= 0"),
+            )
+        })?;
         let q = vec6(lengths, "lengths")?;
         let g = opt_vec6(guess, "guess")?.unwrap_or(self.inner.home_pose);
         let opts = FkOptions {
@@ -391,6 +399,7 @@ impl PyPlatform {
         pose: &Bound<'py, PyAny>,
         kappa_max: f64,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        check_kappa_max(py, kappa_max)?;
         let x = vec6(pose, "pose")?;
         let legs = self
             .inner
@@ -612,6 +621,19 @@ pub fn angular_velocity_to_euler_rates<'py>(
         )
     })?;
     Ok(numpy::ndarray::Array1::from_iter(r.iter().copied()).into_pyarray(py))
+}
+
+/// `kappa_max` must be a number above 1 (the smallest condition number); NaN would switch the
+/// check off silently.
+fn check_kappa_max(py: Python<'_>, kappa_max: f64) -> PyResult<()> {
+    if kappa_max.is_nan() || kappa_max <= 1.0 {
+        return Err(input_error(
+            py,
+            "kappa_max",
+            format!("{kappa_max} must exceed 1"),
+        ));
+    }
+    Ok(())
 }
 
 fn vec3(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vector3<f64>> {

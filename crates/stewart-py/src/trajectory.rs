@@ -213,6 +213,9 @@ impl PyTrajectory {
         platform: &PyPlatform,
         t: f64,
     ) -> PyResult<PyJointReference> {
+        if !t.is_finite() {
+            return Err(input_error(py, "t", format!("{t} is not a finite time")));
+        }
         let r = platform
             .inner
             .joint_reference(&self.inner.sample(t))

@@ -1,0 +1,59 @@
+"""Shared hypothesis settings and strategies for the property tests.
+
+The number of examples per property comes from ``STEWART_MAX_EXAMPLES`` (default 50). The
+random states of dynamics.md §7 lie within ±2 cm and ±0.15 rad of the default home pose, with
+``|v| ≤ 0.35 m/s`` and ``|w| ≤ 1.7 rad/s``.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+from hypothesis import settings
+from hypothesis import strategies as st
+
+settings.register_profile(
+    "stewart",
+    max_examples=int(os.environ.get("STEWART_MAX_EXAMPLES", "50")),
+    deadline=None,
+)
+settings.load_profile("stewart")
+
+#: The paper's home pose `[px, py, pz, roll, pitch, yaw]` (m, rad), as in model.md §1.
+HOME = np.array([0.0, 0.0, 0.21, 0.0, 0.0, 0.0])
+
+POSITION_RANGE = 0.02  # m either side of home
+ANGLE_RANGE = 0.15  # rad either side of home
+MAX_SPEED = 0.35  # m/s
+MAX_ANGULAR_SPEED = 1.7  # rad/s
+
+
+def _box(half_width: float, n: int) -> st.SearchStrategy[np.ndarray]:
+    # Components below 1e-9 of the range are snapped to zero: they mean nothing physically and
+    # only drive products of them into subnormal numbers.
+    element = st.floats(-half_width, half_width, allow_nan=False, allow_infinity=False).map(
+        lambda x: 0.0 if abs(x) < 1e-9 * half_width else x
+    )
+    return st.lists(element, min_size=n, max_size=n).map(np.array)
+
+
+def _ball(radius: float) -> st.SearchStrategy[np.ndarray]:
+    """3-vectors of norm at most `radius` (a box sample scaled back into the ball)."""
+
+    def clip(v: np.ndarray) -> np.ndarray:
+        norm = float(np.linalg.norm(v))
+        return v * (radius / norm) if norm > radius else v
+
+    return _box(radius, 3).map(clip)
+
+
+#: Poses within ±2 cm and ±0.15 rad of home, per coordinate.
+workspace_poses: st.SearchStrategy[np.ndarray] = st.tuples(
+    _box(POSITION_RANGE, 3), _box(ANGLE_RANGE, 3)
+).map(lambda pa: HOME + np.concatenate(pa))
+
+#: Twists `[v; w]` with |v| ≤ 0.35 m/s and |w| ≤ 1.7 rad/s.
+twists: st.SearchStrategy[np.ndarray] = st.tuples(_ball(MAX_SPEED), _ball(MAX_ANGULAR_SPEED)).map(
+    np.concatenate
+)
