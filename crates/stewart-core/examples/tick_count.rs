@@ -12,7 +12,9 @@
 //! (`Plant::step`, default substeps: 2 with ideal actuators, 10 with DC motors). The loop
 //! restarts at Case 2's start after every 1000 ticks.
 //!
-//! Arguments: `N` (default 1000) and `ideal` or `dc` (default `ideal`).
+//! Arguments: `N` (default 1000), `ideal` or `dc` (default `ideal`), then optionally the RK4
+//! substeps per period (default: the plant's) and the ticks between condition-number checks
+//! (default 1), to price those settings.
 
 use std::hint::black_box;
 use std::process::ExitCode;
@@ -22,7 +24,7 @@ use stewart_core::{control_step, Controller, PdPlus, Plant, PlantOptions, Platfo
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().collect();
-    let usage = "usage: tick_count [N] [ideal|dc]";
+    let usage = "usage: tick_count [N] [ideal|dc] [substeps] [kappa_check_every]";
     let ticks: usize = match args.get(1).map(|s| s.parse()) {
         None => 1000,
         Some(Ok(n)) => n,
@@ -39,10 +41,29 @@ fn main() -> ExitCode {
             return ExitCode::FAILURE;
         }
     };
+    let number = |i: usize| -> Result<Option<usize>, ExitCode> {
+        match args.get(i).map(|s| s.parse::<usize>()) {
+            None => Ok(None),
+            Some(Ok(n)) => Ok(Some(n)),
+            Some(Err(_)) => {
+                eprintln!("{usage}");
+                Err(ExitCode::FAILURE)
+            }
+        }
+    };
+    let (substeps, kappa_check_every) = match (number(3), number(4)) {
+        (Ok(s), Ok(k)) => (s, k.unwrap_or(1)),
+        (Err(e), _) | (_, Err(e)) => return e,
+    };
+    let options = PlantOptions {
+        substeps,
+        kappa_check_every,
+        ..PlantOptions::default()
+    };
     let period = 1e-3;
     let trajectory = Trajectory::case2_printed(&platform.home_pose);
     let start = trajectory.sample(0.0).to_task();
-    let mut plant = Plant::new(platform.clone(), PlantOptions::default()).unwrap();
+    let mut plant = Plant::new(platform.clone(), options).unwrap();
     let mut law = PdPlus::new(Vector6::repeat(4000.0), Vector6::repeat(150.0), None).unwrap();
     let mut measurement = plant.reset(&start.pose, &start.twist).unwrap();
     let mut k = 0usize;
@@ -62,7 +83,8 @@ fn main() -> ExitCode {
         }
     }
     println!(
-        "{ticks} PD+ ticks ({}, {} substeps): max |e| {worst:.3e} m",
+        "{ticks} PD+ ticks ({}, {} substeps, condition number every {kappa_check_every} ticks): \
+         max |e| {worst:.3e} m",
         if matches!(platform.actuator, stewart_core::Actuator::Ideal) {
             "ideal"
         } else {

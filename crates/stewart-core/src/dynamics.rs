@@ -223,16 +223,20 @@ impl Platform {
         let rho = pose.rotation * self.com;
         let iw = pose.rotation * self.inertia * pose.rotation.transpose();
         let rx = skew(&rho);
+        // Platform: M_p = [[m I, −m[ρ]×], [m[ρ]×, I_w − m[ρ]×[ρ]×]].
         let mut mm = Matrix6::zeros();
-        let mut mv = Matrix3::identity() * m;
-        let mut mvw = -rx * m;
-        let mut mww = iw - rx * rx * m;
         let mut fg = -g * m;
         let mut tg = -rho.cross(&g) * m;
         let (m1, e1, m2, e2) = (lp.lower_mass, lp.lower_com, lp.upper_mass, lp.upper_com);
         let base_k = m1 * e1 * e1 + lp.lower_inertia + lp.upper_inertia;
         let mut k = [0.0; 6];
         let mut kp = [0.0; 6];
+        // Legs: M_l = a I + b n nᵀ with a = k/L², b = m2 − a, so that
+        // Sᵀ M_l S = a SᵀS + b J_iᵀ J_i (J_i = [n; r × n] is the Jacobian row) and
+        // SᵀS = [[I, −[r]×], [[r]×, |r|² I − r rᵀ]]: rank-one updates, no 3×3 products.
+        let mut sum_a = 0.0;
+        let mut sum_ar = Vector3::zeros();
+        let mut rot = iw - rx * rx * m;
         for i in 0..6 {
             let len = legs.length[i];
             let n = legs.n[i];
@@ -240,27 +244,32 @@ impl Platform {
             let arm = len - e2;
             k[i] = base_k + m2 * arm * arm;
             kp[i] = 2.0 * m2 * arm;
-            // μ = m1 e1 + m2 (L − e2), the first moment of the leg about its base joint.
+            let a = k[i] / (len * len);
+            let b = m2 - a;
+            let row = legs.jacobian.row(i).transpose();
+            mm.ger(b, &row, &row, 1.0);
+            sum_a += a;
+            sum_ar += r * a;
+            rot += (Matrix3::identity() * r.norm_squared() - r * r.transpose()) * a;
+            // μ = m1 e1 + m2 (L − e2), the first moment of the leg about its base joint;
+            // g_l = −m2 (g·n) n − (μ/L) Π g.
             let mu = m1 * e1 + m2 * arm;
-            let kl2 = k[i] / (len * len);
-            // M_l = m2 n nᵀ + (k/L²)(I − n nᵀ)
-            let nn = n * n.transpose();
-            let ml = nn * (m2 - kl2) + Matrix3::identity() * kl2;
-            let rxi = skew(&r);
-            let ml_rx = ml * rxi;
-            mv += ml;
-            mvw -= ml_rx;
-            mww -= rxi * ml_rx;
-            // g_l = −m2 (g·n) n − (μ/L) Π g
             let gn = g.dot(&n);
             let gl = -n * (m2 * gn) - (g - n * gn) * (mu / len);
             fg += gl;
             tg += r.cross(&gl);
         }
-        mm.fixed_view_mut::<3, 3>(0, 0).copy_from(&mv);
-        mm.fixed_view_mut::<3, 3>(0, 3).copy_from(&mvw);
-        mm.fixed_view_mut::<3, 3>(3, 0).copy_from(&mvw.transpose());
-        mm.fixed_view_mut::<3, 3>(3, 3).copy_from(&mww);
+        let coupling = skew(&(rho * m + sum_ar));
+        let mut tl = mm.fixed_view::<3, 3>(0, 0).into_owned();
+        tl += Matrix3::identity() * (m + sum_a);
+        let mut tr = mm.fixed_view::<3, 3>(0, 3).into_owned();
+        tr -= coupling;
+        let mut br = mm.fixed_view::<3, 3>(3, 3).into_owned();
+        br += rot;
+        mm.fixed_view_mut::<3, 3>(0, 0).copy_from(&tl);
+        mm.fixed_view_mut::<3, 3>(0, 3).copy_from(&tr);
+        mm.fixed_view_mut::<3, 3>(3, 0).copy_from(&tr.transpose());
+        mm.fixed_view_mut::<3, 3>(3, 3).copy_from(&br);
         PoseDynamics {
             legs,
             mass_matrix: mm,

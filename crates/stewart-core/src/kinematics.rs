@@ -198,22 +198,46 @@ impl Platform {
         Ok(self.inverse_kinematics(pose)?.length)
     }
 
-    /// The scaled condition number `κ = cond₂(J D)`, `D = diag(1, 1, 1, 1/ℓ, 1/ℓ, 1/ℓ)` (§1.6).
-    pub fn condition_number_of(&self, legs: &Legs) -> f64 {
+    /// `J D`, the Jacobian with its angular columns scaled by the platform radius `ℓ`.
+    fn scaled_jacobian(&self, legs: &Legs) -> Matrix6<f64> {
         let mut jd = legs.jacobian;
         let inv_l = 1.0 / self.platform_radius();
-        for i in 0..6 {
-            for k in 3..6 {
-                jd[(i, k)] *= inv_l;
-            }
+        for k in 3..6 {
+            jd.column_mut(k).scale_mut(inv_l);
         }
-        let sv = jd.singular_values();
+        jd
+    }
+
+    /// The scaled condition number `κ = cond₂(J D)`, `D = diag(1, 1, 1, 1/ℓ, 1/ℓ, 1/ℓ)` (§1.6).
+    pub fn condition_number_of(&self, legs: &Legs) -> f64 {
+        let sv = self.scaled_jacobian(legs).singular_values();
         let max = sv.max();
         let min = sv.min();
         if min <= 0.0 {
             f64::INFINITY
         } else {
             max / min
+        }
+    }
+
+    /// `Some(κ)` when the scaled condition number exceeds `limit`, `None` otherwise.
+    ///
+    /// The SVD behind κ is the costliest part of a control tick, so it is skipped when the
+    /// Frobenius bound `κ₂ ≤ κ_F = ‖JD‖_F ‖(JD)⁻¹‖_F` (one LU) already shows `κ ≤ limit`;
+    /// the answer is the same as comparing the exact κ.
+    pub fn kappa_exceeds(&self, legs: &Legs, limit: f64) -> Option<f64> {
+        let jd = self.scaled_jacobian(legs);
+        if let Some(inv) = jd.lu().try_inverse() {
+            let kappa_f = jd.norm() * inv.norm();
+            if kappa_f <= limit {
+                return None;
+            }
+        }
+        let kappa = self.condition_number_of(legs);
+        if kappa.is_nan() || kappa > limit {
+            Some(kappa)
+        } else {
+            None
         }
     }
 
@@ -256,8 +280,7 @@ impl Platform {
                 max: self.legs.stroke_max,
             });
         }
-        let kappa = self.condition_number_of(&legs);
-        if kappa.is_nan() || kappa > kappa_max {
+        if let Some(kappa) = self.kappa_exceeds(&legs, kappa_max) {
             return Err(Error::Singular {
                 kappa,
                 limit: kappa_max,
@@ -305,7 +328,7 @@ impl Platform {
             if iterations >= opts.max_iterations {
                 return fail(pose, FkFailure::MaxIterations, iterations, residual);
             }
-            if self.condition_number_of(&legs) > opts.kappa_max {
+            if self.kappa_exceeds(&legs, opts.kappa_max).is_some() {
                 return fail(pose, FkFailure::Singular, iterations, residual);
             }
             let Some(delta) = legs.jacobian.lu().solve(&rho) else {

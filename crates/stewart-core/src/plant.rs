@@ -709,8 +709,7 @@ impl Plant {
             ));
         }
         if (self.tick + 1) % self.options.kappa_check_every as u64 == 0 {
-            let kappa = self.platform.condition_number_of(&legs);
-            if kappa.is_nan() || kappa > self.options.kappa_max {
+            if let Some(kappa) = self.platform.kappa_exceeds(&legs, self.options.kappa_max) {
                 return Err(self.event(
                     t1,
                     None,

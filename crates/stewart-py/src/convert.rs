@@ -3,7 +3,9 @@
 
 use nalgebra::{Matrix6, Vector6};
 use numpy::ndarray::{Array1, Array2};
-use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayLikeDyn};
+use numpy::{
+    AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayDyn, PyArrayLikeDyn, PyArrayMethods,
+};
 use pyo3::prelude::*;
 
 use crate::errors::raise;
@@ -16,6 +18,19 @@ pub fn input_error(py: Python<'_>, name: &str, reason: impl std::fmt::Display) -
 /// The values of an array-like argument, its shape, refusing NaN and inf.
 pub fn floats(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<(Vec<f64>, Vec<usize>)> {
     let py = obj.py();
+    // Fast path: a float64 array needs no conversion and cannot be complex.
+    if let Ok(arr) = obj.cast::<PyArrayDyn<f64>>() {
+        let ro = arr
+            .try_readonly()
+            .map_err(|e| input_error(py, name, format!("cannot be read ({e})")))?;
+        let view = ro.as_array();
+        return finite_values(
+            py,
+            name,
+            view.shape().to_vec(),
+            view.iter().copied().collect(),
+        );
+    }
     // Complex values would lose their imaginary part in the cast: refuse them.
     let complex = match obj.getattr("dtype").and_then(|d| d.getattr("kind")) {
         Ok(kind) => kind.extract::<String>().is_ok_and(|k| k == "c"),
@@ -28,8 +43,20 @@ pub fn floats(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<(Vec<f64>, Vec<usi
         .extract()
         .map_err(|e| input_error(py, name, format!("not an array of numbers ({e})")))?;
     let view = arr.as_array();
-    let shape = view.shape().to_vec();
-    let values: Vec<f64> = view.iter().copied().collect();
+    finite_values(
+        py,
+        name,
+        view.shape().to_vec(),
+        view.iter().copied().collect(),
+    )
+}
+
+fn finite_values(
+    py: Python<'_>,
+    name: &str,
+    shape: Vec<usize>,
+    values: Vec<f64>,
+) -> PyResult<(Vec<f64>, Vec<usize>)> {
     if let Some(i) = values.iter().position(|v| !v.is_finite()) {
         return Err(input_error(
             py,
