@@ -223,8 +223,6 @@ impl Platform {
         let rho = pose.rotation * self.com;
         let iw = pose.rotation * self.inertia * pose.rotation.transpose();
         let rx = skew(&rho);
-        // Platform: M_p = [[m I, −m[ρ]×], [m[ρ]×, I_w − m[ρ]×[ρ]×]].
-        let mut mm = Matrix6::zeros();
         let mut fg = -g * m;
         let mut tg = -rho.cross(&g) * m;
         let (m1, e1, m2, e2) = (lp.lower_mass, lp.lower_com, lp.upper_mass, lp.upper_com);
@@ -232,11 +230,13 @@ impl Platform {
         let mut k = [0.0; 6];
         let mut kp = [0.0; 6];
         // Legs: M_l = a I + b n nᵀ with a = k/L², b = m2 − a, so that
-        // Sᵀ M_l S = a SᵀS + b J_iᵀ J_i (J_i = [n; r × n] is the Jacobian row) and
-        // SᵀS = [[I, −[r]×], [[r]×, |r|² I − r rᵀ]]: rank-one updates, no 3×3 products.
+        // Σ Sᵀ M_l S = Jᵀ diag(b) J + Σ a SᵀS (J_i = [n; r × n] is the Jacobian row) with
+        // SᵀS = [[I, −[r]×], [[r]×, |r|² I − r rᵀ]]: one 6×6 product, no 3×3 products per leg.
+        let mut jb = legs.jacobian;
         let mut sum_a = 0.0;
+        let mut sum_ar2 = 0.0;
         let mut sum_ar = Vector3::zeros();
-        let mut rot = iw - rx * rx * m;
+        let mut sum_arr = Matrix3::zeros();
         for i in 0..6 {
             let len = legs.length[i];
             let n = legs.n[i];
@@ -245,12 +245,12 @@ impl Platform {
             k[i] = base_k + m2 * arm * arm;
             kp[i] = 2.0 * m2 * arm;
             let a = k[i] / (len * len);
-            let b = m2 - a;
-            let row = legs.jacobian.row(i).transpose();
-            mm.ger(b, &row, &row, 1.0);
+            jb.row_mut(i).scale_mut(m2 - a);
             sum_a += a;
-            sum_ar += r * a;
-            rot += (Matrix3::identity() * r.norm_squared() - r * r.transpose()) * a;
+            sum_ar2 += a * r.norm_squared();
+            let ar = r * a;
+            sum_ar += ar;
+            sum_arr.ger(1.0, &ar, &r, 1.0);
             // μ = m1 e1 + m2 (L − e2), the first moment of the leg about its base joint;
             // g_l = −m2 (g·n) n − (μ/L) Π g.
             let mu = m1 * e1 + m2 * arm;
@@ -259,17 +259,18 @@ impl Platform {
             fg += gl;
             tg += r.cross(&gl);
         }
+        let mut mm = legs.jacobian.tr_mul(&jb);
+        // Platform, M_p = [[m I, −m[ρ]×], [m[ρ]×, I_w − m[ρ]×[ρ]×]], and the legs' a SᵀS.
         let coupling = skew(&(rho * m + sum_ar));
-        let mut tl = mm.fixed_view::<3, 3>(0, 0).into_owned();
-        tl += Matrix3::identity() * (m + sum_a);
-        let mut tr = mm.fixed_view::<3, 3>(0, 3).into_owned();
-        tr -= coupling;
-        let mut br = mm.fixed_view::<3, 3>(3, 3).into_owned();
-        br += rot;
-        mm.fixed_view_mut::<3, 3>(0, 0).copy_from(&tl);
-        mm.fixed_view_mut::<3, 3>(0, 3).copy_from(&tr);
-        mm.fixed_view_mut::<3, 3>(3, 0).copy_from(&tr.transpose());
-        mm.fixed_view_mut::<3, 3>(3, 3).copy_from(&br);
+        let rot = iw - rx * rx * m + Matrix3::identity() * sum_ar2 - sum_arr;
+        for i in 0..3 {
+            mm[(i, i)] += m + sum_a;
+            for j in 0..3 {
+                mm[(i, 3 + j)] -= coupling[(i, j)];
+                mm[(3 + j, i)] -= coupling[(i, j)];
+                mm[(3 + i, 3 + j)] += rot[(i, j)];
+            }
+        }
         PoseDynamics {
             legs,
             mass_matrix: mm,

@@ -24,5 +24,5 @@ pub use plant::{
     CommandKind, Disturbance, Measurement, Plant, PlantOptions, PlantState, SensorOptions,
 };
 pub use platform::{Actuator, DcMotorParams, LegParams, Platform};
-pub use simulator::{control_step, simulate, RunStatus, SimOptions, SimResult};
+pub use simulator::{control_step, control_with, simulate, RunStatus, SimOptions, SimResult};
 pub use trajectory::{JointReference, PoseSample, SampledTrajectory, TaskReference, Trajectory};

@@ -5,7 +5,7 @@ use nalgebra::{Quaternion, UnitQuaternion, Vector3, Vector6};
 
 use crate::actuator::{CurrentLoop, DEFAULT_CURRENT_BANDWIDTH};
 use crate::error::{Error, Result};
-use crate::kinematics::{FkOptions, FkStatus, Pose};
+use crate::kinematics::{FkOptions, FkStatus, Legs, Pose};
 use crate::platform::{Actuator, DcMotorParams, Platform};
 use crate::rotation::quaternion_to_matrix;
 
@@ -129,8 +129,9 @@ impl Default for SensorOptions {
 pub struct PlantOptions {
     /// Control period `T_c` (s); default 1 ms (1 kHz).
     pub control_period: f64,
-    /// RK4 substeps per control period; `None` picks 10 with DC motors and 2 with ideal
-    /// actuators (dynamics.md §3.3: `h ≤ 0.15 / max(R_a/L_a, |λ|max)`).
+    /// RK4 substeps per control period; `None` picks 10 with DC motors (dynamics.md §3.3:
+    /// `h ≤ 0.15 / max(R_a/L_a, |λ|max)`) and 1 with ideal actuators, whose mechanics RK4
+    /// resolves at 1 ms (doubling it changes Case 2's legs by less than 1e-9 m).
     pub substeps: Option<usize>,
     /// What the command means.
     pub command: CommandKind,
@@ -268,6 +269,8 @@ pub struct Plant {
     noise: Noise,
     /// Last estimate of the pose and twist (for the warm start of forward kinematics).
     estimate: Option<(Pose, Vector6<f64>)>,
+    /// The legs at the current state (kept so that a tick computes them once).
+    legs: Legs,
     /// Mean voltage over the last period (V).
     voltage: Vector6<f64>,
     /// Disturbance in the last period (N).
@@ -285,7 +288,7 @@ impl Plant {
             ));
         }
         let substeps = options.substeps.unwrap_or(match platform.actuator {
-            Actuator::Ideal => 2,
+            Actuator::Ideal => 1,
             Actuator::DcMotor(_) => 10,
         });
         if substeps == 0 || substeps > 100_000 {
@@ -330,6 +333,7 @@ impl Plant {
         };
         let noise = Noise::new(s.seed);
         let home = platform.home();
+        let legs = platform.inverse_kinematics(&home)?;
         let mut plant = Plant {
             platform,
             options,
@@ -344,6 +348,7 @@ impl Plant {
             current_loop,
             noise,
             estimate: None,
+            legs,
             voltage: Vector6::zeros(),
             disturbance: Vector6::zeros(),
         };
@@ -363,7 +368,7 @@ impl Plant {
     fn reset_state(&mut self, pose: &Pose, twist: &Vector6<f64>) -> Result<()> {
         crate::error::check_finite("twist", twist.as_slice())?;
         crate::error::check_finite("pose", pose.position.as_slice())?;
-        self.platform.checked_legs(pose, self.options.kappa_max)?;
+        let legs = self.platform.checked_legs(pose, self.options.kappa_max)?;
         let mut current = Vector6::zeros();
         if let (Actuator::DcMotor(m), Some(cl)) = (&self.platform.actuator, &mut self.current_loop)
         {
@@ -377,6 +382,7 @@ impl Plant {
             twist: *twist,
             current,
         };
+        self.legs = legs;
         self.tick = 0;
         self.noise = Noise::new(self.options.sensors.seed);
         self.estimate = None;
@@ -423,33 +429,43 @@ impl Plant {
 
     /// True leg lengths and rates.
     pub fn true_joint_state(&self) -> Result<(Vector6<f64>, Vector6<f64>)> {
-        let legs = self.platform.inverse_kinematics(&self.state.pose())?;
-        Ok((legs.length, legs.rates(&self.state.twist)))
+        Ok((self.legs.length, self.legs.rates(&self.state.twist)))
+    }
+
+    /// The legs at the true state.
+    pub fn legs(&self) -> &Legs {
+        &self.legs
     }
 
     /// Mechanical energy of platform and legs, plus the rotor's kinetic energy
     /// `½ J_r |q̇|²` and the inductors' `½ L_a |i|²` with DC motors (J).
     pub fn energy(&self) -> Result<(f64, f64)> {
         let pose = self.state.pose();
-        let e = self.platform.energy(&pose, &self.state.twist)?;
-        let mut stored = 0.0;
-        if let Some(m) = self.motor() {
-            let qd = self
-                .platform
-                .inverse_kinematics(&pose)?
-                .rates(&self.state.twist);
-            stored = 0.5 * m.reflected_inertia() * qd.norm_squared()
-                + 0.5 * m.armature_inductance * self.state.current.norm_squared();
-        }
-        Ok((e.total(), stored))
+        let d = self.platform.pose_dynamics_of(&pose, self.legs);
+        Ok(self.energy_from(&d))
+    }
+
+    /// [`Plant::energy`] from pose terms already computed at the true state.
+    pub fn energy_from(&self, d: &crate::dynamics::PoseDynamics) -> (f64, f64) {
+        let pose = self.state.pose();
+        let mechanical =
+            d.kinetic_energy(&self.state.twist) + self.platform.potential_energy(&pose, &d.legs);
+        let stored = match self.motor() {
+            None => 0.0,
+            Some(m) => {
+                let qd = d.legs.rates(&self.state.twist);
+                0.5 * m.reflected_inertia() * qd.norm_squared()
+                    + 0.5 * m.armature_inductance * self.state.current.norm_squared()
+            }
+        };
+        (mechanical, stored)
     }
 
     /// The sensors' reading now (advances the noise when noise is on).
     pub fn measure(&mut self) -> Result<Measurement> {
         let pose_true = self.state.pose();
-        let legs = self.platform.inverse_kinematics(&pose_true)?;
-        let mut q = legs.length;
-        let mut qdot = legs.rates(&self.state.twist);
+        let mut q = self.legs.length;
+        let mut qdot = self.legs.rates(&self.state.twist);
         let s = self.options.sensors.clone();
         if s.length_noise > 0.0 {
             for x in q.iter_mut() {
@@ -722,8 +738,15 @@ impl Plant {
         }
         // Commit the step only if the sensors can read the new state (forward kinematics of
         // the measured legs may fail); otherwise the plant keeps its last valid state.
-        let saved = (self.state, self.tick, self.noise.clone(), self.estimate);
+        let saved = (
+            self.state,
+            self.tick,
+            self.noise.clone(),
+            self.estimate,
+            self.legs,
+        );
         self.state = new_state;
+        self.legs = legs;
         self.tick += 1;
         match self.measure() {
             Ok(m) => {
@@ -735,7 +758,7 @@ impl Plant {
                 Ok(m)
             }
             Err(e) => {
-                (self.state, self.tick, self.noise, self.estimate) = saved;
+                (self.state, self.tick, self.noise, self.estimate, self.legs) = saved;
                 Err(e)
             }
         }

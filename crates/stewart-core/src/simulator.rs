@@ -3,6 +3,7 @@
 use nalgebra::Vector6;
 
 use crate::controller::{ControlInput, Controller};
+use crate::dynamics::JointDynamics;
 use crate::error::{Error, Result};
 use crate::kinematics::Pose;
 use crate::plant::{Measurement, Plant, PlantOptions};
@@ -17,16 +18,33 @@ pub fn control_step(
     reference: &JointReference,
 ) -> Result<(Vector6<f64>, f64)> {
     let model = platform.joint_dynamics(&measurement.pose)?;
+    Ok(control_with(
+        platform,
+        controller,
+        measurement,
+        reference,
+        &model,
+    ))
+}
+
+/// [`control_step`] with the joint-space model at the measured pose already built.
+pub fn control_with(
+    platform: &Platform,
+    controller: &mut dyn Controller,
+    measurement: &Measurement,
+    reference: &JointReference,
+    model: &JointDynamics,
+) -> (Vector6<f64>, f64) {
     let input = ControlInput {
         platform,
-        model: &model,
+        model,
         q: measurement.q,
         qdot: measurement.qdot,
         reference: *reference,
     };
     let v = controller.lyapunov(&input);
     let u = controller.command(&input);
-    Ok((u, v))
+    (u, v)
 }
 
 /// How a run ended.
@@ -183,6 +201,7 @@ pub fn simulate(
     }
     r.time.reserve(n);
     let mut status = RunStatus::Completed;
+    let estimating = options.plant.sensors.estimate_pose;
     for k in 0..n {
         let t = k as f64 * tc;
         let reference = platform.joint_reference(&trajectory.sample(t))?;
@@ -194,16 +213,28 @@ pub fn simulate(
                 reason: other.to_string(),
             },
         };
-        let (u, lyap) = match control_step(platform, controller, &meas, &reference) {
-            Ok(x) => x,
+        // Without pose estimation the controller's model is at the true pose: build it once
+        // and take the recorded energy from it too.
+        let model = if estimating {
+            platform.joint_dynamics(&meas.pose)
+        } else {
+            platform.joint_dynamics_of(platform.pose_dynamics_of(&meas.pose, *plant.legs()))
+        };
+        let model = match model {
+            Ok(m) => m,
             Err(e) => {
                 status = stop(e);
                 break;
             }
         };
+        let (u, lyap) = control_with(platform, controller, &meas, &reference, &model);
         let state = *plant.state();
         let (q, qd) = plant.true_joint_state()?;
-        let (energy, stored) = plant.energy()?;
+        let (energy, stored) = if estimating {
+            plant.energy()?
+        } else {
+            plant.energy_from(&model.task)
+        };
         r.time.push(t);
         r.pose.push(state.pose().to_vector());
         r.twist.push(state.twist);

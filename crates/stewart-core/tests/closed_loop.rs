@@ -228,6 +228,36 @@ fn dc_motor_energy_balance_holds() {
 }
 
 #[test]
+fn doubling_the_default_substeps_of_ideal_actuators_changes_no_leg_by_a_micron() {
+    let p = Platform::default().with_ideal_actuators();
+    let traj = Trajectory::case2_printed(&p.home_pose);
+    let a = simulate(
+        &p,
+        &traj,
+        &mut pdplus(),
+        &case2_options(None),
+        &mut no_interrupt(),
+        0,
+    )
+    .unwrap();
+    let b = simulate(
+        &p,
+        &traj,
+        &mut pdplus(),
+        &case2_options(Some(2)),
+        &mut no_interrupt(),
+        0,
+    )
+    .unwrap();
+    let worst =
+        a.q.iter()
+            .zip(&b.q)
+            .map(|(x, y)| (x - y).amax())
+            .fold(0.0, f64::max);
+    assert!(worst < 1e-6, "{worst:e}");
+}
+
+#[test]
 fn doubling_substeps_changes_no_leg_length_by_more_than_a_micron() {
     let p = Platform::default();
     let traj = Trajectory::case2_printed(&p.home_pose);
