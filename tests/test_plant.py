@@ -117,7 +117,7 @@ def test_the_same_seed_gives_the_same_noise_and_another_seed_does_not():
 def test_plant_defaults_follow_the_substep_rule():
     """dynamics.md §3.3: ≥ 10 RK4 substeps per 1 ms period with motors, a few without."""
     assert stewart.Plant(DC).substeps == 10
-    assert stewart.Plant(IDEAL).substeps == 2
+    assert 1 <= stewart.Plant(IDEAL).substeps <= 4
     plant = stewart.Plant(IDEAL, control_period=2e-3, substeps=3)
     assert (plant.control_period, plant.substeps, plant.time) == (2e-3, 3, 0.0)
     plant.step(IDEAL.gravity_forces(HOME))

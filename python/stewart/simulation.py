@@ -34,7 +34,7 @@ def simulate(
 
     The loop runs wholly in Rust with the GIL released: the controller at ``control_rate``
     (Hz) with a zero-order hold, the plant integrated by RK4 in ``substeps`` per period
-    (default: 10 with DC motors, 2 with ideal actuators). With DC motors the controller's
+    (default: 10 with DC motors, 1 with ideal actuators). With DC motors the controller's
     force command goes through the drive's current loop (bandwidth ``current_bandwidth``
     rad/s, default 2π·300 Hz).
 

@@ -2,7 +2,7 @@
 //! (`joint_reference` of the trajectory sample), the law (`control_step`: joint-space model,
 //! Lyapunov function, force with the Christoffel product) and one control period of the plant
 //! (`Plant::step`: RK4 substeps and the per-tick stroke and condition-number checks). With ideal
-//! actuators (default 2 substeps) and with DC motors (default 10 substeps, current loop per
+//! actuators (default 1 substep) and with DC motors (default 10 substeps, current loop per
 //! substep). Also its parts, and 1 s of Case 2 through `simulate`.
 //!
 //! Targets (project benchmark issue): ideal tick ≤ 3 µs, DC-motor tick ≤ 20 µs, Case 2 (1 s at

@@ -9,7 +9,7 @@
 //! The difference of the two totals divided by 1000 is the cost of one tick without the setup.
 //! A tick is what a real-time loop does at 1 kHz: the reference (`joint_reference` of the
 //! trajectory sample), the law (`control_step`) and one control period of the plant
-//! (`Plant::step`, default substeps: 2 with ideal actuators, 10 with DC motors). The loop
+//! (`Plant::step`, default substeps: 1 with ideal actuators, 10 with DC motors). The loop
 //! restarts at Case 2's start after every 1000 ticks.
 //!
 //! Arguments: `N` (default 1000), `ideal` or `dc` (default `ideal`), then optionally the RK4
