@@ -516,7 +516,7 @@ def test_a_singular_pose_is_refused_in_joint_space():
     for call in (
         DEFAULT.joint_mass_matrix,
         DEFAULT.gravity_forces,
-        lambda x: DEFAULT.inverse_dynamics(x, _Z, _Z),
+        lambda x: DEFAULT.inverse_dynamics(x, _Z, _Z, check=False),
         lambda x: DEFAULT.coriolis_forces(x, _QD),
     ):
         with pytest.raises(stewart.SingularityError):

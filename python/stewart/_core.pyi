@@ -138,10 +138,29 @@ class Platform:
         ``SingularityError`` otherwise."""
 
     # dynamics
-    def forward_dynamics(self, pose: ArrayLike, twist: ArrayLike, leg_forces: ArrayLike) -> _Array:
-        """Platform acceleration ``[v̇; ẇ]`` (base frame) under axial leg forces (N)."""
-    def inverse_dynamics(self, pose: ArrayLike, twist: ArrayLike, accel: ArrayLike) -> _Array:
+    def forward_dynamics(
+        self,
+        pose: ArrayLike,
+        twist: ArrayLike,
+        leg_forces: ArrayLike,
+        check: bool = True,
+        kappa_max: float = 1e3,
+    ) -> _Array:
+        """Platform acceleration ``[v̇; ẇ]`` (base frame) under axial leg forces (N).
+
+        With ``check``, a pose outside the stroke or beyond ``kappa_max`` is refused.
+        """
+    def inverse_dynamics(
+        self,
+        pose: ArrayLike,
+        twist: ArrayLike,
+        accel: ArrayLike,
+        check: bool = True,
+        kappa_max: float = 1e3,
+    ) -> _Array:
         """Leg forces (N) that give the acceleration ``[v̇; ẇ]`` at this pose and twist."""
+    def actuator_power(self, pose: ArrayLike, twist: ArrayLike, leg_forces: ArrayLike) -> float:
+        """Power ``uᵀ q̇`` the leg forces deliver at this state (W)."""
     def mass_matrix(self, pose: ArrayLike) -> _Array:
         """Task-space mass matrix ``M_x`` (6×6, or ``(N, 6, 6)``)."""
     def joint_mass_matrix(self, pose: ArrayLike) -> _Array:

@@ -85,7 +85,7 @@ fn tick(c: &mut Criterion) {
     let mut g = c.benchmark_group("control_tick");
     for (name, platform) in [
         (
-            "ideal_2_substeps",
+            "ideal_1_substep",
             Platform::default().with_ideal_actuators(),
         ),
         ("dc_motor_10_substeps", Platform::default()),

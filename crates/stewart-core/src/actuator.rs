@@ -157,6 +157,65 @@ mod tests {
     }
 
     #[test]
+    fn step_response_has_the_electrical_time_constant_and_the_analytic_shape() {
+        // Leg and motor alone, a voltage step from rest: x = [i, L̇] obeys ẋ = A x + b with
+        // A = [[−R/L, −k_b N/L], [N k_T/J_r, −b_r/J_r]], so x(t) = (e^{At} − I) A⁻¹ b.
+        let m = motor();
+        let (v, load) = (2.0, 0.5);
+        let (n, jr, br) = (m.ratio(), m.reflected_inertia(), m.reflected_damping());
+        let (r, l) = (m.armature_resistance, m.armature_inductance);
+        let a = nalgebra::Matrix2::new(
+            -r / l,
+            -m.back_emf_constant * n / l,
+            n * m.torque_constant / jr,
+            -br / jr,
+        );
+        let b = nalgebra::Vector2::new(v / l, -load / jr);
+        let a_inv_b = a.try_inverse().unwrap() * b;
+        let f = |i: f64, s: f64| {
+            let di = m.current_rate(
+                &Vector6::repeat(v),
+                &Vector6::repeat(i),
+                &Vector6::repeat(s),
+            )[0];
+            (di, (m.force_constant() * i - br * s - load) / jr)
+        };
+        let (mut i, mut s, h) = (0.0, 0.0, 1e-6);
+        for k in 1..=20_000 {
+            let (a1, b1) = f(i, s);
+            let (a2, b2) = f(i + 0.5 * h * a1, s + 0.5 * h * b1);
+            let (a3, b3) = f(i + 0.5 * h * a2, s + 0.5 * h * b2);
+            let (a4, b4) = f(i + h * a3, s + h * b3);
+            i += h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4);
+            s += h / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4);
+            if k % 1000 == 0 {
+                let t = k as f64 * h;
+                let x = ((a * t).exp() - nalgebra::Matrix2::identity()) * a_inv_b;
+                assert!(
+                    (i - x[0]).abs() < 1e-9 * (1.0 + x[0].abs()),
+                    "t = {t}: {i} vs {}",
+                    x[0]
+                );
+                assert!((s - x[1]).abs() < 1e-9, "t = {t}: {s} vs {}", x[1]);
+            }
+        }
+        // With the rotor held, the current rises with τ_e = L_a/R_a: 1 − e⁻¹ of V/R at τ_e.
+        let tau = l / r;
+        let (mut i, h) = (0.0, tau / 10_000.0);
+        for _ in 0..10_000 {
+            let rate = |i: f64| {
+                m.current_rate(&Vector6::repeat(v), &Vector6::repeat(i), &Vector6::zeros())[0]
+            };
+            let (k1, k2) = (rate(i), rate(i + 0.5 * h * rate(i)));
+            let k3 = rate(i + 0.5 * h * k2);
+            let k4 = rate(i + h * k3);
+            i += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+        }
+        assert!((i / (v / r) - (1.0 - (-1.0f64).exp())).abs() < 1e-12, "{i}");
+        assert!((tau - 1e-3).abs() < 1e-15);
+    }
+
+    #[test]
     fn current_loop_saturates_and_does_not_wind_up() {
         let m = motor();
         let mut cl = CurrentLoop::new(&m, DEFAULT_CURRENT_BANDWIDTH).unwrap();

@@ -410,35 +410,72 @@ impl PyPlatform {
 
     /// Platform acceleration `[v̇; ẇ]` (base frame) under axial leg forces `u` (N) delivered to
     /// the legs, with viscous friction; no rotor inertia (the actuator model adds it).
+    ///
+    /// With `check` (default) a pose outside the stroke raises `UnreachablePoseError` and one
+    /// whose scaled condition number exceeds `kappa_max` raises `SingularityError`.
+    #[pyo3(signature = (pose, twist, leg_forces, check=true, kappa_max=1e3))]
     fn forward_dynamics<'py>(
         &self,
         py: Python<'py>,
         pose: &Bound<'py, PyAny>,
         twist: &Bound<'py, PyAny>,
         leg_forces: &Bound<'py, PyAny>,
+        check: bool,
+        kappa_max: f64,
     ) -> PyResult<Bound<'py, PyAny>> {
+        check_kappa_max(py, kappa_max)?;
         let (out, b) = self.map3(
             py,
             [(pose, "pose"), (twist, "twist"), (leg_forces, "leg_forces")],
-            |p, x, t, u| p.forward_dynamics(x, t, u),
+            |p, x, t, u| {
+                if check {
+                    p.checked_legs(x, kappa_max)?;
+                }
+                p.forward_dynamics(x, t, u)
+            },
         )?;
         Ok(py_batch(py, &out, b))
     }
 
-    /// Leg forces (N) that give the acceleration `[v̇; ẇ]` at this pose and twist.
+    /// Leg forces (N) that give the acceleration `[v̇; ẇ]` at this pose and twist; `check` and
+    /// `kappa_max` as in `forward_dynamics`.
+    #[pyo3(signature = (pose, twist, accel, check=true, kappa_max=1e3))]
     fn inverse_dynamics<'py>(
         &self,
         py: Python<'py>,
         pose: &Bound<'py, PyAny>,
         twist: &Bound<'py, PyAny>,
         accel: &Bound<'py, PyAny>,
+        check: bool,
+        kappa_max: f64,
     ) -> PyResult<Bound<'py, PyAny>> {
+        check_kappa_max(py, kappa_max)?;
         let (out, b) = self.map3(
             py,
             [(pose, "pose"), (twist, "twist"), (accel, "accel")],
-            |p, x, t, a| p.inverse_dynamics(x, t, a),
+            |p, x, t, a| {
+                if check {
+                    p.checked_legs(x, kappa_max)?;
+                }
+                p.inverse_dynamics(x, t, a)
+            },
         )?;
         Ok(py_batch(py, &out, b))
+    }
+
+    /// Power the leg forces `u` (N) deliver at this state, `uᵀ q̇` with `q̇ = J t` (W).
+    fn actuator_power(
+        &self,
+        py: Python<'_>,
+        pose: &Bound<'_, PyAny>,
+        twist: &Bound<'_, PyAny>,
+        leg_forces: &Bound<'_, PyAny>,
+    ) -> PyResult<f64> {
+        let x = vec6(pose, "pose")?;
+        let t = vec6(twist, "twist")?;
+        let u = vec6(leg_forces, "leg_forces")?;
+        let legs = self.inner.inverse_kinematics(&pose_of(&x)).py_err(py)?;
+        Ok(u.dot(&legs.rates(&t)))
     }
 
     /// Task-space mass matrix `M_x` (6×6; kg, kg·m, kg·m²).
