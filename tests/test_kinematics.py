@@ -651,3 +651,12 @@ def test_a_non_finite_kappa_max_is_refused_naming_it(call):
 def test_joint_reference_at_a_non_finite_time_names_the_time():
     with pytest.raises(stewart.InputError, match="`t`"):
         stewart.Trajectory.case2_printed().joint_reference(PLATFORM, math.nan)
+
+
+def test_leg_unit_vectors_are_the_leg_vectors_over_their_lengths():
+    pose = HOME + np.array([0.01, -0.005, 0.008, 0.05, -0.04, 0.1])
+    vectors = PLATFORM.leg_vectors(pose)
+    lengths = PLATFORM.inverse_kinematics(pose)
+    units = PLATFORM.leg_unit_vectors(pose)
+    np.testing.assert_allclose(np.linalg.norm(units, axis=1), 1.0, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(units * lengths[:, None], vectors, rtol=0, atol=1e-16)

@@ -109,6 +109,8 @@ class Platform:
         """Leg lengths (m): ``(6,)`` for a pose, ``(N, 6)`` for N poses."""
     def leg_vectors(self, pose: ArrayLike) -> _Array:
         """Leg vectors ``l_i = R p_i + P − b_i`` in B, ``(6, 3)`` m, at one pose."""
+    def leg_unit_vectors(self, pose: ArrayLike) -> _Array:
+        """Unit vectors ``n_i`` along the legs, base to platform, in B, ``(6, 3)``."""
     def jacobian(self, pose: ArrayLike) -> _Array:
         """``J`` (6×6) with ``dL/dt = J [v; w]``, or ``(N, 6, 6)`` at N poses."""
     def leg_rates(self, pose: ArrayLike, twist: ArrayLike) -> _Array:

@@ -25,50 +25,35 @@ fn pose_of(x: &Vector6<f64>) -> Pose {
 }
 
 impl PyPlatform {
-    /// Applies `f(pose, twist, third)` over broadcast batches of three 6-vector arguments.
-    fn map3<F>(
+    /// Applies `f(pose, rows)` over broadcast batches of 6-vector arguments, the first of
+    /// which is the pose: `(6,)` arguments broadcast against `(N, 6)` ones.
+    fn map_rows<F, const K: usize>(
         &self,
         py: Python<'_>,
-        args: [(&Bound<'_, PyAny>, &str); 3],
+        args: [(&Bound<'_, PyAny>, &str); K],
         f: F,
     ) -> PyResult<(Vec<Vector6<f64>>, bool)>
     where
-        F: Fn(&Platform, &Pose, &Vector6<f64>, &Vector6<f64>) -> stewart_core::Result<Vector6<f64>>
-            + Sync,
+        F: Fn(&Platform, &Pose, [&Vector6<f64>; K]) -> stewart_core::Result<Vector6<f64>> + Sync,
     {
-        let (a, ba) = batch6(args[0].0, args[0].1)?;
-        let (b, bb) = batch6(args[1].0, args[1].1)?;
-        let (c, bc) = batch6(args[2].0, args[2].1)?;
-        let n = broadcast(
-            py,
-            &[
-                (args[0].1, a.len()),
-                (args[1].1, b.len()),
-                (args[2].1, c.len()),
-            ],
-        )?;
+        let mut batches = Vec::with_capacity(K);
+        let mut batched = false;
+        for (obj, name) in args {
+            let (rows, b) = batch6(obj, name)?;
+            batched |= b;
+            batches.push((name, rows));
+        }
+        let sizes: Vec<(&str, usize)> = batches.iter().map(|(n, r)| (*n, r.len())).collect();
+        let n = broadcast(py, &sizes)?;
         let p = &self.inner;
         let out: stewart_core::Result<Vec<_>> = py.detach(|| {
             (0..n)
-                .map(|k| f(p, &pose_of(row(&a, k)), row(&b, k), row(&c, k)))
+                .map(|k| {
+                    let rows: [&Vector6<f64>; K] = std::array::from_fn(|j| row(&batches[j].1, k));
+                    f(p, &pose_of(rows[0]), rows)
+                })
                 .collect()
         });
-        Ok((out.py_err(py)?, ba || bb || bc))
-    }
-
-    fn map1<F>(
-        &self,
-        py: Python<'_>,
-        arg: (&Bound<'_, PyAny>, &str),
-        f: F,
-    ) -> PyResult<(Vec<Vector6<f64>>, bool)>
-    where
-        F: Fn(&Platform, &Pose) -> stewart_core::Result<Vector6<f64>> + Sync,
-    {
-        let (a, batched) = batch6(arg.0, arg.1)?;
-        let p = &self.inner;
-        let out: stewart_core::Result<Vec<_>> =
-            py.detach(|| a.iter().map(|x| f(p, &pose_of(x))).collect());
         Ok((out.py_err(py)?, batched))
     }
 
@@ -264,7 +249,7 @@ impl PyPlatform {
         py: Python<'py>,
         pose: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let (out, b) = self.map1(py, (pose, "pose"), |p, x| p.leg_lengths(x))?;
+        let (out, b) = self.map_rows(py, [(pose, "pose")], |p, x, _| p.leg_lengths(x))?;
         Ok(py_batch(py, &out, b))
     }
 
@@ -278,6 +263,17 @@ impl PyPlatform {
         let legs = self.inner.inverse_kinematics(&pose_of(&x)).py_err(py)?;
         let v: [Vector3<f64>; 6] = std::array::from_fn(|i| legs.n[i] * legs.length[i]);
         Ok(joints(py, &v))
+    }
+
+    /// Unit vectors `n_i = l_i / L_i` along the legs, base to platform, in B, `(6, 3)`.
+    fn leg_unit_vectors<'py>(
+        &self,
+        py: Python<'py>,
+        pose: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let x = vec6(pose, "pose")?;
+        let legs = self.inner.inverse_kinematics(&pose_of(&x)).py_err(py)?;
+        Ok(joints(py, &legs.n))
     }
 
     /// The Jacobian `J` (6×6) with `dL/dt = J [v; w]`, at a pose or `(N, 6, 6)` at N poses.
@@ -296,12 +292,9 @@ impl PyPlatform {
         pose: &Bound<'py, PyAny>,
         twist: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let zero = py6(py, &Vector6::zeros()).into_any();
-        let (out, b) = self.map3(
-            py,
-            [(pose, "pose"), (twist, "twist"), (&zero, "unused")],
-            |p, x, t, _| Ok(p.inverse_kinematics(x)?.rates(t)),
-        )?;
+        let (out, b) = self.map_rows(py, [(pose, "pose"), (twist, "twist")], |p, x, [_, t]| {
+            Ok(p.inverse_kinematics(x)?.rates(t))
+        })?;
         Ok(py_batch(py, &out, b))
     }
 
@@ -313,10 +306,10 @@ impl PyPlatform {
         twist: &Bound<'py, PyAny>,
         accel: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let (out, b) = self.map3(
+        let (out, b) = self.map_rows(
             py,
             [(pose, "pose"), (twist, "twist"), (accel, "accel")],
-            |p, x, t, a| Ok(p.inverse_kinematics(x)?.accelerations(t, a)),
+            |p, x, [_, t, a]| Ok(p.inverse_kinematics(x)?.accelerations(t, a)),
         )?;
         Ok(py_batch(py, &out, b))
     }
@@ -424,10 +417,10 @@ impl PyPlatform {
         kappa_max: f64,
     ) -> PyResult<Bound<'py, PyAny>> {
         check_kappa_max(py, kappa_max)?;
-        let (out, b) = self.map3(
+        let (out, b) = self.map_rows(
             py,
             [(pose, "pose"), (twist, "twist"), (leg_forces, "leg_forces")],
-            |p, x, t, u| {
+            |p, x, [_, t, u]| {
                 if check {
                     p.checked_legs(x, kappa_max)?;
                 }
@@ -450,10 +443,10 @@ impl PyPlatform {
         kappa_max: f64,
     ) -> PyResult<Bound<'py, PyAny>> {
         check_kappa_max(py, kappa_max)?;
-        let (out, b) = self.map3(
+        let (out, b) = self.map_rows(
             py,
             [(pose, "pose"), (twist, "twist"), (accel, "accel")],
-            |p, x, t, a| {
+            |p, x, [_, t, a]| {
                 if check {
                     p.checked_legs(x, kappa_max)?;
                 }
@@ -502,7 +495,9 @@ impl PyPlatform {
         py: Python<'py>,
         pose: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let (out, b) = self.map1(py, (pose, "pose"), |p, x| Ok(p.pose_dynamics(x)?.gravity))?;
+        let (out, b) = self.map_rows(py, [(pose, "pose")], |p, x, _| {
+            Ok(p.pose_dynamics(x)?.gravity)
+        })?;
         Ok(py_batch(py, &out, b))
     }
 
@@ -512,7 +507,9 @@ impl PyPlatform {
         py: Python<'py>,
         pose: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let (out, b) = self.map1(py, (pose, "pose"), |p, x| Ok(p.joint_dynamics(x)?.gravity))?;
+        let (out, b) = self.map_rows(py, [(pose, "pose")], |p, x, _| {
+            Ok(p.joint_dynamics(x)?.gravity)
+        })?;
         Ok(py_batch(py, &out, b))
     }
 
@@ -523,12 +520,9 @@ impl PyPlatform {
         pose: &Bound<'py, PyAny>,
         twist: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let zero = py6(py, &Vector6::zeros()).into_any();
-        let (out, b) = self.map3(
-            py,
-            [(pose, "pose"), (twist, "twist"), (&zero, "unused")],
-            |p, x, t, _| Ok(p.pose_dynamics(x)?.bias(p, t)),
-        )?;
+        let (out, b) = self.map_rows(py, [(pose, "pose"), (twist, "twist")], |p, x, [_, t]| {
+            Ok(p.pose_dynamics(x)?.bias(p, t))
+        })?;
         Ok(py_batch(py, &out, b))
     }
 
@@ -539,11 +533,10 @@ impl PyPlatform {
         pose: &Bound<'py, PyAny>,
         leg_rates: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let zero = py6(py, &Vector6::zeros()).into_any();
-        let (out, b) = self.map3(
+        let (out, b) = self.map_rows(
             py,
-            [(pose, "pose"), (leg_rates, "leg_rates"), (&zero, "unused")],
-            |p, x, qd, _| Ok(p.joint_dynamics(x)?.coriolis(p, qd)),
+            [(pose, "pose"), (leg_rates, "leg_rates")],
+            |p, x, [_, qd]| Ok(p.joint_dynamics(x)?.coriolis(p, qd)),
         )?;
         Ok(py_batch(py, &out, b))
     }
@@ -556,10 +549,10 @@ impl PyPlatform {
         leg_rates: &Bound<'py, PyAny>,
         y: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let (out, b) = self.map3(
+        let (out, b) = self.map_rows(
             py,
             [(pose, "pose"), (leg_rates, "leg_rates"), (y, "y")],
-            |p, x, qd, y| Ok(p.joint_dynamics(x)?.christoffel_product(p, qd, y)),
+            |p, x, [_, qd, y]| Ok(p.joint_dynamics(x)?.christoffel_product(p, qd, y)),
         )?;
         Ok(py_batch(py, &out, b))
     }
