@@ -8,6 +8,8 @@ random states of dynamics.md §7 lie within ±2 cm and ±0.15 rad of the default
 from __future__ import annotations
 
 import os
+import textwrap
+from pathlib import Path
 
 import numpy as np
 from hypothesis import settings
@@ -57,3 +59,27 @@ workspace_poses: st.SearchStrategy[np.ndarray] = st.tuples(
 twists: st.SearchStrategy[np.ndarray] = st.tuples(_ball(MAX_SPEED), _ball(MAX_ANGULAR_SPEED)).map(
     np.concatenate
 )
+
+
+def hold_scenario(duration: float) -> str:
+    """A minimal user scenario file: PD+ holding the home pose for ``duration`` seconds."""
+    return f"""
+[scenario]
+duration = {duration}
+
+[trajectory]
+kind = "hold"
+offset = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+
+[controller]
+kind = "pd_plus"
+kp = 4000.0
+kd = 150.0
+"""
+
+
+def write_text(directory: Path, text: str, name: str = "user.toml") -> Path:
+    """Writes ``text`` (dedented) to ``directory/name`` and returns the path."""
+    path = directory / name
+    path.write_text(textwrap.dedent(text), encoding="utf-8")
+    return path

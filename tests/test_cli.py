@@ -3,36 +3,17 @@
 from __future__ import annotations
 
 import io
-import textwrap
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 import stewart
+from conftest import hold_scenario, write_text
 from stewart._progress import Progress
 from stewart.cli import main
 from stewart.scenarios import list_builtin
 
-HOLD = """
-[scenario]
-duration = 0.5
-
-[trajectory]
-kind = "hold"
-offset = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
-
-[controller]
-kind = "pd_plus"
-kp = 4000.0
-kd = 150.0
-"""
-
-
-def write(tmp_path: Path, text: str, name: str = "user.toml") -> Path:
-    path = tmp_path / name
-    path.write_text(textwrap.dedent(text), encoding="utf-8")
-    return path
+HOLD = hold_scenario(0.5)
 
 
 def one_error_line(capsys) -> str:
@@ -66,7 +47,7 @@ def test_run_writes_npz_and_csv_and_prints_a_one_line_summary(tmp_path, capsys):
 
 
 def test_run_accepts_a_scenario_file_and_names_the_output_after_it(tmp_path, capsys, monkeypatch):
-    path = write(tmp_path, HOLD, name="hold_here.toml")
+    path = write_text(tmp_path, HOLD, name="hold_here.toml")
     monkeypatch.chdir(tmp_path)
     assert main(["run", str(path), "--no-progress"]) == 0
     assert (tmp_path / "out" / "hold_here" / "result.npz").is_file()
@@ -76,7 +57,7 @@ def test_run_accepts_a_scenario_file_and_names_the_output_after_it(tmp_path, cap
 def test_run_with_plot_writes_the_figures(tmp_path, capsys):
     pytest.importorskip("matplotlib")
     out = tmp_path / "plots"
-    assert main(["run", str(write(tmp_path, HOLD)), "--out", str(out), "--plot"]) == 0
+    assert main(["run", str(write_text(tmp_path, HOLD)), "--out", str(out), "--plot"]) == 0
     for name in (
         "leg_lengths",
         "leg_speeds",
@@ -132,7 +113,7 @@ def test_a_missing_scenario_file_exits_2(tmp_path, capsys):
 
 
 def test_a_bad_key_exits_2_and_names_the_key(tmp_path, capsys):
-    path = write(tmp_path, HOLD.replace("kd = 150.0", "kd = 150.0\nki = 10.0"))
+    path = write_text(tmp_path, HOLD.replace("kd = 150.0", "kd = 150.0\nki = 10.0"))
     assert main(["run", str(path), "--out", str(tmp_path / "o")]) == 2
     line = one_error_line(capsys)
     assert "`controller.ki`" in line and "user.toml" in line
@@ -140,7 +121,9 @@ def test_a_bad_key_exits_2_and_names_the_key(tmp_path, capsys):
 
 
 def test_an_unreachable_pose_exits_3(tmp_path, capsys):
-    path = write(tmp_path, HOLD.replace("offset = [0.0, 0.0, 0.0,", "offset = [0.0, 0.0, 0.2,"))
+    path = write_text(
+        tmp_path, HOLD.replace("offset = [0.0, 0.0, 0.0,", "offset = [0.0, 0.0, 0.2,")
+    )
     assert main(["run", str(path), "--out", str(tmp_path / "o")]) == 3
     line = one_error_line(capsys)
     assert "unreachable pose" in line and "leg 1" in line
@@ -148,7 +131,7 @@ def test_an_unreachable_pose_exits_3(tmp_path, capsys):
 
 def test_a_run_stopped_by_an_event_exits_4_with_time_and_leg(tmp_path, capsys):
     # A 0.5 N force limit cannot hold the platform up: it sinks until leg 1 leaves its stroke.
-    path = write(tmp_path, HOLD + "force_limit = 0.5\n")
+    path = write_text(tmp_path, HOLD + "force_limit = 0.5\n")
     out = tmp_path / "o"
     assert main(["run", str(path), "--out", str(out)]) == 4
     line = one_error_line(capsys)
@@ -158,7 +141,7 @@ def test_a_run_stopped_by_an_event_exits_4_with_time_and_leg(tmp_path, capsys):
 
 
 def test_an_unmet_expectation_exits_1(tmp_path, capsys):
-    path = write(tmp_path, HOLD + "\n[expect]\nforce_range = [-1.0, 1.0]\n")
+    path = write_text(tmp_path, HOLD + "\n[expect]\nforce_range = [-1.0, 1.0]\n")
     assert main(["run", str(path), "--out", str(tmp_path / "o")]) == 1
     captured = capsys.readouterr()
     assert "checks 1/2 met" in captured.out

@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import textwrap
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 import stewart
+from conftest import hold_scenario, write_text
 
 try:
     import tomllib
@@ -26,25 +26,7 @@ from stewart.scenarios import (
 
 PAPER_CASES = {"case1", "case1_disturbed", "case2", "case2_disturbed", "case2_kane"}
 
-MINIMAL = """
-[scenario]
-duration = 0.2
-
-[trajectory]
-kind = "hold"
-offset = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
-
-[controller]
-kind = "pd_plus"
-kp = 4000.0
-kd = 150.0
-"""
-
-
-def write(tmp_path: Path, text: str, name: str = "user.toml") -> Path:
-    path = tmp_path / name
-    path.write_text(textwrap.dedent(text), encoding="utf-8")
-    return path
+MINIMAL = hold_scenario(0.2)
 
 
 @pytest.fixture(scope="module")
@@ -199,7 +181,7 @@ def test_scenario_errors_are_parameter_errors():
 
 
 def test_invalid_toml_is_refused_with_the_file_and_line(tmp_path):
-    path = write(tmp_path, "[scenario]\nduration = = 1\n")
+    path = write_text(tmp_path, "[scenario]\nduration = = 1\n")
     with pytest.raises(ScenarioError, match=r"user\.toml: not valid TOML.*line 2"):
         load_scenario(path)
 
@@ -223,7 +205,7 @@ def test_an_unreachable_reference_is_refused_before_the_run_with_leg_and_time():
 
 
 def test_a_user_scenario_with_an_inline_platform_runs(tmp_path):
-    path = write(
+    path = write_text(
         tmp_path,
         MINIMAL
         + """
@@ -254,7 +236,7 @@ def test_a_user_scenario_with_a_platform_file_path_runs(tmp_path):
     platform = stewart.Platform.from_dict(params)
     (tmp_path / "rigs").mkdir()
     platform.to_toml(tmp_path / "rigs" / "rig.toml")
-    path = write(
+    path = write_text(
         tmp_path,
         MINIMAL
         + """
@@ -275,7 +257,7 @@ def test_a_platform_file_and_inline_tables_together_are_refused(tmp_path):
 
 
 def test_a_missing_platform_file_is_refused_by_key(tmp_path):
-    path = write(tmp_path, MINIMAL + '\n[platform]\nfile = "nowhere.toml"\n')
+    path = write_text(tmp_path, MINIMAL + '\n[platform]\nfile = "nowhere.toml"\n')
     with pytest.raises(ScenarioError, match="`platform.file`: no such parameter file"):
         load_scenario(path)
 
