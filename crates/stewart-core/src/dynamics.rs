@@ -4,10 +4,11 @@
 //! velocity-quadratic term and `g_x` gravity. Joint space (`q` = leg lengths):
 //! `M_q q̈ + c_q(q, q̇) + G_q(q) + c_v q̇ = u + d`, with `M_q = J⁻ᵀ M_x J⁻¹`.
 
-use nalgebra::{Cholesky, Matrix3, Matrix6, Vector3, Vector6, LU, U6};
+use nalgebra::{Cholesky, Matrix3, Matrix6, Vector3, Vector6};
 
 use crate::error::{Error, Result};
 use crate::kinematics::{Legs, Pose};
+use crate::lu6::Lu6;
 use crate::platform::Platform;
 use crate::rotation::skew;
 
@@ -86,13 +87,8 @@ impl PoseDynamics {
     }
 
     /// The LU factorisation of `J`, or a singularity error.
-    pub fn jacobian_lu(&self, platform: &Platform) -> Result<LU<f64, U6, U6>> {
-        let lu = self.legs.jacobian.lu();
-        if lu.is_invertible() {
-            Ok(lu)
-        } else {
-            Err(platform.numerically_singular(&self.legs))
-        }
+    pub fn jacobian_lu(&self, platform: &Platform) -> Result<Lu6> {
+        Lu6::new(&self.legs.jacobian).ok_or_else(|| platform.numerically_singular(&self.legs))
     }
 }
 
@@ -110,39 +106,40 @@ impl Energy {
     }
 }
 
-/// Joint-space model at one state: `M_q`, `G_q` and the factorisations of `J` and `Jᵀ`.
+/// Joint-space model at one state: `M_q`, `G_q` and the factorisation of `J`, which serves
+/// the solves with `J` and with `Jᵀ`.
 #[derive(Debug, Clone)]
 pub struct JointDynamics {
     /// The task-space terms it was built from.
     pub task: PoseDynamics,
     /// `G_q = J⁻ᵀ g_x` (N): the leg forces that hold the platform still against gravity.
     pub gravity: Vector6<f64>,
-    lu: LU<f64, U6, U6>,
-    lu_t: LU<f64, U6, U6>,
+    lu: Lu6,
 }
 
 impl JointDynamics {
     /// `J⁻¹ y`: the twist whose leg rates are `y`.
     pub fn twist_of(&self, y: &Vector6<f64>) -> Vector6<f64> {
-        self.lu.solve(y).expect("J was checked invertible")
+        self.lu.solve(y)
     }
 
     /// `J⁻ᵀ f`: leg forces that exert the wrench `f` on the platform.
     pub fn leg_forces_of(&self, wrench: &Vector6<f64>) -> Vector6<f64> {
-        self.lu_t.solve(wrench).expect("J was checked invertible")
+        self.lu.solve_transpose(wrench)
     }
 
-    /// `M_q = J⁻ᵀ M_x J⁻¹` (kg), formed by two solves with `Jᵀ` (no inverse is formed).
+    /// `M_q = J⁻ᵀ M_x J⁻¹` (kg), formed by solves with `Jᵀ` (no inverse is formed):
+    /// `A = J⁻ᵀ M_x` column by column, then `M_q = (J⁻ᵀ Aᵀ)ᵀ`.
     pub fn mass_matrix(&self) -> Matrix6<f64> {
-        let a = self
-            .lu_t
-            .solve(&self.task.mass_matrix)
-            .expect("J was checked invertible");
-        let mq = self
-            .lu_t
-            .solve(&a.transpose())
-            .expect("J was checked invertible")
-            .transpose();
+        let solve_columns = |m: &Matrix6<f64>| {
+            let mut out = Matrix6::zeros();
+            for j in 0..6 {
+                out.set_column(j, &self.lu.solve_transpose(&m.column(j).into_owned()));
+            }
+            out
+        };
+        let a = solve_columns(&self.task.mass_matrix);
+        let mq = solve_columns(&a.transpose()).transpose();
         (mq + mq.transpose()) * 0.5
     }
 
@@ -210,12 +207,14 @@ impl JointDynamics {
 
 impl Platform {
     /// The pose-dependent dynamics terms `M_x`, `g_x` and the leg scalars.
+    #[inline]
     pub fn pose_dynamics(&self, pose: &Pose) -> Result<PoseDynamics> {
         let legs = self.inverse_kinematics(pose)?;
         Ok(self.pose_dynamics_of(pose, legs))
     }
 
     /// As [`Platform::pose_dynamics`], with the legs already computed.
+    #[inline]
     pub fn pose_dynamics_of(&self, pose: &Pose, legs: Legs) -> PoseDynamics {
         let m = self.mass;
         let lp = &self.legs;
@@ -329,10 +328,7 @@ impl Platform {
     ) -> Result<Vector6<f64>> {
         let d = self.pose_dynamics(pose)?;
         let wrench = d.mass_matrix * accel + d.bias(self, twist) + d.gravity;
-        let lu_t = d.legs.jacobian.transpose().lu();
-        let u = lu_t
-            .solve(&wrench)
-            .ok_or_else(|| self.numerically_singular(&d.legs))?;
+        let u = d.jacobian_lu(self)?.solve_transpose(&wrench);
         Ok(u + d.legs.jacobian * twist * self.legs.viscous_friction)
     }
 
@@ -345,16 +341,8 @@ impl Platform {
     /// The joint-space model from already computed pose terms.
     pub fn joint_dynamics_of(&self, task: PoseDynamics) -> Result<JointDynamics> {
         let lu = task.jacobian_lu(self)?;
-        let lu_t = task.legs.jacobian.transpose().lu();
-        let gravity = lu_t
-            .solve(&task.gravity)
-            .ok_or_else(|| self.numerically_singular(&task.legs))?;
-        Ok(JointDynamics {
-            task,
-            gravity,
-            lu,
-            lu_t,
-        })
+        let gravity = lu.solve_transpose(&task.gravity);
+        Ok(JointDynamics { task, gravity, lu })
     }
 
     /// The error for a Jacobian that LU cannot invert: its scaled condition number against

@@ -69,6 +69,7 @@ impl Legs {
     }
 
     /// Velocities `ṡ_i = v + w × r_i` of the platform joints, in B.
+    #[inline]
     pub fn joint_velocities(&self, twist: &Vector6<f64>) -> [Vector3<f64>; 6] {
         let v = twist.fixed_rows::<3>(0).into_owned();
         let w = twist.fixed_rows::<3>(3).into_owned();
@@ -76,6 +77,7 @@ impl Legs {
     }
 
     /// The velocity-product term `(J̇ t)_i = n_i·(w × (w × r_i)) + |Π_i ṡ_i|² / L_i` (§1.4).
+    #[inline]
     pub fn jdot_t(&self, twist: &Vector6<f64>) -> Vector6<f64> {
         let w = twist.fixed_rows::<3>(3).into_owned();
         let sd = self.joint_velocities(twist);
@@ -162,6 +164,7 @@ pub struct StrokeViolation {
 
 impl Platform {
     /// Inverse kinematics (seed eq. 4): the legs at a pose. Fails only for a leg of zero length.
+    #[inline]
     pub fn inverse_kinematics(&self, pose: &Pose) -> Result<Legs> {
         let mut r = [Vector3::zeros(); 6];
         let mut n = [Vector3::zeros(); 6];
@@ -227,8 +230,8 @@ impl Platform {
     /// the answer is the same as comparing the exact κ.
     pub fn kappa_exceeds(&self, legs: &Legs, limit: f64) -> Option<f64> {
         let jd = self.scaled_jacobian(legs);
-        if let Some(inv) = jd.lu().try_inverse() {
-            let kappa_f = jd.norm() * inv.norm();
+        if let Some(lu) = crate::lu6::Lu6::new(&jd) {
+            let kappa_f = jd.norm() * lu.inverse().norm();
             if kappa_f <= limit {
                 return None;
             }
@@ -331,9 +334,10 @@ impl Platform {
             if self.kappa_exceeds(&legs, opts.kappa_max).is_some() {
                 return fail(pose, FkFailure::Singular, iterations, residual);
             }
-            let Some(delta) = legs.jacobian.lu().solve(&rho) else {
+            let Some(lu) = crate::lu6::Lu6::new(&legs.jacobian) else {
                 return fail(pose, FkFailure::Singular, iterations, residual);
             };
+            let delta = lu.solve(&rho);
             if delta.iter().any(|x| !x.is_finite()) {
                 return fail(pose, FkFailure::NonFiniteStep, iterations, residual);
             }

@@ -9,6 +9,7 @@ pub mod controller;
 pub mod dynamics;
 pub mod error;
 pub mod kinematics;
+pub mod lu6;
 pub mod plant;
 pub mod platform;
 pub mod rotation;

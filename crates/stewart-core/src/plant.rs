@@ -505,10 +505,8 @@ impl Plant {
                 });
             }
             let est_legs = self.platform.inverse_kinematics(&sol.pose)?;
-            let twist = est_legs
-                .jacobian
-                .lu()
-                .solve(&qdot)
+            let twist = crate::lu6::Lu6::new(&est_legs.jacobian)
+                .map(|lu| lu.solve(&qdot))
                 .unwrap_or_else(Vector6::zeros);
             self.estimate = Some((sol.pose, twist));
             (sol.pose, sol.iterations)

@@ -1,0 +1,156 @@
+//! LU factorisation with partial pivoting of 6×6 matrices, with solves against the matrix and
+//! its transpose from one factorisation.
+//!
+//! The joint-space model needs `J⁻¹ y` and `J⁻ᵀ f` at every tick; one factorisation serving
+//! both halves the work of factorising `J` and `Jᵀ` separately, and a fixed-size loop is
+//! several times cheaper than the generic one.
+
+use nalgebra::{Matrix6, Vector6};
+
+/// `P A = L U` of a 6×6 matrix: `L` unit lower and `U` upper triangular, stored together.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Lu6 {
+    lu: [[f64; 6]; 6],
+    /// Row `i` of `P A` is row `perm[i]` of `A`.
+    perm: [usize; 6],
+}
+
+impl Lu6 {
+    /// Factorises `a`; `None` when a pivot is zero or not finite (singular to working
+    /// precision).
+    pub fn new(a: &Matrix6<f64>) -> Option<Self> {
+        let mut lu = [[0.0; 6]; 6];
+        for (i, row) in lu.iter_mut().enumerate() {
+            for (j, x) in row.iter_mut().enumerate() {
+                *x = a[(i, j)];
+            }
+        }
+        let mut perm = [0, 1, 2, 3, 4, 5];
+        for k in 0..6 {
+            let mut p = k;
+            let mut best = lu[k][k].abs();
+            for (i, row) in lu.iter().enumerate().skip(k + 1) {
+                if row[k].abs() > best {
+                    best = row[k].abs();
+                    p = i;
+                }
+            }
+            if best == 0.0 || !best.is_finite() {
+                return None;
+            }
+            lu.swap(k, p);
+            perm.swap(k, p);
+            let pivot = lu[k][k];
+            let (top, bottom) = lu.split_at_mut(k + 1);
+            let prow = &top[k];
+            let inv = 1.0 / pivot;
+            for row in bottom.iter_mut() {
+                let f = row[k] * inv;
+                row[k] = f;
+                for (x, p) in row[k + 1..].iter_mut().zip(&prow[k + 1..]) {
+                    *x -= f * p;
+                }
+            }
+        }
+        Some(Lu6 { lu, perm })
+    }
+
+    /// `x` with `A x = b`.
+    pub fn solve(&self, b: &Vector6<f64>) -> Vector6<f64> {
+        let lu = &self.lu;
+        let mut y = [0.0; 6];
+        for i in 0..6 {
+            let mut s = b[self.perm[i]];
+            for j in 0..i {
+                s -= lu[i][j] * y[j];
+            }
+            y[i] = s;
+        }
+        for i in (0..6).rev() {
+            let mut s = y[i];
+            for j in (i + 1)..6 {
+                s -= lu[i][j] * y[j];
+            }
+            y[i] = s / lu[i][i];
+        }
+        Vector6::from_column_slice(&y)
+    }
+
+    /// `x` with `Aᵀ x = b`: `Aᵀ = Uᵀ Lᵀ P`, so solve `Uᵀ z = b`, `Lᵀ w = z`, `x = Pᵀ w`.
+    pub fn solve_transpose(&self, b: &Vector6<f64>) -> Vector6<f64> {
+        let lu = &self.lu;
+        let mut z = [0.0; 6];
+        for i in 0..6 {
+            let mut s = b[i];
+            for j in 0..i {
+                s -= lu[j][i] * z[j];
+            }
+            z[i] = s / lu[i][i];
+        }
+        for i in (0..6).rev() {
+            let mut s = z[i];
+            for j in (i + 1)..6 {
+                s -= lu[j][i] * z[j];
+            }
+            z[i] = s;
+        }
+        let mut x = Vector6::zeros();
+        for i in 0..6 {
+            x[self.perm[i]] = z[i];
+        }
+        x
+    }
+
+    /// `A⁻¹`, column by column.
+    pub fn inverse(&self) -> Matrix6<f64> {
+        let mut inv = Matrix6::zeros();
+        for j in 0..6 {
+            inv.set_column(j, &self.solve(&Vector6::ith(j, 1.0)));
+        }
+        inv
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn matrices() -> Vec<Matrix6<f64>> {
+        (0..20)
+            .map(|k| {
+                Matrix6::from_fn(|i, j| {
+                    let f = (k * 36 + i * 6 + j) as f64;
+                    (0.7 * f).sin() + if i == (j + k) % 6 { 0.5 } else { 0.0 }
+                })
+            })
+            .collect()
+    }
+
+    #[test]
+    fn solves_agree_with_the_matrix_and_its_transpose() {
+        for a in matrices() {
+            let lu = Lu6::new(&a).unwrap();
+            let b = Vector6::new(1.0, -2.0, 0.5, 3.0, -0.25, 0.75);
+            let x = lu.solve(&b);
+            assert!(
+                (a * x - b).amax() < 1e-12 * (1.0 + x.amax()),
+                "{}",
+                (a * x - b).amax()
+            );
+            let xt = lu.solve_transpose(&b);
+            assert!((a.transpose() * xt - b).amax() < 1e-12 * (1.0 + xt.amax()));
+            assert!((a * lu.inverse() - Matrix6::identity()).amax() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn a_singular_matrix_has_no_factorisation() {
+        let mut a = matrices()[0];
+        let r = a.row(2).into_owned();
+        a.set_row(4, &r);
+        // Exactly dependent rows give a zero pivot only up to rounding; a zero column is exact.
+        a.set_column(3, &Vector6::zeros());
+        assert!(Lu6::new(&a).is_none());
+        assert!(Lu6::new(&Matrix6::from_element(f64::NAN)).is_none());
+    }
+}
