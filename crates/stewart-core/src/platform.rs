@@ -18,7 +18,6 @@ use nalgebra::{Matrix3, Vector3, Vector6};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::rotation::rotation_zyx;
 
 /// Mass properties of each leg's two bodies and the prismatic joint (identical for all legs).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -660,11 +659,6 @@ impl Platform {
         p.legs.lower_inertia = 0.0;
         p.legs.upper_inertia = 0.0;
         p
-    }
-
-    /// The rotation matrix of a Z-Y-X angle triple (re-exported for convenience).
-    pub fn rotation(eta: &Vector3<f64>) -> Matrix3<f64> {
-        rotation_zyx(eta)
     }
 }
 
