@@ -104,6 +104,18 @@ mod tests {
     use super::*;
     use crate::platform::{Actuator, Platform};
 
+    /// One classical RK4 step of a two-state system `ẋ = f(x)`.
+    fn rk4_step(f: &impl Fn(f64, f64) -> (f64, f64), x: (f64, f64), h: f64) -> (f64, f64) {
+        let (a1, b1) = f(x.0, x.1);
+        let (a2, b2) = f(x.0 + 0.5 * h * a1, x.1 + 0.5 * h * b1);
+        let (a3, b3) = f(x.0 + 0.5 * h * a2, x.1 + 0.5 * h * b2);
+        let (a4, b4) = f(x.0 + h * a3, x.1 + h * b3);
+        (
+            x.0 + h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4),
+            x.1 + h / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4),
+        )
+    }
+
     fn motor() -> DcMotorParams {
         match Platform::default().actuator {
             Actuator::DcMotor(m) => m,
@@ -145,12 +157,7 @@ mod tests {
             (di, ds)
         };
         for _ in 0..200_000 {
-            let (a1, b1) = f(i, s);
-            let (a2, b2) = f(i + 0.5 * h * a1, s + 0.5 * h * b1);
-            let (a3, b3) = f(i + 0.5 * h * a2, s + 0.5 * h * b2);
-            let (a4, b4) = f(i + h * a3, s + h * b3);
-            i += h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4);
-            s += h / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4);
+            (i, s) = rk4_step(&f, (i, s), h);
         }
         assert!((i - i_ss).abs() < 1e-9 * (1.0 + i_ss.abs()), "{i} {i_ss}");
         assert!((s - s_ss).abs() < 1e-9, "{s} {s_ss}");
@@ -182,12 +189,7 @@ mod tests {
         };
         let (mut i, mut s, h) = (0.0, 0.0, 1e-6);
         for k in 1..=20_000 {
-            let (a1, b1) = f(i, s);
-            let (a2, b2) = f(i + 0.5 * h * a1, s + 0.5 * h * b1);
-            let (a3, b3) = f(i + 0.5 * h * a2, s + 0.5 * h * b2);
-            let (a4, b4) = f(i + h * a3, s + h * b3);
-            i += h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4);
-            s += h / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4);
+            (i, s) = rk4_step(&f, (i, s), h);
             if k % 1000 == 0 {
                 let t = k as f64 * h;
                 let x = ((a * t).exp() - nalgebra::Matrix2::identity()) * a_inv_b;
@@ -201,15 +203,13 @@ mod tests {
         }
         // With the rotor held, the current rises with τ_e = L_a/R_a: 1 − e⁻¹ of V/R at τ_e.
         let tau = l / r;
+        let locked = |i: f64, _: f64| {
+            let di = m.current_rate(&Vector6::repeat(v), &Vector6::repeat(i), &Vector6::zeros())[0];
+            (di, 0.0)
+        };
         let (mut i, h) = (0.0, tau / 10_000.0);
         for _ in 0..10_000 {
-            let rate = |i: f64| {
-                m.current_rate(&Vector6::repeat(v), &Vector6::repeat(i), &Vector6::zeros())[0]
-            };
-            let (k1, k2) = (rate(i), rate(i + 0.5 * h * rate(i)));
-            let k3 = rate(i + 0.5 * h * k2);
-            let k4 = rate(i + h * k3);
-            i += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+            (i, _) = rk4_step(&locked, (i, 0.0), h);
         }
         assert!((i / (v / r) - (1.0 - (-1.0f64).exp())).abs() < 1e-12, "{i}");
         assert!((tau - 1e-3).abs() < 1e-15);
