@@ -1,7 +1,8 @@
 //! One 1 kHz PD+ control tick along Case 2, as a real-time loop runs it: the reference
-//! (`joint_reference` of the trajectory sample), the law (`control_step`: joint-space model,
-//! Lyapunov function, force with the Christoffel product) and one control period of the plant
-//! (`Plant::step`: RK4 substeps and the per-tick stroke and condition-number checks). With ideal
+//! (`joint_reference` of the trajectory sample), the law (`Plant::control`: joint-space model
+//! sharing the plant's pose terms, Lyapunov function, force with the Christoffel product) and
+//! one control period of the plant (`Plant::step`: RK4 substeps and the per-tick stroke and
+//! condition-number checks). With ideal
 //! actuators (default 1 substep) and with DC motors (default 10 substeps, current loop per
 //! substep). Also its parts, and 1 s of Case 2 through `simulate`.
 //!
@@ -71,8 +72,10 @@ impl Loop {
             .platform
             .joint_reference(&self.trajectory.sample(t))
             .unwrap();
-        let (u, _) =
-            control_step(&self.platform, &mut self.law, &self.measurement, &reference).unwrap();
+        let (u, _) = self
+            .plant
+            .control(&mut self.law, &self.measurement, &reference)
+            .unwrap();
         self.measurement = self.plant.step(black_box(&u)).unwrap();
         self.tick += 1;
         if self.tick == 1000 {

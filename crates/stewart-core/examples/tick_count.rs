@@ -8,7 +8,7 @@
 //!
 //! The difference of the two totals divided by 1000 is the cost of one tick without the setup.
 //! A tick is what a real-time loop does at 1 kHz: the reference (`joint_reference` of the
-//! trajectory sample), the law (`control_step`) and one control period of the plant
+//! trajectory sample), the law (`Plant::control`, which shares the plant's pose terms) and one control period of the plant
 //! (`Plant::step`, default substeps: 1 with ideal actuators, 10 with DC motors). The loop
 //! restarts at Case 2's start after every 1000 ticks.
 //!
@@ -20,7 +20,7 @@ use std::hint::black_box;
 use std::process::ExitCode;
 
 use nalgebra::Vector6;
-use stewart_core::{control_step, Controller, PdPlus, Plant, PlantOptions, Platform, Trajectory};
+use stewart_core::{Controller, PdPlus, Plant, PlantOptions, Platform, Trajectory};
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().collect();
@@ -73,7 +73,7 @@ fn main() -> ExitCode {
             .joint_reference(&trajectory.sample(k as f64 * period))
             .unwrap();
         worst = worst.max((measurement.q - reference.q).amax());
-        let (u, _) = control_step(&platform, &mut law, &measurement, &reference).unwrap();
+        let (u, _) = plant.control(&mut law, &measurement, &reference).unwrap();
         measurement = plant.step(black_box(&u)).unwrap();
         k += 1;
         if k == 1000 {

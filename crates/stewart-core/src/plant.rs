@@ -4,6 +4,7 @@
 use nalgebra::{Quaternion, UnitQuaternion, Vector3, Vector6};
 
 use crate::actuator::{CurrentLoop, DEFAULT_CURRENT_BANDWIDTH};
+use crate::dynamics::PoseDynamics;
 use crate::error::{Error, Result};
 use crate::kinematics::{FkOptions, FkStatus, Legs, Pose};
 use crate::platform::{Actuator, DcMotorParams, Platform};
@@ -271,6 +272,9 @@ pub struct Plant {
     estimate: Option<(Pose, Vector6<f64>)>,
     /// The legs at the current state (kept so that a tick computes them once).
     legs: Legs,
+    /// The pose terms of the dynamics at the current state, once asked for: the controller's
+    /// model and the first RK4 stage of the next step share them.
+    dynamics: Option<PoseDynamics>,
     /// Mean voltage over the last period (V).
     voltage: Vector6<f64>,
     /// Disturbance in the last period (N).
@@ -349,6 +353,7 @@ impl Plant {
             noise,
             estimate: None,
             legs,
+            dynamics: None,
             voltage: Vector6::zeros(),
             disturbance: Vector6::zeros(),
         };
@@ -383,6 +388,7 @@ impl Plant {
             current,
         };
         self.legs = legs;
+        self.dynamics = None;
         self.tick = 0;
         self.noise = Noise::new(self.options.sensors.seed);
         self.estimate = None;
@@ -435,6 +441,14 @@ impl Plant {
     /// The legs at the true state.
     pub fn legs(&self) -> &Legs {
         &self.legs
+    }
+
+    /// The pose terms of the dynamics (`M_x`, `g_x`, ...) at the true state, computed once
+    /// per tick and reused by the next step's first RK4 stage.
+    pub fn state_dynamics(&mut self) -> &PoseDynamics {
+        let (platform, pose, legs) = (&self.platform, self.state.pose(), self.legs);
+        self.dynamics
+            .get_or_insert_with(|| platform.pose_dynamics_of(&pose, legs))
     }
 
     /// Mechanical energy of platform and legs, plus the rotor's kinetic energy
@@ -532,20 +546,30 @@ impl Plant {
     }
 
     fn derivative(&self, s: &Raw, axial: &Vector6<f64>, voltage: &Vector6<f64>) -> Result<Raw> {
-        let pose = Self::raw_pose(s);
-        let d = self.platform.pose_dynamics(&pose)?;
+        let d = self.platform.pose_dynamics(&Self::raw_pose(s))?;
+        self.derivative_with(s, &d, axial, voltage)
+    }
+
+    /// The state derivative with the pose terms at `s` already computed.
+    fn derivative_with(
+        &self,
+        s: &Raw,
+        d: &PoseDynamics,
+        axial: &Vector6<f64>,
+        voltage: &Vector6<f64>,
+    ) -> Result<Raw> {
         let w = Vector3::new(s.t[3], s.t[4], s.t[5]);
         // w is in B, so q̇ = ½ [0; w] ⊗ q (left product).
         let qdot = Quaternion::from_imag(w) * s.q * 0.5;
         let (accel, di) = match self.motor() {
             None => (
-                self.platform.accelerations(&d, &s.t, axial, 0.0, 0.0)?,
+                self.platform.accelerations(d, &s.t, axial, 0.0, 0.0)?,
                 Vector6::zeros(),
             ),
             Some(m) => {
                 let f = m.torque_force(&s.i) + axial;
                 let a = self.platform.accelerations(
-                    &d,
+                    d,
                     &s.t,
                     &f,
                     m.reflected_inertia(),
@@ -565,6 +589,7 @@ impl Plant {
 
     /// One RK4 step of length `h` from time `t`; `forces(t, pose, twist)` gives the axial
     /// force added to the legs at each stage (the held command, or a continuous law).
+    /// `first`, when given, holds the pose terms at `s` for the first stage.
     fn rk4(
         &self,
         s: &Raw,
@@ -572,15 +597,19 @@ impl Plant {
         h: f64,
         forces: &mut ForceLaw<'_>,
         v: &Vector6<f64>,
+        first: Option<&PoseDynamics>,
     ) -> Result<Raw> {
-        let mut stage = |tt: f64, x: &Raw| -> Result<Raw> {
+        let mut stage = |tt: f64, x: &Raw, d: Option<&PoseDynamics>| -> Result<Raw> {
             let axial = forces(tt, &Self::raw_pose(x), &x.t)?;
-            self.derivative(x, &axial, v)
+            match d {
+                Some(d) => self.derivative_with(x, d, &axial, v),
+                None => self.derivative(x, &axial, v),
+            }
         };
-        let k1 = stage(t, s)?;
-        let k2 = stage(t + 0.5 * h, &s.axpy(0.5 * h, &k1))?;
-        let k3 = stage(t + 0.5 * h, &s.axpy(0.5 * h, &k2))?;
-        let k4 = stage(t + h, &s.axpy(h, &k3))?;
+        let k1 = stage(t, s, first)?;
+        let k2 = stage(t + 0.5 * h, &s.axpy(0.5 * h, &k1), None)?;
+        let k3 = stage(t + 0.5 * h, &s.axpy(0.5 * h, &k2), None)?;
+        let k4 = stage(t + h, &s.axpy(h, &k3), None)?;
         Ok(Raw {
             p: s.p + (k1.p + k2.p * 2.0 + k3.p * 2.0 + k4.p) * (h / 6.0),
             q: s.q + (k1.q + k2.q * 2.0 + k3.q * 2.0 + k4.q) * (h / 6.0),
@@ -641,10 +670,17 @@ impl Plant {
         let mut vsum = Vector6::zeros();
         let mut dsum = Vector6::zeros();
         let mut cl = self.current_loop.clone();
+        let start = match self.dynamics.take() {
+            Some(d) => d,
+            None => self
+                .platform
+                .pose_dynamics_of(&self.state.pose(), self.legs),
+        };
         for j in 0..self.substeps {
             let ts = t0 + j as f64 * h;
+            let first = (j == 0).then_some(&start);
             let next = match command {
-                None => self.rk4(&raw, ts, h, forces, &Vector6::zeros()),
+                None => self.rk4(&raw, ts, h, forces, &Vector6::zeros(), first),
                 Some(command) => {
                     let d = self.options.disturbance.at(ts, slack);
                     dsum += d;
@@ -669,11 +705,11 @@ impl Plant {
                             };
                             vsum += v;
                             let mut held = |_: f64, _: &Pose, _: &Vector6<f64>| Ok(d);
-                            self.rk4(&raw, ts, h, &mut held, &v)
+                            self.rk4(&raw, ts, h, &mut held, &v, first)
                         }
                         _ => {
                             let mut held = |_: f64, _: &Pose, _: &Vector6<f64>| Ok(command + d);
-                            self.rk4(&raw, ts, h, &mut held, &Vector6::zeros())
+                            self.rk4(&raw, ts, h, &mut held, &Vector6::zeros(), first)
                         }
                     }
                 }

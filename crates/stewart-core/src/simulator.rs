@@ -47,6 +47,37 @@ pub fn control_with(
     (u, v)
 }
 
+impl Plant {
+    /// The joint-space model at the pose `measurement` reports: the plant's own pose terms when
+    /// that is the plant's true pose now (they also serve its next RK4 stage), computed afresh
+    /// otherwise (estimated poses, older measurements).
+    pub fn model_for(&mut self, measurement: &Measurement) -> Result<JointDynamics> {
+        if measurement.pose == self.state().pose() {
+            let task = self.state_dynamics().clone();
+            self.platform().joint_dynamics_of(task)
+        } else {
+            self.platform().joint_dynamics(&measurement.pose)
+        }
+    }
+
+    /// [`control_step`] against this plant, sharing its pose terms (see [`Plant::model_for`]).
+    pub fn control(
+        &mut self,
+        controller: &mut dyn Controller,
+        measurement: &Measurement,
+        reference: &JointReference,
+    ) -> Result<(Vector6<f64>, f64)> {
+        let model = self.model_for(measurement)?;
+        Ok(control_with(
+            self.platform(),
+            controller,
+            measurement,
+            reference,
+            &model,
+        ))
+    }
+}
+
 /// How a run ended.
 #[derive(Debug, Clone, PartialEq)]
 pub enum RunStatus {
@@ -213,14 +244,9 @@ pub fn simulate(
                 reason: other.to_string(),
             },
         };
-        // Without pose estimation the controller's model is at the true pose: build it once
-        // and take the recorded energy from it too.
-        let model = if estimating {
-            platform.joint_dynamics(&meas.pose)
-        } else {
-            platform.joint_dynamics_of(platform.pose_dynamics_of(&meas.pose, *plant.legs()))
-        };
-        let model = match model {
+        // Without pose estimation the controller's model is at the true pose: it is built
+        // once, and the recorded energy and the next RK4 stage take it too.
+        let model = match plant.model_for(&meas) {
             Ok(m) => m,
             Err(e) => {
                 status = stop(e);
