@@ -12,6 +12,11 @@ fn no_interrupt() -> impl FnMut(f64) -> bool {
     |_| false
 }
 
+/// A PD+ run (K_p = 4000 N/m, K_d = 150 N·s/m) that must not fail to start.
+fn run_pd_plus(p: &Platform, traj: &Trajectory, options: &SimOptions) -> SimResult {
+    simulate(p, traj, &mut pdplus(), options, &mut no_interrupt(), 0).unwrap()
+}
+
 /// Case 2 started at rest 2 mm above its start pose (dynamics.md §7.9).
 fn case2_options(substeps: Option<usize>) -> SimOptions {
     let p = Platform::default();
@@ -38,15 +43,7 @@ fn pd_plus_lyapunov_function_does_not_rise_under_zero_order_hold() {
     // more than 1e-8·V(0) (dynamics.md §7.9 gives 9.4e-10·V(0)).
     let p = Platform::default().with_ideal_actuators();
     let traj = Trajectory::case2_printed(&p.home_pose);
-    let r = simulate(
-        &p,
-        &traj,
-        &mut pdplus(),
-        &case2_options(Some(10)),
-        &mut no_interrupt(),
-        0,
-    )
-    .unwrap();
+    let r = run_pd_plus(&p, &traj, &case2_options(Some(10)));
     assert_eq!(r.status, Some(RunStatus::Completed));
     let v0 = r.lyapunov[0];
     assert!((v0 - 4.4e-2).abs() < 1e-3, "{v0}");
@@ -60,7 +57,7 @@ fn pd_plus_lyapunov_function_does_not_rise_under_zero_order_hold() {
         let mut o = case2_options(Some(10));
         o.plant.control_period = period;
         o.duration = 2.0 * period;
-        let r = simulate(&p, &traj, &mut pdplus(), &o, &mut no_interrupt(), 0).unwrap();
+        let r = run_pd_plus(&p, &traj, &o);
         r.lyapunov[1] - r.lyapunov[0]
     };
     let (coarse, fine) = (first_rise(1e-3), first_rise(2.5e-4));
@@ -78,15 +75,7 @@ fn zero_order_hold_work_equals_energy_change() {
     // With c_v = 0 and ideal actuators a held u_k does work u_kᵀ (q_{k+1} − q_k) exactly.
     let p = Platform::default().with_ideal_actuators();
     let traj = Trajectory::case2_printed(&p.home_pose);
-    let r = simulate(
-        &p,
-        &traj,
-        &mut pdplus(),
-        &case2_options(Some(10)),
-        &mut no_interrupt(),
-        0,
-    )
-    .unwrap();
+    let r = run_pd_plus(&p, &traj, &case2_options(Some(10)));
     let mut worst: f64 = 0.0;
     let mut scale: f64 = 0.0;
     for k in 0..r.time.len() - 1 {
@@ -165,7 +154,7 @@ fn pd_plus_lyapunov_function_is_non_increasing_under_continuous_control() {
     let traj = Trajectory::case2_printed(&p.home_pose);
     let mut opts = case2_options(Some(10));
     opts.continuous_control = true;
-    let r = simulate(&p, &traj, &mut pdplus(), &opts, &mut no_interrupt(), 0).unwrap();
+    let r = run_pd_plus(&p, &traj, &opts);
     let v0 = r.lyapunov[0];
     let worst = r
         .lyapunov
@@ -231,24 +220,8 @@ fn dc_motor_energy_balance_holds() {
 fn doubling_the_default_substeps_of_ideal_actuators_changes_no_leg_by_a_micron() {
     let p = Platform::default().with_ideal_actuators();
     let traj = Trajectory::case2_printed(&p.home_pose);
-    let a = simulate(
-        &p,
-        &traj,
-        &mut pdplus(),
-        &case2_options(None),
-        &mut no_interrupt(),
-        0,
-    )
-    .unwrap();
-    let b = simulate(
-        &p,
-        &traj,
-        &mut pdplus(),
-        &case2_options(Some(2)),
-        &mut no_interrupt(),
-        0,
-    )
-    .unwrap();
+    let a = run_pd_plus(&p, &traj, &case2_options(None));
+    let b = run_pd_plus(&p, &traj, &case2_options(Some(2)));
     let worst =
         a.q.iter()
             .zip(&b.q)
@@ -261,24 +234,8 @@ fn doubling_the_default_substeps_of_ideal_actuators_changes_no_leg_by_a_micron()
 fn doubling_substeps_changes_no_leg_length_by_more_than_a_micron() {
     let p = Platform::default();
     let traj = Trajectory::case2_printed(&p.home_pose);
-    let a = simulate(
-        &p,
-        &traj,
-        &mut pdplus(),
-        &case2_options(None),
-        &mut no_interrupt(),
-        0,
-    )
-    .unwrap();
-    let b = simulate(
-        &p,
-        &traj,
-        &mut pdplus(),
-        &case2_options(Some(20)),
-        &mut no_interrupt(),
-        0,
-    )
-    .unwrap();
+    let a = run_pd_plus(&p, &traj, &case2_options(None));
+    let b = run_pd_plus(&p, &traj, &case2_options(Some(20)));
     assert_eq!(a.status, Some(RunStatus::Completed));
     let worst =
         a.q.iter()
@@ -323,7 +280,7 @@ fn a_leg_leaving_its_stroke_stops_the_run_with_time_and_leg() {
         plant: PlantOptions::default(),
         ..Default::default()
     };
-    let r = simulate(&p, &traj, &mut pdplus(), &options, &mut no_interrupt(), 0).unwrap();
+    let r = run_pd_plus(&p, &traj, &options);
     match r.status {
         Some(RunStatus::Stopped {
             time,
@@ -363,9 +320,9 @@ fn pose_estimation_by_forward_kinematics_tracks_like_the_true_pose() {
     let p = Platform::default().with_ideal_actuators();
     let traj = Trajectory::case2_printed(&p.home_pose);
     let mut opts = case2_options(Some(2));
-    let truth = simulate(&p, &traj, &mut pdplus(), &opts, &mut no_interrupt(), 0).unwrap();
+    let truth = run_pd_plus(&p, &traj, &opts);
     opts.plant.sensors.estimate_pose = true;
-    let est = simulate(&p, &traj, &mut pdplus(), &opts, &mut no_interrupt(), 0).unwrap();
+    let est = run_pd_plus(&p, &traj, &opts);
     assert_eq!(est.status, Some(RunStatus::Completed));
     let worst = truth
         .q
