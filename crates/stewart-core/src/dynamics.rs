@@ -383,30 +383,7 @@ impl Platform {
 mod tests {
     use super::*;
 
-    fn states() -> Vec<(Pose, Vector6<f64>)> {
-        (0..30)
-            .map(|k| {
-                let f = k as f64;
-                let x = Vector6::new(
-                    0.02 * (0.3 * f).sin(),
-                    0.02 * (0.7 * f + 1.0).sin(),
-                    0.21 + 0.02 * (1.3 * f + 2.0).sin(),
-                    0.15 * (0.9 * f + 0.5).sin(),
-                    0.15 * (1.7 * f + 0.2).sin(),
-                    0.15 * (2.3 * f + 0.1).sin(),
-                );
-                let t = Vector6::new(
-                    0.2 * (f + 0.1).sin(),
-                    0.2 * (2.0 * f).cos(),
-                    0.1 * (3.0 * f).sin(),
-                    1.0 * (0.5 * f).cos(),
-                    0.8 * (1.5 * f).sin(),
-                    -0.7 * (0.2 * f).cos(),
-                );
-                (Pose::from_vector(&x), t)
-            })
-            .collect()
-    }
+    use crate::test_states::states;
 
     fn heavy() -> Platform {
         let mut p = Platform::default().with_ideal_actuators();

@@ -351,33 +351,7 @@ impl Platform {
 mod tests {
     use super::*;
 
-    fn poses() -> Vec<Vector6<f64>> {
-        (0..40)
-            .map(|k| {
-                let f = k as f64;
-                Vector6::new(
-                    0.02 * (0.3 * f).sin(),
-                    0.02 * (0.7 * f + 1.0).sin(),
-                    0.21 + 0.02 * (1.3 * f + 2.0).sin(),
-                    0.15 * (0.9 * f + 0.5).sin(),
-                    0.15 * (1.7 * f + 0.2).sin(),
-                    0.15 * (2.3 * f + 0.1).sin(),
-                )
-            })
-            .collect()
-    }
-
-    fn twist(k: usize) -> Vector6<f64> {
-        let f = k as f64;
-        Vector6::new(
-            0.2 * (f + 0.1).sin(),
-            0.2 * (2.0 * f).cos(),
-            0.1 * (3.0 * f).sin(),
-            1.0 * (0.5 * f).cos(),
-            0.8 * (1.5 * f).sin(),
-            -0.7 * (0.2 * f).cos(),
-        )
-    }
+    use crate::test_states::{poses, twist};
 
     #[test]
     fn jacobian_matches_central_differences() {

@@ -14,6 +14,8 @@ pub mod plant;
 pub mod platform;
 pub mod rotation;
 pub mod simulator;
+#[cfg(test)]
+mod test_states;
 pub mod trajectory;
 
 pub use actuator::CurrentLoop;
