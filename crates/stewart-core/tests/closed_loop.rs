@@ -216,32 +216,27 @@ fn dc_motor_energy_balance_holds() {
     assert!(fine < coarse / 3.0, "{fine:e} vs {coarse:e}");
 }
 
+/// Largest leg-length difference (m) over Case 2 between the default substeps and `more`.
+fn substep_gap(p: &Platform, more: usize) -> f64 {
+    let traj = Trajectory::case2_printed(&p.home_pose);
+    let a = run_pd_plus(p, &traj, &case2_options(None));
+    let b = run_pd_plus(p, &traj, &case2_options(Some(more)));
+    assert_eq!(a.status, Some(RunStatus::Completed));
+    a.q.iter()
+        .zip(&b.q)
+        .map(|(x, y)| (x - y).amax())
+        .fold(0.0, f64::max)
+}
+
 #[test]
 fn doubling_the_default_substeps_of_ideal_actuators_changes_no_leg_by_a_micron() {
-    let p = Platform::default().with_ideal_actuators();
-    let traj = Trajectory::case2_printed(&p.home_pose);
-    let a = run_pd_plus(&p, &traj, &case2_options(None));
-    let b = run_pd_plus(&p, &traj, &case2_options(Some(2)));
-    let worst =
-        a.q.iter()
-            .zip(&b.q)
-            .map(|(x, y)| (x - y).amax())
-            .fold(0.0, f64::max);
+    let worst = substep_gap(&Platform::default().with_ideal_actuators(), 2);
     assert!(worst < 1e-6, "{worst:e}");
 }
 
 #[test]
 fn doubling_substeps_changes_no_leg_length_by_more_than_a_micron() {
-    let p = Platform::default();
-    let traj = Trajectory::case2_printed(&p.home_pose);
-    let a = run_pd_plus(&p, &traj, &case2_options(None));
-    let b = run_pd_plus(&p, &traj, &case2_options(Some(20)));
-    assert_eq!(a.status, Some(RunStatus::Completed));
-    let worst =
-        a.q.iter()
-            .zip(&b.q)
-            .map(|(x, y)| (x - y).amax())
-            .fold(0.0, f64::max);
+    let worst = substep_gap(&Platform::default(), 20);
     assert!(worst < 1e-6, "{worst:e}");
 }
 
