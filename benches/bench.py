@@ -25,7 +25,7 @@ two cases of the same group. What each group times:
    six slide motors turned into MuJoCo-internal PD servos with a constant gravity feed-forward,
    ``u = G_q(home) + Kp (q* − L) − Kd L̇`` with the same gains, ``q*`` the Case 2 leg lengths at
    1 s, from Case 2's initial state. Timed: ``mj_step`` over 1 s of simulated time at 0.5 ms
-   (our ideal plant's substep: 1 kHz control, 2 RK4 substeps) and at 1 ms, RK4 and Euler,
+   (1 kHz control with 2 RK4 substeps) and at 1 ms (1 substep, the ideal default), RK4 and Euler,
    once as a Python loop of ``mujoco.mj_step`` and once with ``mujoco.rollout`` (the loop in C,
    recording the state each step). Not timed: building the model, setting the state. The
    solver settings are the verification model's (tolerance 1e-15, 200 iterations) and, in the
