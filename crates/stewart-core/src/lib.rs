@@ -10,6 +10,8 @@ pub mod dynamics;
 pub mod error;
 pub mod kinematics;
 pub mod lu6;
+// Linearization (docs/linearization.md).
+pub mod linearize;
 pub mod plant;
 pub mod platform;
 pub mod rotation;
