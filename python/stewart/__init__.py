@@ -31,6 +31,8 @@ from stewart.errors import (
     UnreachablePoseError,
 )
 from stewart.results import SimulationResult, load
+# Linearization.
+from stewart.linearize import LinearModel, Mode, linearize, static_stiffness
 from stewart.simulation import simulate
 
 __all__ = [
@@ -39,7 +41,9 @@ __all__ = [
     "Disturbance",
     "InputError",
     "JointReference",
+    "LinearModel",
     "Measurement",
+    "Mode",
     "ParameterError",
     "Plant",
     "Platform",
@@ -54,7 +58,9 @@ __all__ = [
     "angular_velocity_to_euler_rates",
     "euler_angles",
     "euler_rates_to_angular_velocity",
+    "linearize",
     "load",
     "rotation_matrix",
     "simulate",
+    "static_stiffness",
 ]

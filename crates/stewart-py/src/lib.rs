@@ -6,6 +6,7 @@
 mod control;
 mod convert;
 pub mod errors;
+mod linearize;
 mod platform;
 mod sim;
 mod trajectory;
@@ -42,5 +43,9 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         platform::angular_velocity_to_euler_rates,
         m
     )?)?;
+    // Linearization (python/stewart/linearize.py).
+    m.add_function(wrap_pyfunction!(linearize::linearize_plant, m)?)?;
+    m.add_function(wrap_pyfunction!(linearize::law_jacobian, m)?)?;
+    m.add_function(wrap_pyfunction!(linearize::zoh, m)?)?;
     Ok(())
 }
