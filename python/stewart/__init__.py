@@ -30,9 +30,8 @@ from stewart.errors import (
     StewartError,
     UnreachablePoseError,
 )
-from stewart.results import SimulationResult, load
-# Linearization.
 from stewart.linearize import LinearModel, Mode, linearize, static_stiffness
+from stewart.results import SimulationResult, load
 from stewart.simulation import simulate
 
 __all__ = [

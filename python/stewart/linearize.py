@@ -327,8 +327,10 @@ def linearize(
         "wrench": lin["b_wrench"],
     }
     rows = _output_rows(lin, n)
-    states = _MECH_STATES + (_CURRENT_STATES if n >= 18 else []) + (
-        _INTEGRATOR_STATES if n == 24 else []
+    states = (
+        _MECH_STATES
+        + (_CURRENT_STATES if n >= 18 else [])
+        + (_INTEGRATOR_STATES if n == 24 else [])
     )
     gain = None
     if controller is not None:

@@ -1,0 +1,315 @@
+"""Linearization: exact Jacobians against central differences of the nonlinear model, the
+PD eigenvalue identity, small-signal agreement with the nonlinear simulation (open loop,
+continuous closed loop, the 1 kHz loop with and without command delay, DC motors), the
+python-control round trip and bad input."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st_
+
+import stewart as st
+from stewart.errors import InputError, SingularityError, UnreachablePoseError
+
+TILTED = np.array([0.012, -0.008, 0.225, 0.06, -0.05, 0.12])
+
+
+def _skew(a):
+    return np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
+
+
+def _exp(phi):
+    th = np.linalg.norm(phi)
+    k = _skew(phi)
+    if th < 1e-12:
+        return np.eye(3) + k
+    return np.eye(3) + np.sin(th) / th * k + (1 - np.cos(th)) / th**2 * k @ k
+
+
+def _jl_inv(phi):
+    th = np.linalg.norm(phi)
+    k = _skew(phi)
+    if th < 1e-8:
+        return np.eye(3) - 0.5 * k
+    c = 1 / th**2 - (1 + np.cos(th)) / (2 * th * np.sin(th))
+    return np.eye(3) - 0.5 * k + c * k @ k
+
+
+def _motor(platform):
+    a = platform.to_dict()["actuator"]
+    n = 2 * np.pi / a["screw_lead"]
+    return {
+        "nkt": n * a["torque_constant"],
+        "emf": n * a["back_emf_constant"],
+        "jr": a["rotor_inertia"] * n * n,
+        "br": a["rotor_damping"] * n * n,
+        "R": a["armature_resistance"],
+        "L": a["armature_inductance"],
+    }
+
+
+def _derivative(platform, pose0, twist0, x, u, motors):
+    """The nonlinear state derivative in the linear model's coordinates, composed from the
+    public task-space terms and the motor equations (spec formulas, not the linearizer)."""
+    r0 = st.rotation_matrix(pose0[3:])
+    pos = pose0[:3] + x[:3]
+    rot = _exp(x[3:6]) @ r0
+    pose = np.concatenate([pos, st.euler_angles(rot)])
+    t = twist0 + x[6:12]
+    j = platform.jacobian(pose)
+    cv = platform.to_dict()["legs"]["viscous_friction"]
+    mx = platform.mass_matrix(pose)
+    h = platform.bias_wrench(pose, t)
+    g = platform.gravity_wrench(pose)
+    jdot_t = platform.leg_accelerations(pose, t, np.zeros(6))
+    out = np.zeros_like(x)
+    if motors is None:
+        rhs = j.T @ (u - cv * (j @ t)) - h - g
+        acc = np.linalg.solve(mx, rhs)
+    else:
+        m = motors
+        i = x[12:18]
+        mt = mx + m["jr"] * j.T @ j
+        leg = m["nkt"] * i - (cv + m["br"]) * (j @ t) - m["jr"] * jdot_t
+        acc = np.linalg.solve(mt, j.T @ leg - h - g)
+        out[12:18] = (u - m["R"] * i - m["emf"] * (j @ t)) / m["L"]
+    w0, w = twist0[3:], t[3:]
+    out[:3] = t[:3]
+    out[3:6] = _jl_inv(x[3:6]) @ (w - _exp(x[3:6]) @ w0)
+    out[6:12] = acc
+    return out
+
+
+poses = st_.tuples(
+    *[st_.floats(-0.015, 0.015)] * 2,
+    st_.floats(0.20, 0.23),
+    *[st_.floats(-0.12, 0.12)] * 3,
+).map(np.array)
+twists = st_.tuples(*[st_.floats(-0.2, 0.2)] * 3, *[st_.floats(-1.0, 1.0)] * 3).map(np.array)
+
+
+@settings(max_examples=6, deadline=None)
+@given(pose=poses, twist=twists, motors=st_.booleans())
+def test_jacobians_match_central_differences(pose, twist, motors):
+    base = st.Platform.default()
+    platform = base if motors else base.with_ideal_actuators()
+    inputs = ("voltage",) if motors else ("force",)
+    model = st.linearize(platform, pose, twist=twist, inputs=inputs, outputs=("q", "qd"))
+    op = model.operating_point
+    m = _motor(platform) if motors else None
+    n = model.A.shape[0]
+    x0 = np.zeros(n)
+    if motors:
+        x0[12:18] = op["current"]
+        u0 = op["voltage"]
+    else:
+        u0 = op["forces"]
+    steps = np.r_[np.full(6, 1e-5), np.full(6, 1e-4), np.full(n - 12, 1e-4)]
+
+    def f(x, u):
+        return _derivative(platform, pose, twist, x, u, m)
+
+    dirs = np.eye(n) * steps
+    a_fd = np.column_stack(
+        [(f(x0 + e, u0) - f(x0 - e, u0)) / (2 * s) for e, s in zip(dirs, steps, strict=True)]
+    )
+    hu = 1e-3
+    b_fd = np.column_stack([(f(x0, u0 + e) - f(x0, u0 - e)) / (2 * hu) for e in np.eye(6) * hu])
+    for lo, hi in [(0, 6), (6, 12), (12, n)]:
+        if hi > lo:
+            scale = np.abs(model.A[lo:hi]).max()
+            assert np.abs(model.A[lo:hi] - a_fd[lo:hi]).max() < 1e-6 * scale
+            bscale = max(np.abs(model.B[lo:hi]).max(), 1e-300)
+            assert np.abs(model.B[lo:hi] - b_fd[lo:hi]).max() <= 1e-6 * bscale
+
+    # Outputs: q and qd against differences of inverse kinematics and leg rates.
+    def y(x):
+        r = _exp(x[3:6]) @ st.rotation_matrix(pose[3:])
+        p6 = np.concatenate([pose[:3] + x[:3], st.euler_angles(r)])
+        rates = platform.leg_rates(p6, twist + x[6:12])
+        return np.concatenate([platform.inverse_kinematics(p6), rates])
+
+    c_fd = np.column_stack(
+        [(y(x0 + e) - y(x0 - e)) / (2 * s) for e, s in zip(np.diag(steps), steps, strict=True)]
+    )
+    assert np.abs(model.C - c_fd).max() < 1e-6 * np.abs(model.C).max()
+
+
+def test_pd_gravity_eigenvalues_equal_the_mass_damper_spring_identity():
+    platform = st.Platform.default().with_ideal_actuators()
+    kp, kd = np.array([4000, 3500, 4200, 3900, 4100, 3800.0]), np.full(6, 150.0)
+    ctrl = st.Controller.pd_gravity(kp, kd)
+    model = st.linearize(platform, TILTED, controller=ctrl)
+    j = platform.jacobian(TILTED)
+    mx = platform.mass_matrix(TILTED)
+    k, d = j.T @ np.diag(kp) @ j, j.T @ np.diag(kd) @ j
+    companion = np.block(
+        [[np.zeros((6, 6)), np.eye(6)], [-np.linalg.solve(mx, k), -np.linalg.solve(mx, d)]]
+    )
+    expect = np.linalg.eigvals(companion)
+    got = model.poles()
+    for lam in expect:
+        nearest = got[np.argmin(np.abs(got - lam))]
+        assert abs(nearest - lam) < 1e-8 * abs(lam)
+    # Frozen holding forces instead of exact compensation: gravity's stiffness appears.
+    frozen = st.linearize(platform, TILTED, inputs=("force",))
+    assert not np.allclose(frozen.A[6:, :6], 0)
+
+
+def test_static_stiffness_of_exact_gravity_compensation():
+    platform = st.Platform.default().with_ideal_actuators()
+    kp = np.array([4000, 3500, 4200, 3900, 4100, 3800.0])
+    ctrl = st.Controller.pd_gravity(kp, 150.0)
+    k = st.static_stiffness(platform, TILTED, controller=ctrl)
+    j = platform.jacobian(TILTED)
+    expect = j.T @ np.diag(kp) @ j
+    assert np.abs(k - expect).max() < 1e-8 * np.abs(expect).max()
+    modes = st.linearize(platform, TILTED, controller=ctrl).modes()
+    # One mode per conjugate pair or real eigenvalue; all twelve eigenvalues, all damped.
+    assert sum(1 if md.eigenvalue.imag == 0 else 2 for md in modes) == 12
+    assert all(md.damping > 0 for md in modes)
+    assert all(md.shape.shape == (6,) and np.isclose(np.abs(md.shape).max(), 1) for md in modes)
+
+
+def _series(amplitude, period, ticks, seed=1):
+    rng = np.random.default_rng(seed)
+    values = amplitude * rng.standard_normal((ticks, 6))
+    times = np.arange(ticks) * period
+    return times, values
+
+
+def _agree(y_lin, y_nl):
+    err = np.abs(y_lin - y_nl).max()
+    assert err < 1e-3 * np.abs(y_nl).max(), (err, np.abs(y_nl).max())
+
+
+def test_open_loop_small_signal_against_the_plant():
+    platform = st.Platform.default().with_ideal_actuators()
+    model = st.linearize(platform, TILTED, inputs=("force",), control_rate=1000.0)
+    u0 = model.operating_point["forces"]
+    ticks = 500
+    _, du = _series(1e-6 * np.abs(u0).max(), 1e-3, ticks)
+    plant = st.Plant(platform)
+    plant.reset(TILTED)
+    q = [plant.measure().q]
+    for k in range(ticks):
+        q.append(plant.step(u0 + du[k]).q)
+    dq = np.array(q) - model.operating_point["q"]
+    y, _ = model.response(np.arange(ticks + 1) * 1e-3, np.vstack([du, du[-1:]]).T)
+    _agree(y.T, dq)
+
+
+def _closed_loop_run(platform, ctrl, model, continuous, seed=2, substeps=None):
+    ticks = 500
+    amp = 1e-6 * np.abs(model.operating_point["forces"]).max()
+    times, d = _series(amp, 1e-3, ticks, seed)
+    if continuous:
+        # A step from t = 0: continuous control samples the disturbance at every RK4 stage,
+        # so a series would switch inside the last stage of each period.
+        d = np.tile(d[0], (ticks, 1))
+        disturbance = st.Disturbance.step(0.0, d[0])
+    else:
+        disturbance = st.Disturbance.series(times, d)
+    res = st.simulate(
+        platform, st.Trajectory.hold(TILTED), ctrl, ticks * 1e-3,
+        disturbance=disturbance, initial_pose=TILTED,
+        continuous_control=continuous, substeps=substeps,
+    )  # fmt: skip
+    dq = res.q[: ticks + 1] - model.operating_point["q"]
+    return d, dq, ticks
+
+
+def test_continuous_closed_loop_small_signal_against_simulate():
+    platform = st.Platform.default().with_ideal_actuators()
+    ctrl = st.Controller.pd_plus(4000.0, 150.0)
+    model = st.linearize(platform, TILTED, controller=ctrl, inputs=("disturbance",))
+    d, dq, ticks = _closed_loop_run(platform, ctrl, model, continuous=True, substeps=4)
+    sampled = model.sample(1e-3)
+    y, _ = sampled.response(np.arange(ticks + 1) * 1e-3, np.vstack([d, d[-1:]]).T)
+    _agree(y.T, dq)
+
+
+@pytest.mark.parametrize("motors", [False, True])
+def test_discrete_closed_loop_against_the_1khz_simulate(motors):
+    base = st.Platform.default()
+    platform = base if motors else base.with_ideal_actuators()
+    ctrl = st.Controller.slotine_li(20.0, 150.0) if motors else st.Controller.pd_plus(4000.0, 150.0)
+    model = st.linearize(
+        platform, TILTED, controller=ctrl, inputs=("disturbance",), control_rate=1000.0
+    )
+    d, dq, ticks = _closed_loop_run(platform, ctrl, model, continuous=False)
+    y, _ = model.response(np.arange(ticks + 1) * 1e-3, np.vstack([d, d[-1:]]).T)
+    _agree(y.T, dq)
+
+
+def test_command_delay_against_a_delayed_loop():
+    platform = st.Platform.default().with_ideal_actuators()
+    ctrl = st.Controller.pd_plus(4000.0, 150.0)
+    delay, ticks = 2, 400
+    model = st.linearize(
+        platform, TILTED, controller=ctrl, inputs=("disturbance",), control_rate=1000.0,
+        command_delay=delay,
+    )  # fmt: skip
+    q0 = model.operating_point["q"]
+    times, d = _series(1e-6 * np.abs(model.operating_point["forces"]).max(), 1e-3, ticks, 3)
+    plant = st.Plant(platform, disturbance=st.Disturbance.series(times, d))
+    meas = plant.reset(TILTED)
+    ref = st.JointReference(q0, np.zeros(6), np.zeros(6))
+    line = [model.operating_point["forces"]] * delay
+    q = [meas.q]
+    for _ in range(ticks):
+        line.append(ctrl.update(meas, ref))
+        meas = plant.step(line.pop(0))
+        q.append(meas.q)
+    y, _ = model.response(np.arange(ticks + 1) * 1e-3, np.vstack([d, d[-1:]]).T)
+    _agree(y.T, np.array(q) - q0)
+    # The delay costs phase: the delayed loop is less damped than the undelayed one.
+    fast = st.linearize(platform, TILTED, controller=ctrl, control_rate=1000.0)
+    assert np.abs(model.poles()).max() > np.abs(fast.poles()).max()
+
+
+def test_to_control_round_trip():
+    control = pytest.importorskip("control")
+    platform = st.Platform.default()
+    ctrl = st.Controller.pd_plus(4000.0, 150.0)
+    for kwargs in ({}, {"control_rate": 1000.0}):
+        model = st.linearize(
+            platform, TILTED, controller=ctrl, inputs=("reference", "wrench"),
+            outputs=("q", "position", "rotation"), **kwargs,
+        )  # fmt: skip
+        sys = model.to_control()
+        assert list(sys.state_labels) == list(model.states)
+        assert list(sys.input_labels) == list(model.inputs)
+        assert list(sys.output_labels) == list(model.outputs)
+        assert (sys.nstates, sys.ninputs, sys.noutputs) == (24, 12, 12)
+        t = np.arange(200) * 1e-3
+        u = np.zeros((12, t.size))
+        u[0] = 1e-4 * np.sin(40 * t)
+        u[8] = 0.2 * (t > 0.05)
+        resp = control.forced_response(sys, t, u)
+        y, _ = model.response(t, u)
+        assert np.abs(resp.outputs - y).max() < 1e-9 * np.abs(y).max()
+
+
+def test_bad_input_is_refused_with_names():
+    platform = st.Platform.default()
+    with pytest.raises(InputError, match="residual acceleration"):
+        st.linearize(platform, TILTED, forces=np.full(6, 5.0))
+    model = st.linearize(platform, TILTED, forces=np.full(6, 5.0), motion=True)
+    assert np.abs(model.operating_point["accel"]).max() > 1e-3
+    with pytest.raises(InputError, match="bogus"):
+        st.linearize(platform, TILTED, inputs=("force", "bogus"))
+    with pytest.raises(InputError, match="angle"):
+        st.linearize(platform, TILTED, outputs=("angle",))
+    with pytest.raises(UnreachablePoseError):
+        st.linearize(platform, [0, 0, 0.40, 0, 0, 0])
+    with pytest.raises(SingularityError):
+        st.linearize(platform, TILTED, kappa_max=2.0)
+    with pytest.raises(InputError, match="DC-motor"):
+        st.linearize(platform.with_ideal_actuators(), TILTED, inputs=("voltage",))
+    with pytest.raises(InputError, match="reference"):
+        st.linearize(platform, TILTED, inputs=("reference",))
+    with pytest.raises(InputError, match="command_delay"):
+        st.linearize(platform, TILTED, command_delay=1)
