@@ -313,3 +313,21 @@ def test_bad_input_is_refused_with_names():
         st.linearize(platform, TILTED, inputs=("reference",))
     with pytest.raises(InputError, match="command_delay"):
         st.linearize(platform, TILTED, command_delay=1)
+
+
+def test_cli_writes_the_models_and_figures(tmp_path):
+    pytest.importorskip("matplotlib")
+    from stewart.cli import main
+
+    out = tmp_path / "lin"
+    pose = ["0.01", "-0.005", "0.22", "0.03", "0.0", "0.05"]
+    assert main(["linearize", "case2", "--pose", *pose, "--out", str(out)]) == 0
+    names = {p.name for p in out.iterdir()}
+    assert {"open_loop.npz", "closed_loop.npz", "closed_loop_discrete.npz"} <= names
+    assert {"bode_open_loop.png", "bode_closed_loop.png", "modes.csv"} <= names
+    data = np.load(out / "closed_loop_discrete.npz")
+    assert data["A"].shape == (24, 24) and float(data["dt"]) == pytest.approx(1e-3)
+    assert list(data["inputs"][:6]) == [f"Lr{i}" for i in range(1, 7)]
+    np.testing.assert_allclose(data["op_pose"], np.array(pose, dtype=float))
+    # Unreachable pose: exit code 3.
+    assert main(["linearize", "case2", "--pose", "0", "0", "0.5", "0", "0", "0"]) == 3

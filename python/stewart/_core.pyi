@@ -402,3 +402,21 @@ def simulate(
 
     Returns ``(arrays, (kind, time, leg, reason))``: a dict of numpy arrays and the run status.
     """
+
+# Linearization (public API: stewart.linearize).
+def _linearize(
+    platform: Platform,
+    pose: ArrayLike,
+    twist: ArrayLike | None = None,
+    forces: ArrayLike | None = None,
+    voltage: bool = False,
+    current_bandwidth: float | None = None,
+    kappa_max: float = 1000.0,
+) -> dict[str, Any]:
+    """The plant's exact linearization at a pose as a dict of arrays."""
+
+def _law_jacobian(platform: Platform, controller: Controller, pose: ArrayLike) -> dict[str, Any]:
+    """The derivative of a controller's law at rest, the reference held at the pose."""
+
+def _zoh(a: ArrayLike, b: ArrayLike, period: float) -> tuple[_Array, _Array]:
+    """Zero-order-hold discretisation ``(Φ, Γ)`` of ``(A, B)`` over ``period``."""

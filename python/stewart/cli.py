@@ -1,7 +1,8 @@
 """Command-line entry point: ``stewart``.
 
 ``stewart list`` names the built-in scenarios; ``stewart run SCENARIO|FILE`` runs one and writes
-its result; ``stewart report`` runs the seed paper's scenarios and writes ``report.md``.
+its result; ``stewart report`` runs the seed paper's scenarios and writes ``report.md``;
+``stewart linearize SCENARIO`` writes the linear models (npz), modes, stiffness and Bode plots.
 
 Exit codes: 0 success; 1 a scenario's ``[expect]`` not met, or another failure; 2 a usage error,
 a missing scenario or a bad key in a scenario file; 3 an unreachable (or singular) pose; 4 a run
@@ -64,6 +65,21 @@ def _parser() -> argparse.ArgumentParser:
     report.add_argument("--no-figures", action="store_true", help="write no figures")
     report.add_argument("--no-animation", action="store_true", help="write no animation")
     report.add_argument("--no-progress", action="store_true", help="draw no progress bar")
+
+    # Linearization (stewart.linearize_report).
+    lin = sub.add_parser(
+        "linearize", help="linearize a scenario's platform and controller at a pose"
+    )
+    lin.add_argument("scenario", metavar="SCENARIO|FILE", help="a built-in name or a .toml file")
+    lin.add_argument(
+        "--pose", type=float, nargs=6, metavar=("X", "Y", "Z", "ROLL", "PITCH", "YAW"),
+        default=None, help="the pose (m, rad; default: the scenario's start)",
+    )  # fmt: skip
+    lin.add_argument("--command-delay", type=int, default=0, help="control ticks of delay")
+    lin.add_argument(
+        "--out", type=Path, default=None, help="output directory (default: out/<name>_linear)"
+    )
+    lin.add_argument("--no-figures", action="store_true", help="write no figures")
     return parser
 
 
@@ -98,6 +114,8 @@ def main(argv: list[str] | None = None) -> int:
             return _run(args)
         if args.command == "report":
             return _report(args)
+        if args.command == "linearize":
+            return _linearize(args)
     except SimulationError as exc:
         _error(_stopped(exc))
         return EXIT_STOPPED
@@ -227,6 +245,27 @@ def _report(args: argparse.Namespace) -> int:
     for name, check in failed:
         _error(f"{name}: expectation not met: {check}")
     return EXIT_FAILED if failed else EXIT_OK
+
+
+def _linearize(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from stewart import linearize_report as lr
+    from stewart.scenarios import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    analysis = lr.for_scenario(scenario, args.pose, command_delay=args.command_delay)
+    pose = analysis.pose
+    out: Path = args.out if args.out is not None else Path("out") / f"{scenario.name}_linear"
+    written = lr.write(analysis, scenario.platform, out, figures=not args.no_figures)
+    low = analysis.modes[0]
+    print(
+        f"{scenario.name}: {len(analysis.closed_loop.states)} states at pose "
+        f"{np.array2string(pose, precision=4)}; lowest mode {low.frequency:.3g} Hz "
+        f"(damping {low.damping:.3f}); largest discrete pole "
+        f"{np.abs(analysis.discrete.poles()).max():.6f}; wrote {len(written)} files to {out}"
+    )
+    return EXIT_OK
 
 
 if __name__ == "__main__":

@@ -170,6 +170,11 @@ def compare(runs: dict[str, Run]) -> dict[str, Any]:
             out["speeds"]["kane_max"] = np.abs(runs["case2_kane"].result.arrays["qd_desired"]).max(
                 axis=0
             )
+    # Linearization (stewart.linearize_report): the Case 2 platform and controller at home.
+    if "case2" in runs:
+        from stewart import linearize_report as lr
+
+        out["linearization"] = lr.for_scenario(runs["case2"].scenario)
     return out
 
 
@@ -481,6 +486,11 @@ def render(
                 add("")
                 add(f"*{caption}*")
                 add("")
+    # Linearization (stewart.linearize_report).
+    if "linearization" in numbers:
+        from stewart import linearize_report as lr
+
+        lines.extend(lr.markdown(numbers["linearization"]))
     add("## Reproduce")
     add("")
     add("```sh")
@@ -623,6 +633,13 @@ def _figure_plan(runs: dict[str, Run]) -> list[tuple[str, str, str, Callable[[Pa
             "case2_error_comparison.png",
             lambda p: pl.error_comparison(group, p, reference_lines=lines),
         )
+    # Linearization (stewart.linearize_report).
+    if "case2" in runs:
+        from stewart import linearize_report as lr
+
+        sc2 = runs["case2"].scenario
+        for caption, fname, job in lr.figure_jobs(lr.for_scenario(sc2), sc2.platform):
+            add("Linearization", caption, fname, job)
     return plan
 
 
