@@ -50,13 +50,16 @@ class Mode:
 
     ``frequency`` is the natural frequency ``|λ|/2π`` (Hz), ``damping`` the ratio
     ``−Re λ/|λ|``; ``shape`` is the platform motion ``[δP; δφ]`` of the mode (complex,
-    scaled so that its largest entry is 1), ``eigenvalue`` the continuous-time ``λ``.
+    scaled so that its largest entry is 1), ``eigenvalue`` the continuous-time ``λ``;
+    ``participation`` is the share ``‖v_mech‖/‖v‖`` of the unit eigenvector in the 12
+    mechanical states (near 0 for a purely electrical mode, whose ``shape`` is then noise).
     """
 
     eigenvalue: complex
     frequency: float
     damping: float
     shape: np.ndarray
+    participation: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -186,6 +189,7 @@ class LinearModel:
                     frequency=mag / (2 * np.pi),
                     damping=float(-value.real / mag) if mag > 0 else 1.0,
                     shape=shape,
+                    participation=float(np.linalg.norm(vec[:12, k]) / np.linalg.norm(vec[:, k])),
                 )
             )
         modes.sort(key=lambda md: md.frequency)

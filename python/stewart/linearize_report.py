@@ -220,12 +220,19 @@ def markdown(analysis: Analysis, figures: list[tuple[str, str]] | None = None) -
         )  # fmt: skip
         + ".",
         "",
-        "| Mode | Frequency (Hz) | Damping | Largest motion |",
-        "|---|---|---|---|",
+        "The lowest modes (one per conjugate pair). *Mechanical share* is the part of the unit "
+        "eigenvector in the 12 mechanical states (SI units); the modes near the current "
+        "loop's corner frequencies are mostly electrical.",
+        "",
+        "| Mode | Frequency (Hz) | Damping | Largest motion | Mechanical share |",
+        "|---|---|---|---|---|",
     ]
     for k, m in enumerate(analysis.modes[:12]):
         big = int(np.argmax(np.abs(m.shape)))
-        lines.append(f"| {k + 1} | {m.frequency:.3g} | {m.damping:.3f} | {AXES[big]} |")
+        lines.append(
+            f"| {k + 1} | {m.frequency:.3g} | {m.damping:.3f} | {AXES[big]} | "
+            f"{m.participation:.3f} |"
+        )
     lam = cl.poles()
     disc = np.abs(analysis.discrete.poles()).max()
     lines += [
