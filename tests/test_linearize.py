@@ -315,19 +315,35 @@ def test_bad_input_is_refused_with_names():
         st.linearize(platform, TILTED, command_delay=1)
 
 
-def test_cli_writes_the_models_and_figures(tmp_path):
-    pytest.importorskip("matplotlib")
+def test_cli_writes_the_models(tmp_path):
+    # The Bode figures are drawn by the report's figure test (tests/test_cli.py).
     from stewart.cli import main
 
     out = tmp_path / "lin"
     pose = ["0.01", "-0.005", "0.22", "0.03", "0.0", "0.05"]
-    assert main(["linearize", "case2", "--pose", *pose, "--out", str(out)]) == 0
+    assert main(["linearize", "case2", "--pose", *pose, "--out", str(out), "--no-figures"]) == 0
     names = {p.name for p in out.iterdir()}
     assert {"open_loop.npz", "closed_loop.npz", "closed_loop_discrete.npz"} <= names
-    assert {"bode_open_loop.png", "bode_closed_loop.png", "modes.csv"} <= names
+    assert {"modes.csv", "stiffness.csv"} <= names
     data = np.load(out / "closed_loop_discrete.npz")
     assert data["A"].shape == (24, 24) and float(data["dt"]) == pytest.approx(1e-3)
     assert list(data["inputs"][:6]) == [f"Lr{i}" for i in range(1, 7)]
     np.testing.assert_allclose(data["op_pose"], np.array(pose, dtype=float))
     # Unreachable pose: exit code 3.
     assert main(["linearize", "case2", "--pose", "0", "0", "0.5", "0", "0", "0"]) == 3
+
+
+def test_report_section_lists_the_modes_and_stiffness():
+    from stewart import linearize_report as lr
+    from stewart.scenarios import load_scenario
+
+    analysis = lr.for_scenario(load_scenario("case2"))
+    text = "\n".join(lr.markdown(analysis, [("caption", "figures/bode_open_loop.png")]))
+    assert text.startswith("## Linearization")
+    assert "| 1 | " in text and "Static stiffness" in text
+    assert "![caption](figures/bode_open_loop.png)" in text
+    # The stiffness is the inverse of the closed loop's static compliance.
+    compliance = analysis.closed_loop.select(
+        inputs=list(analysis.closed_loop.inputs[6:]), outputs=list(analysis.closed_loop.outputs[6:])
+    ).static_gain()
+    np.testing.assert_allclose(analysis.stiffness @ compliance, np.eye(6), atol=1e-9)
