@@ -48,7 +48,11 @@ fn linearize(c: &mut Criterion) {
         b.iter(|| {
             for j in 0..10_000 {
                 let s = &states[j % n];
-                black_box(ideal.linearize(&s.pose, &zero, None, Actuation::Ideal, 1e3).unwrap());
+                black_box(
+                    ideal
+                        .linearize(&s.pose, &zero, None, Actuation::Ideal, 1e3)
+                        .unwrap(),
+                );
             }
         })
     });

@@ -361,8 +361,8 @@ pub fn pose_pass(
         lengths[i] = len;
         let arm = len + (-e2);
         let k = arm * arm * m2 + base_k;
-        let a = k * inv_len * inv_len; // k / L²
-                                       // M_l x = m2 n (n·x) + a (x − n (n·x))
+        // a = k / L²; M_l x = m2 n (n·x) + a (x − n (n·x)).
+        let a = k * inv_len * inv_len;
         let ml = |x: &V3| -> V3 {
             let nx = n.dot(x);
             n.scale(nx * m2) + (*x - n.scale(nx)).scale(a)

@@ -48,10 +48,17 @@ pub fn linearize_plant<'py>(
     let t = opt_vec6(twist, "twist")?.unwrap_or_else(Vector6::zeros);
     let f = opt_vec6(forces, "forces")?;
     if kappa_max.is_nan() || kappa_max <= 1.0 {
-        return Err(input_error(py, "kappa_max", format!("{kappa_max} must exceed 1")));
+        return Err(input_error(
+            py,
+            "kappa_max",
+            format!("{kappa_max} must exceed 1"),
+        ));
     }
     let p = &platform.inner;
-    let act = p.actuation(voltage, current_bandwidth.unwrap_or(DEFAULT_CURRENT_BANDWIDTH));
+    let act = p.actuation(
+        voltage,
+        current_bandwidth.unwrap_or(DEFAULT_CURRENT_BANDWIDTH),
+    );
     let lin = py
         .detach(|| p.linearize(&Pose::from_vector(&x), &t, f.as_ref(), act, kappa_max))
         .py_err(py)?;
@@ -79,7 +86,10 @@ pub fn linearize_plant<'py>(
     d.set_item("actuation", kind)?;
     let motor = act.motor();
     d.set_item("force_constant", motor.map_or(0.0, |m| m.force_constant()))?;
-    d.set_item("back_emf", motor.map_or(0.0, |m| m.back_emf_constant * m.ratio()))?;
+    d.set_item(
+        "back_emf",
+        motor.map_or(0.0, |m| m.back_emf_constant * m.ratio()),
+    )?;
     d.set_item("resistance", motor.map_or(0.0, |m| m.armature_resistance))?;
     d.set_item("inductance", motor.map_or(0.0, |m| m.armature_inductance))?;
     if let linearize::Actuation::Drive { bandwidth, .. } = act {
