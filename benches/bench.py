@@ -70,7 +70,8 @@ import mujoco_model as mm  # noqa: E402
 import numpy_reference as nr  # noqa: E402
 
 KP, KD = 4000.0, 150.0
-PERIOD = 1e-3  # control period, s
+RATE = 1000.0  # control rate, Hz
+PERIOD = 1.0 / RATE  # control period, s
 DURATION = 1.0  # simulated time of every run, s
 TICKS = round(DURATION / PERIOD)
 
@@ -192,7 +193,7 @@ def tick_benchmarks(b: Bench, plat: stewart.Platform, label: str) -> tuple[dict,
     """Group 1: the 1 kHz PD+ tick along Case 2 driven from Python."""
     traj = stewart.Trajectory.case2_printed()
     ctrl = pd_plus()
-    plant = stewart.Plant(plat, control_period=PERIOD)
+    plant = stewart.Plant(plat, control_rate=RATE)
     pose0, twist0 = traj.task(0.0)[:2]
     times = [k * PERIOD for k in range(TICKS)]
     q, qd, qdd = traj.joint_references(plat, np.array(times))
@@ -208,7 +209,7 @@ def tick_benchmarks(b: Bench, plat: stewart.Platform, label: str) -> tuple[dict,
         u = ctrl.update(m, ref)
         commands.append(u)
         m = plant.step(u)
-        quat_drift = max(quat_drift, abs(np.linalg.norm(plant.state["quaternion"]) - 1.0))
+        quat_drift = max(quat_drift, abs(np.linalg.norm(plant.state.quaternion) - 1.0))
 
     def reset() -> None:
         plant.reset(pose0, twist0)
@@ -626,7 +627,7 @@ def main(argv: list[str] | None = None) -> int:
             "min_time_per_case_s": b.min_time,
             "kp": KP,
             "kd": KD,
-            "control_period_s": PERIOD,
+            "control_rate_hz": RATE,
             "duration_s": DURATION,
             "wall_time_s": wall,
         },

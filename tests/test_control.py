@@ -77,8 +77,8 @@ def friction_coefficients(platform):
 def measure(platform, pose, twist, time=0.0):
     """The measurement of a true state, as an ideal sensor reports it."""
     q = platform.inverse_kinematics(pose)
-    qdot = platform.leg_rates(pose, twist)
-    return stewart.Measurement(platform, q, qdot, pose=pose, time=time)
+    qd = platform.leg_rates(pose, twist)
+    return stewart.Measurement(platform, q, qd, pose=pose, time=time)
 
 
 def law_by_hand(law, platform, pose, twist, ref, a, b):

@@ -16,25 +16,25 @@ def test_free_motion_without_friction_or_control_conserves_energy_over_two_secon
     plant = stewart.Plant(NO_GRAVITY)
     twist = np.array([0.01, -0.008, 0.005, 0.1, -0.15, 0.2])
     plant.reset(HOME, twist)
-    e0 = plant.energy()[0]
+    e0 = plant.energy()["total"]
     assert e0 > 1e-5
     drift = 0.0
     for _ in range(2000):
         plant.step(np.zeros(6))
-        drift = max(drift, abs(plant.energy()[0] - e0) / e0)
+        drift = max(drift, abs(plant.energy()["total"] - e0) / e0)
     assert drift < 1e-10
     # It moved: the check is not of a platform at rest.
-    assert np.abs(plant.state["pose"] - HOME).max() > 1e-3
+    assert np.abs(plant.state.pose - HOME).max() > 1e-3
 
 
 def test_the_drift_of_free_motion_falls_as_the_fourth_power_of_the_step():
     def drift(period: float) -> float:
-        plant = stewart.Plant(NO_GRAVITY, control_period=period)
+        plant = stewart.Plant(NO_GRAVITY, control_rate=1 / period)
         plant.reset(HOME, np.array([0.02, 0.0, -0.01, 0.8, -0.6, 1.0]))
-        e0 = plant.energy()[0]
+        e0 = plant.energy()["total"]
         for _ in range(round(0.3 / period)):
             plant.step(np.zeros(6))
-        return abs(plant.energy()[0] - e0) / e0
+        return abs(plant.energy()["total"] - e0) / e0
 
     coarse, fine = drift(8e-3), drift(2e-3)
     # RK4: a quarter of the step leaves at most about 4⁻⁴ of the drift.

@@ -16,6 +16,12 @@ START_2MM = CASE2.sample(0.0)[0] + np.array([0.0, 0.0, 2e-3, 0.0, 0.0, 0.0])
 POSE = HOME + np.array([0.01, -0.005, 0.01, 0.05, -0.03, 0.1])
 
 
+def assert_same_state(after, before):
+    """Two `PlantState` snapshots hold the same values, bit for bit."""
+    for name in ("time", "pose", "quaternion", "twist", "current", "q", "qd"):
+        np.testing.assert_array_equal(getattr(after, name), getattr(before, name), err_msg=name)
+
+
 def pd_plus():
     return stewart.Controller.pd_plus(4000.0, 150.0)
 
@@ -32,24 +38,24 @@ def loop_of_steps(platform, controller, trajectory, ticks, *, pose, substeps, **
         ref = trajectory.joint_reference(platform, t)
         u = controller.update(m, ref)
         state = plant.state
-        energy, stored = plant.energy()
+        energy = plant.energy()
         record = {
             "time": t,
-            "pose": state["pose"],
-            "twist": state["twist"],
+            "pose": state.pose,
+            "twist": state.twist,
             "q_desired": ref.q,
             "qd_desired": ref.qd,
             "qdd_desired": ref.qdd,
-            "q": state["q"],
-            "qd": state["qd"],
+            "q": state.q,
+            "qd": state.qd,
             "q_measured": m.q,
-            "qd_measured": m.qdot,
+            "qd_measured": m.qd,
             "force": u,
-            "current": state["current"],
+            "current": state.current,
             "voltage": plant.last_voltage,
             "disturbance": disturbance.at(t) if disturbance else np.zeros(6),
-            "energy": energy,
-            "actuator_energy": stored,
+            "energy": energy["total"],
+            "actuator_energy": energy["actuator"],
             "lyapunov": controller.lyapunov(m, ref),
         }
         for name, value in record.items():
@@ -106,7 +112,7 @@ def test_the_same_seed_gives_the_same_noise_and_another_seed_does_not():
         plant = stewart.Plant(IDEAL, sensors=stewart.Sensors(rate_noise=1e-3, seed=seed))
         plant.reset(HOME)
         g = IDEAL.gravity_forces(HOME)
-        return np.array([plant.step(g).qdot for _ in range(20)])
+        return np.array([plant.step(g).qd for _ in range(20)])
 
     assert np.array_equal(rates(5), rates(5))
     assert not np.array_equal(rates(5), rates(6))
@@ -118,8 +124,8 @@ def test_plant_defaults_follow_the_substep_rule():
     """dynamics.md §3.3: ≥ 10 RK4 substeps per 1 ms period with motors, a few without."""
     assert stewart.Plant(DC).substeps == 10
     assert 1 <= stewart.Plant(IDEAL).substeps <= 4
-    plant = stewart.Plant(IDEAL, control_period=2e-3, substeps=3)
-    assert (plant.control_period, plant.substeps, plant.time) == (2e-3, 3, 0.0)
+    plant = stewart.Plant(IDEAL, control_rate=500.0, substeps=3)
+    assert (plant.control_rate, plant.substeps, plant.time) == (500.0, 3, 0.0)
     plant.step(IDEAL.gravity_forces(HOME))
     assert plant.time == 2e-3
 
@@ -147,8 +153,7 @@ def test_plant_step_refuses_a_bad_command_and_does_not_advance(platform, command
         plant.step(command)
     assert plant.time == 0.0
     after = plant.state
-    for key, value in before.items():
-        np.testing.assert_array_equal(after[key], value, err_msg=key)
+    assert_same_state(after, before)
 
 
 @pytest.mark.parametrize("command", ["current", "voltage"])
@@ -166,8 +171,10 @@ def test_an_unknown_command_kind_is_refused_naming_it():
 @pytest.mark.parametrize(
     "kw",
     [
-        {"control_period": 0.0},
-        {"control_period": np.nan},
+        {"control_rate": 0.0},
+        {"control_rate": -1000.0},
+        {"control_rate": np.nan},
+        {"control_rate": np.inf},
         {"substeps": 0},
         {"kappa_max": 1.0},
         {"kappa_check_every": 0},
@@ -202,14 +209,14 @@ def test_a_plant_at_rest_held_by_its_gravity_forces_stays_put(platform, pose):
     m = plant.reset(pose)
     np.testing.assert_allclose(m.pose, pose, atol=1e-15)
     g = platform.gravity_forces(pose)
-    i0 = plant.state["current"]
+    i0 = plant.state.current
     for _ in range(1000):
         m = plant.step(g)
     state = plant.state
     assert plant.time == pytest.approx(1.0)
-    assert np.abs(state["pose"] - pose).max() < 1e-10
-    assert np.abs(state["twist"]).max() < 1e-9
-    np.testing.assert_allclose(state["current"], i0, rtol=1e-9, atol=1e-15)
+    assert np.abs(state.pose - pose).max() < 1e-10
+    assert np.abs(state.twist).max() < 1e-9
+    np.testing.assert_allclose(state.current, i0, rtol=1e-9, atol=1e-15)
     if platform is DC:
         assert np.all(np.abs(i0) > 0)
         np.testing.assert_allclose(i0, g / force_per_ampere(DC), rtol=1e-12)
@@ -232,8 +239,8 @@ def test_a_dc_motor_plant_held_by_the_gravity_currents_stays_put():
     np.testing.assert_allclose(at_home, 0.053, rtol=0.01)
     for _ in range(500):
         plant.step(i_hold)
-    assert np.abs(plant.state["pose"] - POSE).max() < 1e-10
-    np.testing.assert_allclose(plant.state["current"], i_hold, rtol=1e-9)
+    assert np.abs(plant.state.pose - POSE).max() < 1e-10
+    np.testing.assert_allclose(plant.state.current, i_hold, rtol=1e-9)
 
 
 def test_gravity_alone_makes_an_unheld_platform_fall():
@@ -242,8 +249,8 @@ def test_gravity_alone_makes_an_unheld_platform_fall():
     plant.reset(HOME)
     for _ in range(50):
         plant.step(np.zeros(6))
-    assert plant.state["pose"][2] < HOME[2] - 1e-3
-    assert plant.state["twist"][2] < 0
+    assert plant.state.pose[2] < HOME[2] - 1e-3
+    assert plant.state.twist[2] < 0
 
 
 def test_a_plant_event_raises_with_time_and_leg_and_keeps_the_last_valid_state():
@@ -258,12 +265,11 @@ def test_a_plant_event_raises_with_time_and_leg_and_keeps_the_last_valid_state()
     err = info.value
     lo, hi = IDEAL.stroke
     assert err.leg in range(1, 7)
-    assert err.time == pytest.approx(plant.time + plant.control_period)
+    assert err.time == pytest.approx(plant.time + 1.0 / plant.control_rate)
     assert plant.time > 0
     after = plant.state
-    for key, value in last_valid.items():
-        np.testing.assert_array_equal(after[key], value, err_msg=key)
-    assert np.all((after["q"] >= lo) & (after["q"] <= hi))
+    assert_same_state(after, last_valid)
+    assert np.all((after.q >= lo) & (after.q <= hi))
     # The same push from the same state meets the same event, at the same time.
     with pytest.raises(stewart.SimulationError) as again:
         plant.step(push)
@@ -271,7 +277,7 @@ def test_a_plant_event_raises_with_time_and_leg_and_keeps_the_last_valid_state()
     # A reset brings the plant back into service.
     plant.reset(HOME)
     plant.step(IDEAL.gravity_forces(HOME))
-    assert plant.time == plant.control_period
+    assert plant.time == 1.0 / plant.control_rate
 
 
 def test_a_step_whose_pose_estimate_fails_leaves_the_plant_where_it_was():
@@ -296,7 +302,7 @@ def test_a_plant_near_its_singularity_limit_stops_with_the_reason():
         for _ in range(1000):
             plant.step(tilt)
     assert info.value.leg is None
-    assert IDEAL.condition_number(plant.state["pose"]) <= 1.0001 * kappa
+    assert IDEAL.condition_number(plant.state.pose) <= 1.0001 * kappa
 
 
 def test_voltage_commands_are_clamped_to_the_supply():
@@ -318,26 +324,32 @@ def test_dc_motors_under_voltage_commands_keep_their_energy_balance():
     b_r = act["rotor_damping"] * (2 * np.pi / act["screw_lead"]) ** 2
     r_a = act["armature_resistance"]
     period = 2e-5
-    plant = stewart.Plant(DC, command="voltage", control_period=period, substeps=1)
+    plant = stewart.Plant(DC, command="voltage", control_rate=1 / period, substeps=1)
     plant.reset(HOME)
     volts = np.array([2.0, -1.5, 1.0, 0.5, -2.0, 1.5])
 
     def power():
         s = plant.state
-        i, qd = s["current"], s["qd"]
+        i, qd = s.current, s.qd
         return volts @ i - r_a * i @ i - (c_v + b_r) * qd @ qd
 
-    stored0 = sum(plant.energy())
+    stored0 = stored(plant.energy())
     powers = [power()]
     for _ in range(2500):  # 50 ms
         plant.step(volts)
         powers.append(power())
     np.testing.assert_allclose(plant.last_voltage, volts)
-    change = sum(plant.energy()) - stored0
+    change = stored(plant.energy()) - stored0
     supplied = simpson(powers, period)
-    moved = np.abs(plant.state["q"] - IDEAL.inverse_kinematics(HOME)).max()
+    moved = np.abs(plant.state.q - IDEAL.inverse_kinematics(HOME)).max()
     assert moved > 1e-4  # the motors really drove the legs
     assert abs(change - supplied) <= 1e-7 * simpson(np.abs(powers), period)
+
+
+def stored(energy):
+    """The plant's whole stored energy: platform and legs, plus rotors and inductors."""
+    assert energy["total"] == energy["kinetic"] + energy["potential"]
+    return energy["total"] + energy["actuator"]
 
 
 def simpson(y, h):
@@ -345,3 +357,50 @@ def simpson(y, h):
     y = np.asarray(y)
     assert len(y) % 2 == 1
     return h / 3 * (y[0] + y[-1] + 4 * y[1:-1:2].sum() + 2 * y[2:-1:2].sum())
+
+
+@pytest.mark.parametrize("platform", [IDEAL, DC], ids=["ideal", "dc_motor"])
+def test_plant_energy_has_the_keys_and_values_of_platform_energy(platform):
+    """`Plant.energy()` is `Platform.energy` at the true state, plus the actuators' store:
+    `½ J_r |q̇|² + ½ L_a |i|²` with DC motors (dynamics.md §3.2), nothing with ideal ones."""
+    plant = stewart.Plant(platform)
+    twist = np.array([0.02, -0.01, 0.015, 0.2, -0.1, 0.3])
+    plant.reset(POSE, twist)
+    for _ in range(5):
+        plant.step(platform.gravity_forces(POSE) + 2.0)
+    s, e = plant.state, plant.energy()
+    mechanical = platform.energy(s.pose, s.twist)
+    assert set(e) == set(mechanical) | {"actuator"}
+    for key, value in mechanical.items():
+        assert e[key] == pytest.approx(value, rel=1e-13), key
+    if platform is DC:
+        act = DC.to_dict()["actuator"]
+        j_r = act["rotor_inertia"] * (2 * np.pi / act["screw_lead"]) ** 2
+        expect = 0.5 * j_r * s.qd @ s.qd + 0.5 * act["armature_inductance"] * s.current @ s.current
+        assert e["actuator"] == pytest.approx(expect, rel=1e-13)
+        assert e["actuator"] > 0
+    else:
+        assert e["actuator"] == 0.0
+
+
+def test_plant_state_is_a_typed_snapshot_of_the_true_state():
+    plant = stewart.Plant(IDEAL)
+    twist = np.array([0.0, 0.0, 0.01, 0.0, 0.0, 0.1])
+    plant.reset(POSE, twist)
+    s0 = plant.state
+    assert isinstance(s0, stewart.PlantState)
+    assert s0.time == 0.0
+    np.testing.assert_allclose(s0.pose, POSE, atol=1e-15)
+    np.testing.assert_array_equal(s0.twist, twist)
+    np.testing.assert_allclose(s0.q, IDEAL.inverse_kinematics(POSE), rtol=1e-15)
+    np.testing.assert_allclose(s0.qd, IDEAL.leg_rates(POSE, twist), rtol=1e-12, atol=1e-16)
+    w, x, y, z = s0.quaternion
+    assert w * w + x * x + y * y + z * z == pytest.approx(1.0, abs=1e-15)
+    rot = stewart.rotation_matrix(POSE[3:])
+    assert abs(w) == pytest.approx(0.5 * np.sqrt(1.0 + np.trace(rot)), abs=1e-15)
+    plant.step(IDEAL.gravity_forces(POSE))
+    s1 = plant.state
+    assert s1.time == 1e-3
+    assert s0.time == 0.0 and not np.array_equal(s1.pose, s0.pose)
+    with pytest.raises(AttributeError):
+        s1.time = 2.0  # type: ignore[misc]

@@ -21,6 +21,7 @@ __all__ = [
     "Controller",
     "Measurement",
     "Plant",
+    "PlantState",
     "Disturbance",
     "Sensors",
     "simulate",
@@ -240,7 +241,7 @@ class Measurement:
         cls,
         platform: Platform,
         q: ArrayLike,
-        qdot: ArrayLike,
+        qd: ArrayLike,
         pose: ArrayLike | None = None,
         time: float = 0.0,
         guess: ArrayLike | None = None,
@@ -252,7 +253,7 @@ class Measurement:
     def q(self) -> _Array:
         """Measured leg lengths (m)."""
     @property
-    def qdot(self) -> _Array:
+    def qd(self) -> _Array:
         """Measured leg rates (m/s)."""
     @property
     def pose(self) -> _Array:
@@ -345,7 +346,7 @@ class Plant:
         cls,
         platform: Platform,
         command: str = "force",
-        control_period: float = 0.001,
+        control_rate: float = 1000.0,
         substeps: int | None = None,
         disturbance: Disturbance | None = None,
         sensors: Sensors | None = None,
@@ -366,27 +367,53 @@ class Plant:
     def substeps(self) -> int:
         """RK4 substeps per control period."""
     @property
-    def control_period(self) -> float:
-        """Control period (s)."""
+    def control_rate(self) -> float:
+        """Control rate (Hz): each ``step`` advances ``1 / control_rate`` seconds."""
     @property
     def platform(self) -> Platform:
         """The platform."""
     @property
-    def state(self) -> dict[str, Any]:
-        """The true state: ``time`` (s) and the arrays ``pose``, ``quaternion`` (scalar first),
-        ``twist``, ``current``, and the true leg lengths ``q`` and rates ``qd``."""
+    def state(self) -> PlantState:
+        """The true state now, as a snapshot."""
     @property
     def last_voltage(self) -> _Array:
         """Mean armature voltage over the last period (V)."""
-    def energy(self) -> tuple[float, float]:
-        """``(mechanical, actuator)`` energy (J)."""
+    def energy(self) -> dict[str, float]:
+        """Energy at the true state (J): ``kinetic``, ``potential`` and ``total`` of platform and
+        legs (as ``Platform.energy``) and ``actuator``, stored in rotors and inductors."""
+
+@final
+class PlantState:
+    """The plant's true state at one tick (a snapshot)."""
+
+    @property
+    def time(self) -> float:
+        """Time of the tick (s)."""
+    @property
+    def pose(self) -> _Array:
+        """True pose ``[px, py, pz, roll, pitch, yaw]`` (m, rad)."""
+    @property
+    def quaternion(self) -> _Array:
+        """Orientation as a unit quaternion ``[w, x, y, z]`` (scalar first)."""
+    @property
+    def twist(self) -> _Array:
+        """True twist ``[v; w]`` in the base frame (m/s, rad/s)."""
+    @property
+    def current(self) -> _Array:
+        """Armature currents (A); zeros with ideal actuators."""
+    @property
+    def q(self) -> _Array:
+        """True leg lengths (m)."""
+    @property
+    def qd(self) -> _Array:
+        """True leg rates (m/s)."""
 
 def simulate(
     platform: Platform,
     trajectory: Trajectory,
     controller: Controller,
     duration: float,
-    control_period: float = 0.001,
+    control_rate: float = 1000.0,
     substeps: int | None = None,
     disturbance: Disturbance | None = None,
     sensors: Sensors | None = None,

@@ -57,7 +57,7 @@ def simulate(
         trajectory,
         controller,
         float(duration),
-        control_period=1.0 / rate,
+        control_rate=rate,
         substeps=substeps,
         disturbance=disturbance,
         sensors=sensors,

@@ -67,22 +67,22 @@ pub struct PyMeasurement {
 
 #[pymethods]
 impl PyMeasurement {
-    /// A measurement from outside (a rig): leg lengths `q` (m), rates `qdot` (m/s), and the pose
+    /// A measurement from outside (a rig): leg lengths `q` (m), rates `qd` (m/s), and the pose
     /// (6,) if known; without it the pose comes from forward kinematics of `q`, started from
     /// `guess` (default home).
     #[new]
-    #[pyo3(signature = (platform, q, qdot, pose=None, time=0.0, guess=None))]
+    #[pyo3(signature = (platform, q, qd, pose=None, time=0.0, guess=None))]
     fn new(
         py: Python<'_>,
         platform: Py<PyPlatform>,
         q: &Bound<'_, PyAny>,
-        qdot: &Bound<'_, PyAny>,
+        qd: &Bound<'_, PyAny>,
         pose: Option<&Bound<'_, PyAny>>,
         time: f64,
         guess: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let qv = vec6(q, "q")?;
-        let qd = vec6(qdot, "qdot")?;
+        let qd = vec6(qd, "qd")?;
         let p = &platform.get().inner;
         let (pose, iterations) = match opt_vec6(pose, "pose")? {
             Some(x) => (Pose::from_vector(&x), 0),
@@ -117,7 +117,7 @@ impl PyMeasurement {
     }
     /// Measured leg rates (m/s).
     #[getter]
-    fn qdot<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+    fn qd<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         py6(py, &self.inner.qdot)
     }
     /// The pose the controller uses (true, or estimated by forward kinematics).

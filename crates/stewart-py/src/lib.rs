@@ -29,6 +29,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<control::PyController>()?;
     m.add_class::<control::PyMeasurement>()?;
     m.add_class::<sim::PyPlant>()?;
+    m.add_class::<sim::PyPlantState>()?;
     m.add_class::<sim::PyDisturbance>()?;
     m.add_class::<sim::PySensors>()?;
     m.add_function(wrap_pyfunction!(sim::simulate, m)?)?;

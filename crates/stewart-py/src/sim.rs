@@ -127,7 +127,7 @@ fn command_kind(py: Python<'_>, s: &str) -> PyResult<CommandKind> {
 fn plant_options(
     py: Python<'_>,
     command: &str,
-    control_period: f64,
+    control_rate: f64,
     substeps: Option<usize>,
     disturbance: Option<&PyDisturbance>,
     sensors: Option<&PySensors>,
@@ -135,9 +135,16 @@ fn plant_options(
     kappa_check_every: usize,
     current_bandwidth: Option<f64>,
 ) -> PyResult<PlantOptions> {
+    if !(control_rate.is_finite() && control_rate > 0.0) {
+        return Err(input_error(
+            py,
+            "control_rate",
+            format!("{control_rate} must be a finite, positive rate (Hz)"),
+        ));
+    }
     let d = PlantOptions::default();
     Ok(PlantOptions {
-        control_period,
+        control_period: 1.0 / control_rate,
         substeps,
         command: command_kind(py, command)?,
         current_bandwidth: current_bandwidth.unwrap_or(d.current_bandwidth),
@@ -157,18 +164,77 @@ fn plant_options(
 pub struct PyPlant {
     inner: Plant,
     platform: Py<PyPlatform>,
+    control_rate: f64,
+}
+
+/// The plant's true state at one tick (a snapshot: it does not follow later steps).
+#[pyclass(name = "PlantState", module = "stewart._core", frozen)]
+pub struct PyPlantState {
+    time: f64,
+    pose: Vector6<f64>,
+    quaternion: [f64; 4],
+    twist: Vector6<f64>,
+    current: Vector6<f64>,
+    q: Vector6<f64>,
+    qd: Vector6<f64>,
+}
+
+#[pymethods]
+impl PyPlantState {
+    /// Time of the tick (s).
+    #[getter]
+    fn time(&self) -> f64 {
+        self.time
+    }
+    /// True pose `[px, py, pz, roll, pitch, yaw]` (m, rad).
+    #[getter]
+    fn pose<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        py6(py, &self.pose)
+    }
+    /// Orientation as a unit quaternion `[w, x, y, z]` (scalar first), the integrated state.
+    #[getter]
+    fn quaternion<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        Array1::from_vec(self.quaternion.to_vec()).into_pyarray(py)
+    }
+    /// True twist `[v; w]` in the base frame (m/s, rad/s).
+    #[getter]
+    fn twist<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        py6(py, &self.twist)
+    }
+    /// Armature currents (A); zeros with ideal actuators.
+    #[getter]
+    fn current<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        py6(py, &self.current)
+    }
+    /// True leg lengths (m).
+    #[getter]
+    fn q<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        py6(py, &self.q)
+    }
+    /// True leg rates (m/s).
+    #[getter]
+    fn qd<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        py6(py, &self.qd)
+    }
+    fn __repr__(&self) -> String {
+        format!(
+            "PlantState(time={}, pose={:?})",
+            self.time,
+            self.pose.as_slice()
+        )
+    }
 }
 
 #[pymethods]
 impl PyPlant {
     #[new]
-    #[pyo3(signature = (platform, command="force", control_period=1e-3, substeps=None, disturbance=None, sensors=None, kappa_max=1e3, kappa_check_every=1, current_bandwidth=None))]
+    #[pyo3(signature = (platform, command="force", control_rate=1e3, substeps=None, disturbance=None, sensors=None, kappa_max=1e3, kappa_check_every=1, current_bandwidth=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         platform: Py<PyPlatform>,
         command: &str,
-        control_period: f64,
+        control_rate: f64,
         substeps: Option<usize>,
         disturbance: Option<PyRef<'_, PyDisturbance>>,
         sensors: Option<PyRef<'_, PySensors>>,
@@ -179,7 +245,7 @@ impl PyPlant {
         let opts = plant_options(
             py,
             command,
-            control_period,
+            control_rate,
             substeps,
             disturbance.as_deref(),
             sensors.as_deref(),
@@ -191,6 +257,7 @@ impl PyPlant {
         Ok(PyPlant {
             inner: plant,
             platform,
+            control_rate,
         })
     }
 
@@ -236,10 +303,10 @@ impl PyPlant {
         self.inner.substeps()
     }
 
-    /// Control period (s).
+    /// Control rate (Hz): the plant advances `1 / control_rate` seconds per `step`.
     #[getter]
-    fn control_period(&self) -> f64 {
-        self.inner.options().control_period
+    fn control_rate(&self) -> f64 {
+        self.control_rate
     }
 
     /// The platform.
@@ -248,25 +315,21 @@ impl PyPlant {
         self.platform.clone_ref(py)
     }
 
-    /// The true state: `pose` (6,), `quaternion` (4, scalar first), `twist` (6,), `current` (6,),
-    /// `q` and `qd` (true leg lengths and rates).
+    /// The true state now, as a `PlantState` snapshot.
     #[getter]
-    fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+    fn state(&self, py: Python<'_>) -> PyResult<PyPlantState> {
         let s = self.inner.state();
-        let d = PyDict::new(py);
-        d.set_item("time", self.inner.time())?;
-        d.set_item("pose", py6(py, &s.pose().to_vector()))?;
         let q = s.orientation.quaternion();
-        d.set_item(
-            "quaternion",
-            Array1::from_vec(vec![q.w, q.i, q.j, q.k]).into_pyarray(py),
-        )?;
-        d.set_item("twist", py6(py, &s.twist))?;
-        d.set_item("current", py6(py, &s.current))?;
         let (ql, qd) = self.inner.true_joint_state().py_err(py)?;
-        d.set_item("q", py6(py, &ql))?;
-        d.set_item("qd", py6(py, &qd))?;
-        Ok(d)
+        Ok(PyPlantState {
+            time: self.inner.time(),
+            pose: s.pose().to_vector(),
+            quaternion: [q.w, q.i, q.j, q.k],
+            twist: s.twist,
+            current: s.current,
+            q: ql,
+            qd,
+        })
     }
 
     /// Mean armature voltage over the last period (V).
@@ -275,9 +338,24 @@ impl PyPlant {
         py6(py, &self.inner.last_voltage())
     }
 
-    /// `(mechanical, actuator)` energy (J): platform and legs; rotor and inductors.
-    fn energy(&self, py: Python<'_>) -> PyResult<(f64, f64)> {
-        self.inner.energy().py_err(py)
+    /// Energy at the true state (J): `kinetic`, `potential` and `total` of platform and legs,
+    /// as `Platform.energy(state.pose, state.twist)` gives them, and `actuator`,
+    /// the energy stored in the rotors (`½ J_r |q̇|²`) and inductors (`½ L_a |i|²`), 0 with
+    /// ideal actuators. The plant's whole stored energy is `total + actuator`.
+    fn energy<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        // The same terms, in the same order, as the energy `simulate` records.
+        let (p, s) = (self.inner.platform(), self.inner.state());
+        let pose = s.pose();
+        let d = p.pose_dynamics_of(&pose, *self.inner.legs());
+        let kinetic = d.kinetic_energy(&s.twist);
+        let potential = p.potential_energy(&pose, &d.legs);
+        let (total, actuator) = self.inner.energy_from(&d);
+        let d = PyDict::new(py);
+        d.set_item("kinetic", kinetic)?;
+        d.set_item("potential", potential)?;
+        d.set_item("total", total)?;
+        d.set_item("actuator", actuator)?;
+        Ok(d)
     }
 }
 
@@ -296,7 +374,7 @@ type RunOutcome = (String, f64, Option<usize>, String);
 /// Runs the closed loop wholly in Rust with the GIL released and returns
 /// `(arrays, status)`: a dict of numpy arrays and `(kind, time, leg, reason)`.
 #[pyfunction]
-#[pyo3(signature = (platform, trajectory, controller, duration, control_period=1e-3, substeps=None, disturbance=None, sensors=None, initial_pose=None, initial_twist=None, kappa_max=1e3, kappa_check_every=1, current_bandwidth=None, continuous_control=false, check_signals=true))]
+#[pyo3(signature = (platform, trajectory, controller, duration, control_rate=1e3, substeps=None, disturbance=None, sensors=None, initial_pose=None, initial_twist=None, kappa_max=1e3, kappa_check_every=1, current_bandwidth=None, continuous_control=false, check_signals=true))]
 #[allow(clippy::too_many_arguments)]
 pub fn simulate<'py>(
     py: Python<'py>,
@@ -304,7 +382,7 @@ pub fn simulate<'py>(
     trajectory: &PyTrajectory,
     controller: &mut PyController,
     duration: f64,
-    control_period: f64,
+    control_rate: f64,
     substeps: Option<usize>,
     disturbance: Option<PyRef<'py, PyDisturbance>>,
     sensors: Option<PyRef<'py, PySensors>>,
@@ -319,7 +397,7 @@ pub fn simulate<'py>(
     let plant = plant_options(
         py,
         "force",
-        control_period,
+        control_rate,
         substeps,
         disturbance.as_deref(),
         sensors.as_deref(),
