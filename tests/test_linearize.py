@@ -137,25 +137,51 @@ def test_jacobians_match_central_differences(pose, twist, motors):
     assert np.abs(model.C - c_fd).max() < 1e-6 * np.abs(model.C).max()
 
 
-def test_pd_gravity_eigenvalues_equal_the_mass_damper_spring_identity():
-    platform = st.Platform.default().with_ideal_actuators()
-    kp, kd = np.array([4000, 3500, 4200, 3900, 4100, 3800.0]), np.full(6, 150.0)
-    ctrl = st.Controller.pd_gravity(kp, kd)
-    model = st.linearize(platform, TILTED, controller=ctrl)
-    j = platform.jacobian(TILTED)
-    mx = platform.mass_matrix(TILTED)
-    k, d = j.T @ np.diag(kp) @ j, j.T @ np.diag(kd) @ j
-    companion = np.block(
+def _companion(mx, k, d):
+    return np.block(
         [[np.zeros((6, 6)), np.eye(6)], [-np.linalg.solve(mx, k), -np.linalg.solve(mx, d)]]
     )
-    expect = np.linalg.eigvals(companion)
-    got = model.poles()
+
+
+def _same_spectrum(got, expect, tol):
     for lam in expect:
         nearest = got[np.argmin(np.abs(got - lam))]
-        assert abs(nearest - lam) < 1e-8 * abs(lam)
-    # Frozen holding forces instead of exact compensation: gravity's stiffness appears.
-    frozen = st.linearize(platform, TILTED, inputs=("force",))
-    assert not np.allclose(frozen.A[6:, :6], 0)
+        assert abs(nearest - lam) < tol * abs(lam), (lam, nearest)
+
+
+@pytest.mark.parametrize("at", ["home", "tilted"])
+def test_pd_gravity_eigenvalues_equal_the_mass_damper_spring_identity(at):
+    platform = st.Platform.default().with_ideal_actuators()
+    pose = platform.home_pose if at == "home" else TILTED
+    kp, kd = np.array([4000, 3500, 4200, 3900, 4100, 3800.0]), np.full(6, 150.0)
+    ctrl = st.Controller.pd_gravity(kp, kd)
+    model = st.linearize(platform, pose, controller=ctrl)
+    j = platform.jacobian(pose)
+    mx = platform.mass_matrix(pose)
+    k, d = j.T @ np.diag(kp) @ j, j.T @ np.diag(kd) @ j
+    _same_spectrum(model.poles(), np.linalg.eigvals(_companion(mx, k, d)), 1e-8)
+
+
+def test_frozen_holding_forces_add_the_stiffness_of_gravity():
+    # u = u0 − K_p δq − K_d δq̇ on the open-loop plant: the stiffness of Jᵀ(x) u0 − g_x(x),
+    # here by central differences along the rotation-vector coordinates, joins Jᵀ K_p J.
+    platform = st.Platform.default().with_ideal_actuators()
+    kp, kd = 3000.0, 120.0
+    plant = st.linearize(platform, TILTED, inputs=("force",), outputs=("q", "qd"))
+    u0 = plant.operating_point["forces"]
+    a = plant.A + plant.B @ (-kp * plant.C[:6] - kd * plant.C[6:])
+    r0 = st.rotation_matrix(TILTED[3:])
+
+    def net(x):
+        p6 = np.concatenate([TILTED[:3] + x[:3], st.euler_angles(_exp(x[3:]) @ r0)])
+        return platform.jacobian(p6).T @ u0 - platform.gravity_wrench(p6)
+
+    h = 1e-6
+    kg = -np.column_stack([(net(e) - net(-e)) / (2 * h) for e in np.eye(6) * h])
+    j = platform.jacobian(TILTED)
+    mx = platform.mass_matrix(TILTED)
+    expect = np.linalg.eigvals(_companion(mx, kp * j.T @ j + kg, kd * j.T @ j))
+    _same_spectrum(np.linalg.eigvals(a), expect, 1e-6)
 
 
 def test_static_stiffness_of_exact_gravity_compensation():
