@@ -122,6 +122,9 @@ pub fn law_jacobian<'py>(
     Ok(d)
 }
 
+/// A pair of 2-D arrays.
+type Pair<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>);
+
 /// Zero-order-hold discretisation `(Φ, Γ)` of `(A, B)` over `period` (s).
 #[pyfunction]
 #[pyo3(name = "_zoh")]
@@ -130,7 +133,7 @@ pub fn zoh<'py>(
     a: PyReadonlyArray2<'py, f64>,
     b: PyReadonlyArray2<'py, f64>,
     period: f64,
-) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>)> {
+) -> PyResult<Pair<'py>> {
     let (a, b) = (from_py(&a), from_py(&b));
     if a.iter().chain(b.iter()).any(|x| !x.is_finite()) {
         return Err(input_error(py, "a", "A and B must be finite"));
