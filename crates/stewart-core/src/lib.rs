@@ -8,8 +8,10 @@ pub mod actuator;
 pub mod controller;
 pub mod dynamics;
 pub mod error;
+pub mod friction;
 pub mod kinematics;
 pub mod lu6;
+pub mod perturb;
 pub mod plant;
 pub mod platform;
 pub mod rotation;
@@ -29,3 +31,7 @@ pub use plant::{
 pub use platform::{Actuator, DcMotorParams, LegParams, Platform};
 pub use simulator::{control_step, control_with, simulate, RunStatus, SimOptions, SimResult};
 pub use trajectory::{JointReference, PoseSample, SampledTrajectory, TaskReference, Trajectory};
+// Payload, perturbed platforms, dry friction and end stops (realism of the plant).
+pub use friction::{DryFriction, EndStop};
+pub use perturb::{Distribution, Perturbation, PerturbationSpec, Spread};
+pub use platform::{Design, ParameterWarning};

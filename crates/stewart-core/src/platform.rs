@@ -18,6 +18,7 @@ use nalgebra::{Matrix3, Vector3, Vector6};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
+use crate::friction::{DryFriction, EndStop};
 
 /// Mass properties of each leg's two bodies and the prismatic joint (identical for all legs).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -40,6 +41,17 @@ pub struct LegParams {
     pub stroke_min: f64,
     /// Longest leg length `L_max`, m.
     pub stroke_max: f64,
+    /// Coulomb level `F_c` of the joint's dry friction, N (0: none).
+    pub coulomb_friction: f64,
+    /// Static (breakaway) level `F_s ≥ F_c` of the dry friction, N.
+    pub static_friction: f64,
+    /// Regularisation speed `v_s` of the dry friction, m/s.
+    pub friction_velocity: f64,
+    /// Stribeck speed `v_st` of the dry friction, m/s.
+    pub stribeck_velocity: f64,
+    /// Spring–damper end stops at both ends of the stroke; `None`: leaving the stroke is an
+    /// event that stops a run.
+    pub end_stop: Option<EndStop>,
 }
 
 /// A DC motor driving a ball screw (seed eq. 9–10, model.md §4).
@@ -159,6 +171,11 @@ impl Default for Platform {
                 viscous_friction: 0.0,
                 stroke_min: 0.18,
                 stroke_max: 0.32,
+                coulomb_friction: DryFriction::NONE.coulomb,
+                static_friction: DryFriction::NONE.static_level,
+                friction_velocity: DryFriction::NONE.velocity,
+                stribeck_velocity: DryFriction::NONE.stribeck_velocity,
+                end_stop: None,
             },
             actuator: Actuator::DcMotor(DcMotorParams {
                 armature_resistance: 1.0,
@@ -178,9 +195,9 @@ impl Default for Platform {
 // The parameter file. Every key is optional (a missing key takes the default); unknown keys are
 // refused by serde and reported with their path.
 
-#[derive(Debug, Default, Serialize, Deserialize)]
+#[derive(Debug, Default, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct FileRoot {
+pub(crate) struct FileRoot {
     #[serde(skip_serializing_if = "Option::is_none")]
     gravity: Option<Vec<f64>>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -193,7 +210,7 @@ struct FileRoot {
     actuator: Option<FileActuator>,
 }
 
-#[derive(Debug, Default, Serialize, Deserialize)]
+#[derive(Debug, Default, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct FileGeometry {
     base_joints: Option<Vec<Vec<f64>>>,
@@ -201,7 +218,7 @@ struct FileGeometry {
     home_pose: Option<Vec<f64>>,
 }
 
-#[derive(Debug, Default, Serialize, Deserialize)]
+#[derive(Debug, Default, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct FileBody {
     mass: Option<f64>,
@@ -209,7 +226,7 @@ struct FileBody {
     inertia: Option<Vec<Vec<f64>>>,
 }
 
-#[derive(Debug, Default, Serialize, Deserialize)]
+#[derive(Debug, Default, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct FileLegs {
     lower_mass: Option<f64>,
@@ -220,9 +237,17 @@ struct FileLegs {
     upper_inertia: Option<f64>,
     viscous_friction: Option<f64>,
     stroke: Option<Vec<f64>>,
+    coulomb_friction: Option<f64>,
+    static_friction: Option<f64>,
+    friction_velocity: Option<f64>,
+    stribeck_velocity: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    end_stop_stiffness: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    end_stop_damping: Option<f64>,
 }
 
-#[derive(Debug, Default, Serialize, Deserialize)]
+#[derive(Debug, Default, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct FileActuator {
     kind: Option<String>,
@@ -327,23 +352,34 @@ fn parse_error(e: impl std::fmt::Display, path: String) -> Error {
 impl Platform {
     /// Parses a parameter file in TOML (model.md §5) and validates it.
     pub fn from_toml_str(text: &str) -> Result<Self> {
+        Self::from_toml_str_with_warnings(text).map(|(p, _)| p)
+    }
+
+    /// Parses the parameter file's keys given as JSON (the form of a Python dict) and validates.
+    pub fn from_json_str(text: &str) -> Result<Self> {
+        Self::from_json_str_with_warnings(text).map(|(p, _)| p)
+    }
+
+    /// [`Platform::from_toml_str`], with the warnings the file deserves (a body whose mass is
+    /// changed while its inertia keeps the default value).
+    pub fn from_toml_str_with_warnings(text: &str) -> Result<(Self, Vec<ParameterWarning>)> {
         let de = toml::Deserializer::parse(text)
             .map_err(|e| Error::parameter("(file)", format!("not valid TOML: {}", e.message())))?;
         let root: FileRoot = serde_path_to_error::deserialize(de).map_err(|e| {
             let path = e.path().to_string();
             parse_error(e.inner().message(), path)
         })?;
-        Self::from_file(root)
+        Self::from_file_with_warnings(root)
     }
 
-    /// Parses the parameter file's keys given as JSON (the form of a Python dict) and validates.
-    pub fn from_json_str(text: &str) -> Result<Self> {
+    /// [`Platform::from_json_str`], with the warnings of [`Platform::from_toml_str_with_warnings`].
+    pub fn from_json_str_with_warnings(text: &str) -> Result<(Self, Vec<ParameterWarning>)> {
         let mut de = serde_json::Deserializer::from_str(text);
         let root: FileRoot = serde_path_to_error::deserialize(&mut de).map_err(|e| {
             let path = e.path().to_string();
             parse_error(e.inner(), path)
         })?;
-        Self::from_file(root)
+        Self::from_file_with_warnings(root)
     }
 
     /// The parameter file of this platform as TOML; every key is written.
@@ -356,7 +392,7 @@ impl Platform {
         serde_json::to_string(&self.to_file()).expect("the parameter file always serialises")
     }
 
-    fn to_file(&self) -> FileRoot {
+    pub(crate) fn to_file(&self) -> FileRoot {
         let l = &self.legs;
         FileRoot {
             gravity: Some(self.gravity.iter().copied().collect()),
@@ -383,6 +419,12 @@ impl Platform {
                 upper_inertia: Some(l.upper_inertia),
                 viscous_friction: Some(l.viscous_friction),
                 stroke: Some(vec![l.stroke_min, l.stroke_max]),
+                coulomb_friction: Some(l.coulomb_friction),
+                static_friction: Some(l.static_friction),
+                friction_velocity: Some(l.friction_velocity),
+                stribeck_velocity: Some(l.stribeck_velocity),
+                end_stop_stiffness: l.end_stop.map(|e| e.stiffness),
+                end_stop_damping: l.end_stop.map(|e| e.damping),
             }),
             actuator: match &self.actuator {
                 Actuator::Ideal => None,
@@ -401,8 +443,13 @@ impl Platform {
         }
     }
 
-    fn from_file(f: FileRoot) -> Result<Self> {
+    pub(crate) fn from_file(f: FileRoot) -> Result<Self> {
+        Self::from_file_with_warnings(f).map(|(p, _)| p)
+    }
+
+    pub(crate) fn from_file_with_warnings(f: FileRoot) -> Result<(Self, Vec<ParameterWarning>)> {
         let d = Platform::default();
+        let warnings = mass_without_inertia(&f, &d);
         let mut p = d.clone();
         if let Some(g) = &f.gravity {
             p.gravity = vec3("gravity", g)?;
@@ -453,6 +500,25 @@ impl Platform {
             set(&mut legs.upper_com, l.upper_com);
             set(&mut legs.upper_inertia, l.upper_inertia);
             set(&mut legs.viscous_friction, l.viscous_friction);
+            set(&mut legs.coulomb_friction, l.coulomb_friction);
+            // Without its own key the static level is the Coulomb level: no Stribeck term.
+            legs.static_friction = legs.coulomb_friction;
+            set(&mut legs.static_friction, l.static_friction);
+            set(&mut legs.friction_velocity, l.friction_velocity);
+            set(&mut legs.stribeck_velocity, l.stribeck_velocity);
+            legs.end_stop = match (l.end_stop_stiffness, l.end_stop_damping) {
+                (None, None) => None,
+                (Some(stiffness), damping) => Some(EndStop {
+                    stiffness,
+                    damping: damping.unwrap_or(0.0),
+                }),
+                (None, Some(_)) => {
+                    return Err(Error::parameter(
+                        "legs.end_stop_damping",
+                        "given without legs.end_stop_stiffness (end stops need a stiffness)",
+                    ))
+                }
+            };
             if let Some(s) = &l.stroke {
                 if s.len() != 2 {
                     return Err(Error::parameter(
@@ -519,7 +585,7 @@ impl Platform {
             }
         };
         p.validate()?;
-        Ok(p)
+        Ok((p, warnings))
     }
 
     /// Checks that every parameter is finite and physically possible; the error names the key.
@@ -561,6 +627,24 @@ impl Platform {
         scalar("legs.upper_com", l.upper_com, 0.0, false)?;
         scalar("legs.upper_inertia", l.upper_inertia, 0.0, false)?;
         scalar("legs.viscous_friction", l.viscous_friction, 0.0, false)?;
+        scalar("legs.coulomb_friction", l.coulomb_friction, 0.0, false)?;
+        scalar("legs.static_friction", l.static_friction, 0.0, false)?;
+        if l.static_friction < l.coulomb_friction {
+            return Err(Error::parameter(
+                "legs.static_friction",
+                format!(
+                    "legs.static_friction = {} N is below legs.coulomb_friction = {} N \
+                     (the breakaway level cannot be below the sliding level)",
+                    l.static_friction, l.coulomb_friction
+                ),
+            ));
+        }
+        scalar("legs.friction_velocity", l.friction_velocity, 0.0, true)?;
+        scalar("legs.stribeck_velocity", l.stribeck_velocity, 0.0, true)?;
+        if let Some(e) = &l.end_stop {
+            scalar("legs.end_stop_stiffness", e.stiffness, 0.0, true)?;
+            scalar("legs.end_stop_damping", e.damping, 0.0, false)?;
+        }
         scalar("legs.stroke", l.stroke_min, 0.0, true)?;
         if !(l.stroke_max.is_finite() && l.stroke_min < l.stroke_max) {
             return Err(Error::parameter(
@@ -662,7 +746,448 @@ impl Platform {
     }
 }
 
+/// The usual design parameters of a symmetric 6-6 platform, for [`Platform::from_design`].
+///
+/// Base joints in three pairs at `120°k ± base_pair_angle` on a circle of `base_radius`,
+/// platform joints at `120°k + 60° ± platform_pair_angle` on a circle of `platform_radius`,
+/// joined zig-zag as in the default platform (the legs' numbering is the default's). Angles in
+/// rad. Everything not named here (leg centres of mass, friction, actuators' values, gravity)
+/// is the default platform's.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Design {
+    /// Radius of the base joint circle, m.
+    pub base_radius: f64,
+    /// Radius of the platform joint circle, m.
+    pub platform_radius: f64,
+    /// Half the angle between the two joints of a base pair, rad.
+    pub base_pair_angle: f64,
+    /// Half the angle between the two joints of a platform pair, rad; `None`: the angle that
+    /// makes every leg `leg_length` long at the home height.
+    pub platform_pair_angle: Option<f64>,
+    /// Height of the platform frame above the base frame at the home pose, m.
+    pub home_height: f64,
+    /// Leg length at home, m, when `platform_pair_angle` is `None` (default 0.22 m).
+    pub leg_length: Option<f64>,
+    /// Platform mass, kg: a thin disc of `platform_radius` (`I = diag(m r²/4, m r²/4, m r²/2)`).
+    pub platform_mass: f64,
+    /// Lower leg body mass, kg.
+    pub lower_mass: f64,
+    /// Upper leg body mass, kg.
+    pub upper_mass: f64,
+    /// Lower body transverse inertia, kg·m²; `None`: the default body's radius of gyration.
+    pub lower_inertia: Option<f64>,
+    /// Upper body transverse inertia, kg·m²; `None`: the default body's radius of gyration.
+    pub upper_inertia: Option<f64>,
+    /// Stroke `[L_min, L_max]`, m; `None`: the default stroke.
+    pub stroke: Option<[f64; 2]>,
+    /// The actuators.
+    pub actuator: Actuator,
+}
+
+impl Default for Design {
+    /// The design of [`Platform::default`].
+    fn default() -> Self {
+        let d = Platform::default();
+        Design {
+            base_radius: 0.10,
+            platform_radius: 0.08,
+            base_pair_angle: 10f64.to_radians(),
+            platform_pair_angle: None,
+            home_height: 0.21,
+            leg_length: None,
+            platform_mass: d.mass,
+            lower_mass: d.legs.lower_mass,
+            upper_mass: d.legs.upper_mass,
+            lower_inertia: None,
+            upper_inertia: None,
+            stroke: None,
+            actuator: d.actuator,
+        }
+    }
+}
+
+/// The default leg length at home used by [`Design`], m.
+pub const DESIGN_LEG_LENGTH: f64 = 0.22;
+
+fn positive(name: &str, v: f64) -> Result<f64> {
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(Error::input(name, format!("{v} must be finite and > 0")))
+    }
+}
+
+impl Platform {
+    /// A platform from the usual design parameters; see [`Design`]. Errors name the field.
+    pub fn from_design(design: &Design) -> Result<Platform> {
+        use std::f64::consts::PI;
+        let sixty = PI / 3.0;
+        let rb = positive("base_radius", design.base_radius)?;
+        let rp = positive("platform_radius", design.platform_radius)?;
+        let z = positive("home_height", design.home_height)?;
+        let ab = positive("base_pair_angle", design.base_pair_angle)?;
+        if ab >= sixty {
+            return Err(Error::input(
+                "base_pair_angle",
+                format!("{ab} rad must be below 60° (π/3): the pairs would overlap"),
+            ));
+        }
+        let ap = match (design.platform_pair_angle, design.leg_length) {
+            (Some(_), Some(_)) => {
+                return Err(Error::input(
+                    "leg_length",
+                    "give platform_pair_angle or leg_length, not both",
+                ))
+            }
+            (Some(a), None) => positive("platform_pair_angle", a)?,
+            (None, l) => {
+                let leg = positive("leg_length", l.unwrap_or(DESIGN_LEG_LENGTH))?;
+                // Leg 1 joins the base joint at −a_b to the platform joint at −60° + a_p: their
+                // angular separation δ = 60° − a_b − a_p sets the horizontal distance.
+                let d2 = leg * leg - z * z;
+                let cos_delta = (rb * rb + rp * rp - d2) / (2.0 * rb * rp);
+                if !(d2 > 0.0 && (-1.0..=1.0).contains(&cos_delta)) {
+                    return Err(Error::input(
+                        "leg_length",
+                        format!(
+                            "no platform pair angle makes legs {leg} m long at height {z} m \
+                             with radii {rb} m and {rp} m"
+                        ),
+                    ));
+                }
+                let a = sixty - ab - cos_delta.acos();
+                if !(a > 0.0) {
+                    return Err(Error::input(
+                        "leg_length",
+                        format!(
+                            "legs of {leg} m at height {z} m need a platform pair angle of \
+                             {a} rad, which must be > 0"
+                        ),
+                    ));
+                }
+                a
+            }
+        };
+        if ap >= sixty {
+            return Err(Error::input(
+                "platform_pair_angle",
+                format!("{ap} rad must be below 60° (π/3): the pairs would overlap"),
+            ));
+        }
+        let base_angles = [
+            -ab,
+            ab,
+            2.0 * sixty - ab,
+            2.0 * sixty + ab,
+            4.0 * sixty - ab,
+            4.0 * sixty + ab,
+        ];
+        let plat_angles = [
+            5.0 * sixty + ap,
+            sixty - ap,
+            sixty + ap,
+            3.0 * sixty - ap,
+            3.0 * sixty + ap,
+            5.0 * sixty - ap,
+        ];
+        let on_circle = |r: f64, a: f64| Vector3::new(r * a.cos(), r * a.sin(), 0.0);
+        let d = Platform::default();
+        let mass = positive("platform_mass", design.platform_mass)?;
+        let leg_mass = |name: &str, m: f64| {
+            if m.is_finite() && m >= 0.0 {
+                Ok(m)
+            } else {
+                Err(Error::input(name, format!("{m} must be finite and >= 0")))
+            }
+        };
+        let m1 = leg_mass("lower_mass", design.lower_mass)?;
+        let m2 = leg_mass("upper_mass", design.upper_mass)?;
+        let inertia_of = |name: &str, given: Option<f64>, m: f64, dm: f64, di: f64| match given {
+            Some(i) => leg_mass(name, i),
+            None => Ok(di * (m / dm)),
+        };
+        let disc = mass * rp * rp / 4.0;
+        let mut p = Platform {
+            gravity: d.gravity,
+            base_joints: base_angles.map(|a| on_circle(rb, a)),
+            platform_joints: plat_angles.map(|a| on_circle(rp, a)),
+            home_pose: Vector6::new(0.0, 0.0, z, 0.0, 0.0, 0.0),
+            mass,
+            com: Vector3::zeros(),
+            inertia: Matrix3::from_diagonal(&Vector3::new(disc, disc, 2.0 * disc)),
+            legs: LegParams {
+                lower_mass: m1,
+                lower_inertia: inertia_of(
+                    "lower_inertia",
+                    design.lower_inertia,
+                    m1,
+                    d.legs.lower_mass,
+                    d.legs.lower_inertia,
+                )?,
+                upper_mass: m2,
+                upper_inertia: inertia_of(
+                    "upper_inertia",
+                    design.upper_inertia,
+                    m2,
+                    d.legs.upper_mass,
+                    d.legs.upper_inertia,
+                )?,
+                ..d.legs
+            },
+            actuator: design.actuator,
+        };
+        if let Some([lo, hi]) = design.stroke {
+            p.legs.stroke_min = lo;
+            p.legs.stroke_max = hi;
+        }
+        p.validate()?;
+        Ok(p)
+    }
+
+    /// This platform carrying a rigid payload fixed to it: mass `m_l` (kg), centre of mass `c_l`
+    /// (m, in T) and inertia `I_l` about its own centre of mass (kg·m², in T). The platform
+    /// body becomes one rigid body (parallel-axis theorem): `m = m_p + m_l`,
+    /// `c = (m_p c_p + m_l c_l)/m`, `I = Σ_k [I_k + m_k (|d_k|² 1 − d_k d_kᵀ)]` with
+    /// `d_k = c_k − c`. A payload of zero mass and zero inertia returns this platform unchanged.
+    /// Errors name the argument (`mass`, `com`, `inertia`).
+    pub fn with_payload(
+        &self,
+        mass: f64,
+        com: &Vector3<f64>,
+        inertia: &Matrix3<f64>,
+    ) -> Result<Platform> {
+        if !(mass.is_finite() && mass >= 0.0) {
+            return Err(Error::input(
+                "mass",
+                format!("{mass} must be finite and >= 0"),
+            ));
+        }
+        crate::error::check_finite("com", com.as_slice())?;
+        crate::error::check_finite("inertia", inertia.as_slice())?;
+        check_inertia_with("inertia", inertia, true).map_err(|e| match e {
+            Error::Parameter { reason, .. } => Error::input("inertia", reason),
+            other => other,
+        })?;
+        let mut p = self.clone();
+        if mass == 0.0 {
+            if *inertia != Matrix3::zeros() {
+                p.inertia += inertia;
+            }
+            p.validate()?;
+            return Ok(p);
+        }
+        let m = self.mass + mass;
+        let c = (self.com * self.mass + com * mass) / m;
+        let shifted = |i: &Matrix3<f64>, mk: f64, ck: &Vector3<f64>| {
+            let d = ck - c;
+            i + (Matrix3::identity() * d.norm_squared() - d * d.transpose()) * mk
+        };
+        let total = shifted(&self.inertia, self.mass, &self.com) + shifted(inertia, mass, com);
+        p.mass = m;
+        p.com = c;
+        p.inertia = (total + total.transpose()) * 0.5;
+        p.validate()?;
+        Ok(p)
+    }
+
+    /// The dry-friction law of the legs (`legs.coulomb_friction`, ...).
+    pub fn dry_friction(&self) -> DryFriction {
+        DryFriction {
+            coulomb: self.legs.coulomb_friction,
+            static_level: self.legs.static_friction,
+            velocity: self.legs.friction_velocity,
+            stribeck_velocity: self.legs.stribeck_velocity,
+        }
+    }
+
+    /// The six dry-friction forces at leg rates `qd` (N), with the sign of the rates: they
+    /// resist the motion beside the viscous `c_v qd`, so `M_q q̈ + c_q + G_q + c_v qd + f = u + d`.
+    /// Exactly zero without dry friction.
+    pub fn friction_forces(&self, qd: &Vector6<f64>) -> Vector6<f64> {
+        crate::friction::friction_forces(&self.dry_friction(), qd)
+    }
+
+    /// The diagonal of `∂f/∂qd` (N·s/m) of [`Platform::friction_forces`].
+    pub fn friction_slopes(&self, qd: &Vector6<f64>) -> Vector6<f64> {
+        crate::friction::friction_slopes(&self.dry_friction(), qd)
+    }
+
+    /// The six end-stop forces at leg lengths `q` and rates `qd` (N), applied to the legs like
+    /// the actuator forces (`M_q q̈ + … = u + d + e`); zero inside the stroke and without end
+    /// stops.
+    pub fn end_stop_forces(&self, q: &Vector6<f64>, qd: &Vector6<f64>) -> Vector6<f64> {
+        match &self.legs.end_stop {
+            None => Vector6::zeros(),
+            Some(s) => crate::friction::end_stop_forces(
+                s,
+                self.legs.stroke_min,
+                self.legs.stroke_max,
+                q,
+                qd,
+            ),
+        }
+    }
+
+    /// The smallest effective leg mass at a pose, kg: the smallest eigenvalue of
+    /// `M_q + J_r 1` (with the reflected rotor inertia of DC motors). For any leg forces `f`,
+    /// `fᵀ (M_q + J_r)⁻¹ f ≤ |f|² / m_eff`, so no leg accelerates faster under a force than a
+    /// body of this mass would.
+    pub fn effective_leg_mass(&self, pose: &crate::kinematics::Pose) -> Result<f64> {
+        let m = self.joint_dynamics(pose)?.mass_matrix();
+        let sym = (m + m.transpose()) * 0.5;
+        Ok(sym.symmetric_eigenvalues().min() + self.reflected_inertia())
+    }
+
+    /// The longest substep (s) an explicit integrator may take with the dry friction:
+    /// `2 m_eff v_s / F_s`, with `m_eff` the [`Platform::effective_leg_mass`] at home and
+    /// `F_s / v_s` the law's largest slope. `None` without dry friction.
+    ///
+    /// Why: linearised about a rate, `(M_q + J_r) δq̈ = −K δq̇` with `K = diag(∂f/∂qd) ≤ F_s/v_s`;
+    /// the rates' fastest decay rate is at most `(F_s/v_s) / m_eff`, and a step `h` whose product
+    /// with it exceeds 2 leaves the real stability interval of explicit Euler (RK4's reaches
+    /// 2.78, so the bound is conservative for RK4 too).
+    pub fn friction_substep_limit(&self) -> Result<Option<f64>> {
+        let f = self.dry_friction();
+        if !f.is_active() {
+            return Ok(None);
+        }
+        let m = self.effective_leg_mass(&self.home())?;
+        Ok(Some(2.0 * m * f.velocity / f.static_level.max(f.coulomb)))
+    }
+
+    /// The longest substep (s) an explicit integrator may take with the end stops:
+    /// `2 / |λ|`, with `|λ|` the largest eigenvalue modulus of `m_eff ẍ + c_e ẋ + k_e x = 0`
+    /// (`√(k_e/m_eff)` when underdamped) and `m_eff` the effective leg mass at home. `None`
+    /// without end stops.
+    pub fn end_stop_substep_limit(&self) -> Result<Option<f64>> {
+        match &self.legs.end_stop {
+            None => Ok(None),
+            Some(s) => {
+                let m = self.effective_leg_mass(&self.home())?;
+                Ok(Some(2.0 / crate::friction::end_stop_rate(s, m)))
+            }
+        }
+    }
+
+    /// Refuses an integration substep `h` (s) longer than the dry friction's or the end stops'
+    /// explicit-integration bound, with an error that names the keys and the bound.
+    pub fn check_substep(&self, h: f64) -> Result<()> {
+        if !(h.is_finite() && h > 0.0) {
+            return Err(Error::input(
+                "substep",
+                format!("{h} s must be finite and > 0"),
+            ));
+        }
+        if let Some(limit) = self.friction_substep_limit()? {
+            if h > limit {
+                let l = &self.legs;
+                return Err(Error::parameter(
+                    "legs.friction_velocity",
+                    format!(
+                        "the substep {h:.3e} s exceeds 2 m_eff v_s / F_s = {limit:.3e} s, the \
+                         explicit-integration bound of the dry friction (legs.static_friction = {} N, \
+                         legs.coulomb_friction = {} N, legs.friction_velocity = {} m/s, smallest \
+                         effective leg mass {:.4} kg): use more substeps or a larger \
+                         legs.friction_velocity",
+                        l.static_friction,
+                        l.coulomb_friction,
+                        l.friction_velocity,
+                        limit * l.static_friction.max(l.coulomb_friction) / (2.0 * l.friction_velocity),
+                    ),
+                ));
+            }
+        }
+        if let Some(limit) = self.end_stop_substep_limit()? {
+            if h > limit {
+                let e = self.legs.end_stop.expect("end stops are set");
+                return Err(Error::parameter(
+                    "legs.end_stop_stiffness",
+                    format!(
+                        "the substep {h:.3e} s exceeds 2/|λ| = {limit:.3e} s, the \
+                         explicit-integration bound of the end stops (legs.end_stop_stiffness = \
+                         {} N/m, legs.end_stop_damping = {} N·s/m): use more substeps or softer \
+                         end stops",
+                        e.stiffness, e.damping
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Something in a parameter file that is allowed but probably not meant.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ParameterWarning {
+    /// The key the warning is about.
+    pub key: String,
+    /// What is suspicious, in words.
+    pub message: String,
+}
+
+impl std::fmt::Display for ParameterWarning {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "parameter `{}`: {}", self.key, self.message)
+    }
+}
+
+/// A body whose mass the file changes while leaving its inertia at the default: the inertia of
+/// the default body is then kept, almost certainly not what was meant (a 50 kg platform with the
+/// 1.5 kg disc's inertia).
+fn mass_without_inertia(f: &FileRoot, d: &Platform) -> Vec<ParameterWarning> {
+    let mut out = Vec::new();
+    let mut check = |mass_key: &str,
+                     inertia_key: &str,
+                     mass: Option<f64>,
+                     has_inertia: bool,
+                     default_mass: f64| {
+        if let Some(m) = mass {
+            if !has_inertia && m != default_mass {
+                out.push(ParameterWarning {
+                    key: inertia_key.to_string(),
+                    message: format!(
+                        "{mass_key} = {m} kg is given without {inertia_key}: the default body's \
+                         inertia (for {default_mass} kg) is kept; give {inertia_key} too"
+                    ),
+                });
+            }
+        }
+    };
+    if let Some(b) = &f.platform {
+        check(
+            "platform.mass",
+            "platform.inertia",
+            b.mass,
+            b.inertia.is_some(),
+            d.mass,
+        );
+    }
+    if let Some(l) = &f.legs {
+        check(
+            "legs.lower_mass",
+            "legs.lower_inertia",
+            l.lower_mass,
+            l.lower_inertia.is_some(),
+            d.legs.lower_mass,
+        );
+        check(
+            "legs.upper_mass",
+            "legs.upper_inertia",
+            l.upper_mass,
+            l.upper_inertia.is_some(),
+            d.legs.upper_mass,
+        );
+    }
+    out
+}
+
 fn check_inertia(key: &str, i: &Matrix3<f64>) -> Result<()> {
+    check_inertia_with(key, i, false)
+}
+
+/// The inertia checks; `semidefinite` admits zero principal moments (a point mass, a rod).
+fn check_inertia_with(key: &str, i: &Matrix3<f64>, semidefinite: bool) -> Result<()> {
+    finite(key, i.as_slice())?;
     if (i - i.transpose()).norm() > 1e-12 * (1.0 + i.norm()) {
         return Err(Error::parameter(key, "inertia must be symmetric"));
     }
@@ -677,14 +1202,20 @@ fn check_inertia(key: &str, i: &Matrix3<f64>) -> Result<()> {
     if e0 > e1 {
         std::mem::swap(&mut e0, &mut e1);
     }
-    if e0 <= 0.0 {
+    let tol = if semidefinite { 1e-12 * e2.abs() } else { 0.0 };
+    if e0 < -tol || (!semidefinite && e0 <= 0.0) {
+        let what = if semidefinite {
+            "positive semidefinite"
+        } else {
+            "positive definite"
+        };
         return Err(Error::parameter(
             key,
-            format!("inertia must be positive definite (smallest principal moment {e0:.3e})"),
+            format!("inertia must be {what} (smallest principal moment {e0:.3e})"),
         ));
     }
     // A rigid body's principal moments satisfy the triangle inequality.
-    if e2 > (e0 + e1) * (1.0 + 1e-9) {
+    if e2 > (e0 + e1) * (1.0 + 1e-9) + tol {
         return Err(Error::parameter(
             key,
             format!(
@@ -760,5 +1291,177 @@ mod tests {
         assert_eq!(key_of("[actuator]\nkind = \"hydraulic\""), "actuator.kind");
         assert_eq!(key_of("gravity = [0.0, 1.0]"), "gravity");
         assert_eq!(key_of("[platform]\nmass = \"heavy\""), "platform.mass");
+    }
+
+    #[test]
+    fn friction_and_end_stop_keys_round_trip_and_default_to_none() {
+        let text = "[legs]\ncoulomb_friction = 2.0\nstatic_friction = 3.0\n\
+                    friction_velocity = 2e-3\nstribeck_velocity = 0.02\n\
+                    end_stop_stiffness = 1e5\nend_stop_damping = 300.0\n";
+        let p = Platform::from_toml_str(text).unwrap();
+        assert_eq!(p.legs.coulomb_friction, 2.0);
+        assert_eq!(p.legs.static_friction, 3.0);
+        assert_eq!(
+            p.legs.end_stop,
+            Some(EndStop {
+                stiffness: 1e5,
+                damping: 300.0
+            })
+        );
+        assert_eq!(Platform::from_toml_str(&p.to_toml_string()).unwrap(), p);
+        assert_eq!(Platform::from_json_str(&p.to_json_string()).unwrap(), p);
+        // Without the static key the static level is the Coulomb level.
+        let c = Platform::from_toml_str("[legs]\ncoulomb_friction = 1.5\n").unwrap();
+        assert_eq!(c.legs.static_friction, 1.5);
+        let d = Platform::from_toml_str("").unwrap();
+        assert_eq!(d.legs.end_stop, None);
+        assert_eq!(d.friction_forces(&Vector6::repeat(0.1)), Vector6::zeros());
+        assert!(!d.to_toml_string().contains("end_stop"));
+    }
+
+    #[test]
+    fn bad_friction_and_end_stop_values_are_refused_naming_the_key() {
+        let e = Platform::from_toml_str("[legs]\ncoulomb_friction = 2.0\nstatic_friction = 1.0")
+            .unwrap_err();
+        let msg = e.to_string();
+        assert!(
+            msg.contains("legs.static_friction") && msg.contains("legs.coulomb_friction"),
+            "{msg}"
+        );
+        assert_eq!(
+            key_of("[legs]\ncoulomb_friction = -1.0"),
+            "legs.coulomb_friction"
+        );
+        assert_eq!(
+            key_of("[legs]\nfriction_velocity = 0.0"),
+            "legs.friction_velocity"
+        );
+        assert_eq!(
+            key_of("[legs]\nstribeck_velocity = -1e-3"),
+            "legs.stribeck_velocity"
+        );
+        assert_eq!(
+            key_of("[legs]\nend_stop_stiffness = 0.0"),
+            "legs.end_stop_stiffness"
+        );
+        assert_eq!(
+            key_of("[legs]\nend_stop_stiffness = 1e4\nend_stop_damping = -1.0"),
+            "legs.end_stop_damping"
+        );
+        assert_eq!(
+            key_of("[legs]\nend_stop_damping = 1.0"),
+            "legs.end_stop_damping"
+        );
+    }
+
+    #[test]
+    fn a_mass_without_its_inertia_warns() {
+        let (_, w) = Platform::from_toml_str_with_warnings("[platform]\nmass = 50.0").unwrap();
+        assert_eq!(w.len(), 1);
+        assert_eq!(w[0].key, "platform.inertia");
+        let (_, w) = Platform::from_toml_str_with_warnings(
+            "[legs]\nlower_mass = 1.0\nupper_mass = 1.0\nupper_inertia = 1e-3",
+        )
+        .unwrap();
+        assert_eq!(w.len(), 1);
+        assert_eq!(w[0].key, "legs.lower_inertia");
+        let p = Platform::default();
+        assert!(Platform::from_toml_str_with_warnings(&p.to_toml_string())
+            .unwrap()
+            .1
+            .is_empty());
+    }
+
+    #[test]
+    fn the_default_design_is_the_default_platform() {
+        let p = Platform::from_design(&Design::default()).unwrap();
+        let d = Platform::default();
+        for i in 0..6 {
+            assert!((p.base_joints[i] - d.base_joints[i]).norm() < 1e-15);
+            assert!((p.platform_joints[i] - d.platform_joints[i]).norm() < 1e-15);
+        }
+        assert_eq!(
+            (p.mass, p.inertia, p.legs, p.actuator),
+            (d.mass, d.inertia, d.legs, d.actuator)
+        );
+        // Another design: its legs have the asked length at the asked height.
+        let design = Design {
+            base_radius: 0.3,
+            platform_radius: 0.2,
+            base_pair_angle: 0.2,
+            home_height: 0.5,
+            leg_length: Some(0.52),
+            platform_mass: 5.0,
+            stroke: Some([0.4, 0.7]),
+            ..Design::default()
+        };
+        let q = Platform::from_design(&design).unwrap();
+        for len in q.leg_lengths(&q.home()).unwrap().iter() {
+            assert!((len - 0.52).abs() < 1e-12, "{len}");
+        }
+        assert!((q.inertia[(2, 2)] - 5.0 * 0.04 / 2.0).abs() < 1e-15);
+        let bad = Design {
+            leg_length: Some(0.1),
+            ..Design::default()
+        };
+        assert!(matches!(
+            Platform::from_design(&bad),
+            Err(Error::InvalidInput { name, .. }) if name == "leg_length"
+        ));
+    }
+
+    #[test]
+    fn payload_combines_the_bodies() {
+        let p = Platform::default();
+        let none = p
+            .with_payload(0.0, &Vector3::zeros(), &Matrix3::zeros())
+            .unwrap();
+        assert_eq!(none, p);
+        // A point mass m at height h on the axis: the combined centre and the transverse
+        // inertia by hand.
+        let (m, h) = (2.0, 0.05);
+        let q = p
+            .with_payload(m, &Vector3::new(0.0, 0.0, h), &Matrix3::zeros())
+            .unwrap();
+        let c = m * h / (p.mass + m);
+        assert!((q.com[2] - c).abs() < 1e-15);
+        let transverse = p.inertia[(0, 0)] + p.mass * c * c + m * (h - c) * (h - c);
+        assert!((q.inertia[(0, 0)] - transverse).abs() < 1e-15);
+        assert_eq!(q.inertia[(2, 2)], p.inertia[(2, 2)]);
+        for (mass, name) in [(-1.0, "mass"), (f64::NAN, "mass")] {
+            assert!(matches!(
+                p.with_payload(mass, &Vector3::zeros(), &Matrix3::zeros()),
+                Err(Error::InvalidInput { name: n, .. }) if n == name
+            ));
+        }
+        let bad = Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, 3.0));
+        assert!(matches!(
+            p.with_payload(1.0, &Vector3::zeros(), &bad),
+            Err(Error::InvalidInput { name, .. }) if name == "inertia"
+        ));
+    }
+
+    #[test]
+    fn substep_limit_follows_the_friction_law() {
+        let mut p = Platform::default().with_ideal_actuators();
+        assert_eq!(p.friction_substep_limit().unwrap(), None);
+        p.check_substep(1.0).unwrap();
+        p.legs.coulomb_friction = 5.0;
+        p.legs.static_friction = 8.0;
+        let m = p.effective_leg_mass(&p.home()).unwrap();
+        // M_q is positive definite and its smallest eigenvalue is at most its smallest diagonal.
+        let mq = p.joint_dynamics(&p.home()).unwrap().mass_matrix();
+        assert!(m > 0.0 && m <= (0..6).map(|i| mq[(i, i)]).fold(f64::INFINITY, f64::min));
+        let limit = p.friction_substep_limit().unwrap().unwrap();
+        assert!((limit - 2.0 * m * 1e-3 / 8.0).abs() < 1e-15);
+        p.check_substep(0.99 * limit).unwrap();
+        let e = p.check_substep(1.01 * limit).unwrap_err();
+        assert!(e.to_string().contains("legs.static_friction"), "{e}");
+        // The DC motors' reflected inertia raises the effective mass by J_r.
+        let mut dc = Platform::default();
+        dc.legs.coulomb_friction = 5.0;
+        dc.legs.static_friction = 8.0;
+        let mdc = dc.effective_leg_mass(&dc.home()).unwrap();
+        assert!((mdc - m - dc.reflected_inertia()).abs() < 1e-12);
     }
 }
