@@ -26,7 +26,12 @@ RICH_PARAMS = {
         "com": [0.004, -0.003, 0.012],
         "inertia": [[3e-3, 2e-4, -1e-4], [2e-4, 2.6e-3, 1.5e-4], [-1e-4, 1.5e-4, 4.8e-3]],
     },
-    "legs": {"viscous_friction": 0.8, "lower_mass": 0.4, "upper_inertia": 6e-5},
+    "legs": {
+        "viscous_friction": 0.8,
+        "lower_mass": 0.4,
+        "lower_inertia": 1e-4,
+        "upper_inertia": 6e-5,
+    },
 }
 RICH = stewart.Platform.from_dict(RICH_PARAMS)
 PLATFORMS = {"default": DEFAULT, "rich": RICH}

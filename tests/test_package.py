@@ -45,7 +45,10 @@ def test_each_error_is_a_stewart_error_and_its_builtin(cls):
 
 def test_every_public_error_is_covered_above():
     public = {getattr(stewart.errors, name) for name in stewart.errors.__all__}
-    assert public == set(BUILTIN_BASE) | {stewart.StewartError}
+    warnings = {cls for cls in public if issubclass(cls, Warning)}
+    assert public - warnings == set(BUILTIN_BASE) | {stewart.StewartError}
+    assert warnings == {stewart.StewartWarning, stewart.ParameterWarning}
+    assert all(issubclass(cls, stewart.StewartWarning) for cls in warnings)
 
 
 def test_simulation_error_keeps_where_and_why_it_stopped_through_pickle():

@@ -31,6 +31,10 @@ SCHEMA = {
         "upper_inertia",
         "viscous_friction",
         "stroke",
+        "coulomb_friction",
+        "static_friction",
+        "friction_velocity",
+        "stribeck_velocity",
     },
     "actuator": {
         "kind",
@@ -44,6 +48,8 @@ SCHEMA = {
         "max_voltage",
     },
 }
+# Keys written only when the platform has them (no end stops: leaving the stroke is an event).
+OPTIONAL = {"legs": {"end_stop_stiffness", "end_stop_damping"}}
 SHAPES = {
     ("gravity",): (3,),
     ("geometry", "base_joints"): (6, 3),
@@ -85,6 +91,12 @@ CUSTOM = {
         "upper_inertia": 3e-5,
         "viscous_friction": 0.5,
         "stroke": [0.17, 0.33],
+        "coulomb_friction": 1.5,
+        "static_friction": 2.5,
+        "friction_velocity": 2e-3,
+        "stribeck_velocity": 0.02,
+        "end_stop_stiffness": 2e5,
+        "end_stop_damping": 150.0,
     },
     "actuator": {
         "kind": "dc_motor_ball_screw",
@@ -200,7 +212,7 @@ def test_the_toml_text_holds_the_same_keys_and_values_as_the_dict():
 def test_the_custom_platform_keeps_every_value_it_was_given():
     assert PLATFORMS["custom"].to_dict() == CUSTOM
     for path in leaf_paths(CUSTOM):
-        if path != ("actuator", "kind"):
+        if path != ("actuator", "kind") and path[-1] not in OPTIONAL.get(path[0], ()):
             assert get(CUSTOM, path) != get(DEFAULT, path), path
 
 
@@ -255,7 +267,7 @@ def test_to_dict_has_exactly_the_schema_of_model_md(name):
     assert set(params) == expected_tables
     for table, keys in SCHEMA.items():
         if keys is not None and table in params:
-            assert set(params[table]) == keys, table
+            assert set(params[table]) - OPTIONAL.get(table, set()) == keys, table
     for path, shape in SHAPES.items():
         assert np.shape(get(params, path)) == shape, path
     for path in leaf_paths(params):
@@ -304,8 +316,27 @@ def test_with_ideal_actuators_and_with_massless_legs_change_only_what_they_say()
     "path", leaf_paths(CUSTOM) + [(table,) for table in SCHEMA if table != "gravity"], ids=str
 )
 def test_a_missing_key_takes_its_default_and_the_others_are_kept(path):
+    if path == ("legs", "end_stop_stiffness"):
+        # A damping without a stiffness is refused: the stiffness is what turns end stops on.
+        with pytest.raises(stewart.ParameterError, match=_message_names("legs.end_stop_damping")):
+            Platform.from_dict(without(CUSTOM, path))
+        return
+    if path in (("platform", "inertia"), ("legs", "lower_inertia"), ("legs", "upper_inertia")):
+        # A changed mass without its inertia is allowed, with a warning.
+        with pytest.warns(stewart.ParameterWarning, match=re.escape(".".join(path))):
+            platform = Platform.from_dict(without(CUSTOM, path))
+        with pytest.warns(stewart.ParameterWarning, match=re.escape(".".join(path))):
+            from_toml = Platform.from_toml_string(toml_text(without(CUSTOM, path)))
+        assert from_toml == platform
+        assert platform.to_dict() == with_value(CUSTOM, path, get(DEFAULT, path))
+        return
     platform = Platform.from_dict(without(CUSTOM, path))
-    if path == ("actuator",):
+    if path == ("legs", "static_friction"):
+        # Without its key the static level is the Coulomb level (no Stribeck term).
+        expected = with_value(CUSTOM, path, CUSTOM["legs"]["coulomb_friction"])
+    elif path == ("legs", "end_stop_damping"):
+        expected = with_value(CUSTOM, path, 0.0)
+    elif path == ("actuator",):
         expected = without(CUSTOM, path)  # no actuator table: ideal force actuators
     elif path == ("actuator", "kind"):
         expected = CUSTOM  # the kind defaults to the DC motor and ball screw
@@ -325,7 +356,8 @@ def test_an_empty_file_or_dict_is_the_default_platform_with_ideal_actuators():
 
 
 def test_integers_are_accepted_where_numbers_are_expected():
-    params = {"platform": {"mass": 2}, "gravity": [0, 0, -10]}
+    params = {"platform": {"mass": 2, "inertia": [[1, 0, 0], [0, 1, 0], [0, 0, 1]]}}
+    params["gravity"] = [0, 0, -10]
     platform = Platform.from_dict(params)
     assert platform.to_dict()["platform"]["mass"] == 2.0
     assert platform.to_dict()["gravity"] == [0.0, 0.0, -10.0]
@@ -345,7 +377,13 @@ def test_numpy_arrays_and_scalars_are_accepted_in_from_dict():
     params = as_numpy(CUSTOM)
     assert isinstance(params["geometry"]["base_joints"], np.ndarray)
     assert Platform.from_dict(params) == PLATFORMS["custom"]
-    mixed = {"platform": {"mass": np.float32(2.5), "com": np.zeros(3, dtype=np.float32)}}
+    mixed = {
+        "platform": {
+            "mass": np.float32(2.5),
+            "com": np.zeros(3, dtype=np.float32),
+            "inertia": np.eye(3, dtype=np.float32),
+        }
+    }
     assert Platform.from_dict(mixed).to_dict()["platform"]["mass"] == 2.5
     assert Platform.from_dict({"legs": {"stroke": np.array([0.1, 1])}}).stroke == (0.1, 1.0)
 
@@ -496,6 +534,20 @@ REFUSALS = [
     ("NaN friction", ("legs", "viscous_friction"), math.nan, "legs.viscous_friction"),
     ("infinite max voltage", ("actuator", "max_voltage"), math.inf, "actuator.max_voltage"),
     ("NaN screw lead", ("actuator", "screw_lead"), math.nan, "actuator.screw_lead"),
+    # dry friction and end stops
+    ("negative Coulomb level", ("legs", "coulomb_friction"), -1.0, "legs.coulomb_friction"),
+    ("negative static level", ("legs", "static_friction"), -1.0, "legs.static_friction"),
+    ("zero friction velocity", ("legs", "friction_velocity"), 0.0, "legs.friction_velocity"),
+    ("NaN friction velocity", ("legs", "friction_velocity"), math.nan, "legs.friction_velocity"),
+    ("negative Stribeck velocity", ("legs", "stribeck_velocity"), -1e-2, "legs.stribeck_velocity"),
+    ("zero end-stop stiffness", ("legs", "end_stop_stiffness"), 0.0, "legs.end_stop_stiffness"),
+    (
+        "infinite end-stop stiffness",
+        ("legs", "end_stop_stiffness"),
+        math.inf,
+        "legs.end_stop_stiffness",
+    ),
+    ("end-stop damping alone", ("legs", "end_stop_damping"), 10.0, "legs.end_stop_damping"),
 ]
 
 

@@ -219,7 +219,9 @@ def test_a_user_scenario_with_an_inline_platform_runs(tmp_path):
         stroke = [0.17, 0.33]
         """,
     )
-    scenario = load_scenario(path)
+    # A changed mass without its inertia warns (the 1.5 kg disc's inertia would be kept).
+    with pytest.warns(stewart.ParameterWarning, match="platform.inertia"):
+        scenario = load_scenario(path)
     params = scenario.platform.to_dict()
     assert params["platform"]["mass"] == 2.0
     assert scenario.platform.stroke == (0.17, 0.33)

@@ -30,6 +30,7 @@ from stewart.errors import (
     StewartError,
     UnreachablePoseError,
 )
+from stewart.errors import ParameterWarning, StewartWarning  # warnings (realism)
 from stewart.results import SimulationResult, load
 from stewart.simulation import simulate
 
@@ -41,6 +42,7 @@ __all__ = [
     "JointReference",
     "Measurement",
     "ParameterError",
+    "ParameterWarning",
     "Plant",
     "Platform",
     "Sensors",
@@ -48,6 +50,7 @@ __all__ = [
     "SimulationResult",
     "SingularityError",
     "StewartError",
+    "StewartWarning",
     "Trajectory",
     "UnreachablePoseError",
     "__version__",

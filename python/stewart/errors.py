@@ -12,9 +12,11 @@ __all__ = [
     "ConvergenceError",
     "InputError",
     "ParameterError",
+    "ParameterWarning",
     "SimulationError",
     "SingularityError",
     "StewartError",
+    "StewartWarning",
     "UnreachablePoseError",
 ]
 
@@ -86,3 +88,19 @@ def _rebuild_simulation_error(
 
 class InputError(StewartError, ValueError):
     """An array argument has the wrong shape, or contains NaN or infinity."""
+
+
+# --- Warnings ---------------------------------------------------------------------------------
+
+
+class StewartWarning(UserWarning):
+    """Base class of every warning issued by stewart."""
+
+
+class ParameterWarning(StewartWarning):
+    """A parameter file or dict is valid but probably not what was meant.
+
+    For example a body's mass changed while its inertia keeps the default body's value (a
+    50 kg platform with the 1.5 kg disc's inertia): give the inertia too, or build the
+    platform with :meth:`stewart.Platform.build`.
+    """

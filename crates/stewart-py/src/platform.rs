@@ -4,7 +4,7 @@ use nalgebra::{Matrix6, Vector3, Vector6};
 use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use stewart_core::{FkOptions, FkStatus, Platform, Pose};
+use stewart_core::{Design, FkOptions, FkStatus, ParameterWarning, Platform, Pose};
 
 use crate::convert::*;
 use crate::errors::{raise, IntoPy};
@@ -101,17 +101,17 @@ impl PyPlatform {
             .import("stewart._params")?
             .call_method1("to_json", (d,))?;
         let text: String = json.extract()?;
-        Ok(PyPlatform {
-            inner: Platform::from_json_str(&text).py_err(py)?,
-        })
+        let (inner, warnings) = Platform::from_json_str_with_warnings(&text).py_err(py)?;
+        warn_parameters(py, &warnings)?;
+        Ok(PyPlatform { inner })
     }
 
     /// A platform from TOML text of the parameter file.
     #[staticmethod]
     fn from_toml_string(py: Python<'_>, text: &str) -> PyResult<Self> {
-        Ok(PyPlatform {
-            inner: Platform::from_toml_str(text).py_err(py)?,
-        })
+        let (inner, warnings) = Platform::from_toml_str_with_warnings(text).py_err(py)?;
+        warn_parameters(py, &warnings)?;
+        Ok(PyPlatform { inner })
     }
 
     /// A platform from a TOML parameter file (model.md §5).
@@ -124,9 +124,10 @@ impl PyPlatform {
                 format!("cannot read parameter file {}: {e}", path.display()),
             )
         })?;
-        Platform::from_toml_str(&text)
-            .map(|inner| PyPlatform { inner })
-            .map_err(|e| raise(py, "ParameterError", format!("{}: {e}", path.display())))
+        let (inner, warnings) = Platform::from_toml_str_with_warnings(&text)
+            .map_err(|e| raise(py, "ParameterError", format!("{}: {e}", path.display())))?;
+        warn_parameters(py, &warnings)?;
+        Ok(PyPlatform { inner })
     }
 
     /// Writes the parameter file as TOML (every key written).
@@ -196,6 +197,212 @@ impl PyPlatform {
         PyPlatform {
             inner: self.inner.with_massless_legs(),
         }
+    }
+
+    // --- Payload, perturbed platforms, design builder, dry friction and end stops ---
+
+    /// A platform from the usual design parameters of a symmetric 6-6 platform (SI units,
+    /// angles in rad).
+    ///
+    /// Base joints in three pairs at `120°k ± base_pair_angle` (default 10°) on a circle of
+    /// `base_radius`; platform joints at `120°k + 60° ± platform_pair_angle` on a circle of
+    /// `platform_radius`, the legs zig-zag as in the default platform. Without
+    /// `platform_pair_angle` it is solved so that every leg is `leg_length` long (default
+    /// 0.22 m) at the home pose `[0, 0, home_height, 0, 0, 0]`; give one of the two, not both.
+    /// The platform is a thin disc of `platform_radius` and `platform_mass`; leg inertias
+    /// default to the default legs' radii of gyration at the new masses. Everything else is the
+    /// default platform's. The defaults give `Platform.default()` (to rounding).
+    #[staticmethod]
+    #[pyo3(signature = (*, base_radius=0.10, platform_radius=0.08, base_pair_angle=None, platform_pair_angle=None, home_height=0.21, leg_length=None, platform_mass=1.5, lower_mass=0.3, upper_mass=0.15, lower_inertia=None, upper_inertia=None, stroke=None, actuator="dc_motor_ball_screw"))]
+    #[allow(clippy::too_many_arguments)]
+    fn build(
+        py: Python<'_>,
+        base_radius: f64,
+        platform_radius: f64,
+        base_pair_angle: Option<f64>,
+        platform_pair_angle: Option<f64>,
+        home_height: f64,
+        leg_length: Option<f64>,
+        platform_mass: f64,
+        lower_mass: f64,
+        upper_mass: f64,
+        lower_inertia: Option<f64>,
+        upper_inertia: Option<f64>,
+        stroke: Option<(f64, f64)>,
+        actuator: &str,
+    ) -> PyResult<Self> {
+        let d = Design::default();
+        let actuator = match actuator {
+            "ideal" => stewart_core::Actuator::Ideal,
+            "dc_motor_ball_screw" => d.actuator,
+            other => {
+                return Err(input_error(
+                    py,
+                    "actuator",
+                    format!("{other:?}: expected \"dc_motor_ball_screw\" or \"ideal\""),
+                ))
+            }
+        };
+        let design = Design {
+            base_radius,
+            platform_radius,
+            base_pair_angle: base_pair_angle.unwrap_or(d.base_pair_angle),
+            platform_pair_angle,
+            home_height,
+            leg_length,
+            platform_mass,
+            lower_mass,
+            upper_mass,
+            lower_inertia,
+            upper_inertia,
+            stroke: stroke.map(|(a, b)| [a, b]),
+            actuator,
+        };
+        Ok(PyPlatform {
+            inner: Platform::from_design(&design).py_err(py)?,
+        })
+    }
+
+    /// This platform carrying a rigid payload: `mass` (kg, >= 0), centre of mass `com` (m, in
+    /// the platform frame T) and `inertia` (3×3 kg·m², about the payload's own centre of mass,
+    /// in T; positive semidefinite). The platform and payload become one rigid body by the
+    /// parallel-axis theorem; a zero payload returns an equal platform. Bad values raise
+    /// `InputError` naming the argument.
+    #[pyo3(signature = (mass, com=None, inertia=None))]
+    fn with_payload(
+        &self,
+        py: Python<'_>,
+        mass: f64,
+        com: Option<&Bound<'_, PyAny>>,
+        inertia: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let c = match com {
+            None => Vector3::zeros(),
+            Some(c) => vec3(c, "com")?,
+        };
+        let i = match inertia {
+            None => nalgebra::Matrix3::zeros(),
+            Some(i) => {
+                let (v, shape) = floats(i, "inertia")?;
+                if shape != [3, 3] {
+                    return Err(input_error(
+                        py,
+                        "inertia",
+                        format!("expected shape (3, 3), got {shape:?}"),
+                    ));
+                }
+                nalgebra::Matrix3::from_row_slice(&v)
+            }
+        };
+        Ok(PyPlatform {
+            inner: self.inner.with_payload(mass, &c, &i).py_err(py)?,
+        })
+    }
+
+    /// A platform with parameters drawn around this one's: `spec` maps parameter-file keys
+    /// (`"platform.mass"`, `"legs.lower_mass"`, `"geometry.base_joints"`, ...) to a spread,
+    /// `{"relative": 0.1}` (±10 % of the value) or `{"absolute": 5e-4}` (in the key's unit, per
+    /// coordinate), with `"distribution": "uniform"` (default; the spread is the half-width) or
+    /// `"normal"` (the spread is the standard deviation); a bare number is a uniform relative
+    /// spread. The same `seed` (an integer in [0, 2⁶⁴)) gives the same platform on every
+    /// machine. Each draw is validated like a parameter file and redrawn if it breaks a
+    /// bound; after 1000 invalid draws a `ParameterError` names the key.
+    fn perturbed(
+        &self,
+        py: Python<'_>,
+        seed: &Bound<'_, PyAny>,
+        spec: &Bound<'_, PyAny>,
+    ) -> PyResult<Self> {
+        let seed: u64 = if seed.is_instance_of::<pyo3::types::PyBool>() {
+            None
+        } else {
+            seed.extract().ok()
+        }
+        .ok_or_else(|| {
+            input_error(
+                py,
+                "seed",
+                format!("{seed}: expected an integer in [0, 2**64)"),
+            )
+        })?;
+        if !spec.is_instance_of::<PyDict>() {
+            return Err(input_error(
+                py,
+                "spec",
+                format!("expected a dict, got {}", spec.get_type().name()?),
+            ));
+        }
+        let json = py
+            .import("stewart._params")?
+            .call_method1("to_json", (spec,))
+            .map_err(|e| input_error(py, "spec", e.value(py).to_string()))?;
+        let text: String = json.extract()?;
+        let spec = stewart_core::perturb::spec_from_json_str(&text).py_err(py)?;
+        let p = &self.inner;
+        Ok(PyPlatform {
+            inner: py.detach(|| p.perturbed(seed, &spec)).py_err(py)?,
+        })
+    }
+
+    /// Dry friction forces `f(q̇)` (N) at leg rates `qd` `(6,)` or `(N, 6)` (m/s):
+    /// `f_i = F_c tanh(q̇_i/v_s) + (F_s − F_c) exp(−(q̇_i/v_st)²) tanh(q̇_i/v_s)`, with the
+    /// sign of the rate. They resist the motion beside the viscous term:
+    /// `M_q q̈ + c_q + G_q + c_v q̇ + f = u + d`; `q̇ᵀ f ≥ 0`. Zero without dry friction.
+    fn friction_forces<'py>(
+        &self,
+        py: Python<'py>,
+        qd: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let (out, b) = self.map_rows(py, [(qd, "qd")], |p, _, [v]| Ok(p.friction_forces(v)))?;
+        Ok(py_batch(py, &out, b))
+    }
+
+    /// The slopes `∂f_i/∂q̇_i` (N·s/m) of `friction_forces` at leg rates `qd` (the Jacobian
+    /// is diagonal); the largest is `F_s/v_s`, at rest.
+    fn friction_slopes<'py>(
+        &self,
+        py: Python<'py>,
+        qd: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let (out, b) = self.map_rows(py, [(qd, "qd")], |p, _, [v]| Ok(p.friction_slopes(v)))?;
+        Ok(py_batch(py, &out, b))
+    }
+
+    /// End-stop forces (N) at leg lengths `q` and rates `qd`: outside the stroke
+    /// `−k_e (q − L_max) − c_e q̇` above and `−k_e (q − L_min) − c_e q̇` below, clamped so that
+    /// a stop only pushes the leg back; zero inside the stroke and without end stops. They act
+    /// on the legs like the actuator forces: `M_q q̈ + … = u + d + e`.
+    fn end_stop_forces<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let (out, b) = self.map_rows(py, [(q, "q"), (qd, "qd")], |p, _, [q, v]| {
+            Ok(p.end_stop_forces(q, v))
+        })?;
+        Ok(py_batch(py, &out, b))
+    }
+
+    /// The smallest effective leg mass (kg) at a pose (default: home): the smallest eigenvalue
+    /// of `M_q + J_r 1`, with `J_r` the DC motors' reflected rotor inertia.
+    #[pyo3(signature = (pose=None))]
+    fn effective_leg_mass(&self, py: Python<'_>, pose: Option<&Bound<'_, PyAny>>) -> PyResult<f64> {
+        let x = opt_vec6(pose, "pose")?.unwrap_or(self.inner.home_pose);
+        self.inner.effective_leg_mass(&pose_of(&x)).py_err(py)
+    }
+
+    /// The longest explicit-integration substep (s) the dry friction allows,
+    /// `2 m_eff v_s / F_s` with `m_eff = effective_leg_mass()` at home; `None` without dry
+    /// friction.
+    fn friction_substep_limit(&self, py: Python<'_>) -> PyResult<Option<f64>> {
+        self.inner.friction_substep_limit().py_err(py)
+    }
+
+    /// The longest explicit-integration substep (s) the end stops allow, `2/|λ|` of
+    /// `m_eff ẍ + c_e ẋ + k_e x = 0`; `None` without end stops.
+    fn end_stop_substep_limit(&self, py: Python<'_>) -> PyResult<Option<f64>> {
+        self.inner.end_stop_substep_limit().py_err(py)
     }
 
     /// Home pose `[px, py, pz, roll, pitch, yaw]` (m, rad).
@@ -402,7 +609,10 @@ impl PyPlatform {
     }
 
     /// Platform acceleration `[v̇; ẇ]` (base frame) under axial leg forces `u` (N) delivered to
-    /// the legs, with viscous friction; no rotor inertia (the actuator model adds it).
+    /// the legs: `M_x ṫ + h_x + g_x = Jᵀ (u − c_v q̇)`. It includes the viscous friction `c_v`
+    /// (`legs.viscous_friction`), but not the rotor inertia and damping of DC motors (the
+    /// actuator model adds them), the dry friction (`friction_forces`) or the end stops
+    /// (`end_stop_forces`).
     ///
     /// With `check` (default) a pose outside the stroke raises `UnreachablePoseError` and one
     /// whose scaled condition number exceeds `kappa_max` raises `SingularityError`.
@@ -430,8 +640,10 @@ impl PyPlatform {
         Ok(py_batch(py, &out, b))
     }
 
-    /// Leg forces (N) that give the acceleration `[v̇; ẇ]` at this pose and twist; `check` and
-    /// `kappa_max` as in `forward_dynamics`.
+    /// Leg forces (N) that give the acceleration `[v̇; ẇ]` at this pose and twist,
+    /// `u = J⁻ᵀ (M_x ṫ + h_x + g_x) + c_v q̇`: it includes the viscous friction `c_v q̇`, so it
+    /// inverts `forward_dynamics` exactly, and, like it, leaves out rotor inertia, dry friction
+    /// and end stops. `check` and `kappa_max` as in `forward_dynamics`.
     #[pyo3(signature = (pose, twist, accel, check=true, kappa_max=1e3))]
     fn inverse_dynamics<'py>(
         &self,
@@ -480,7 +692,9 @@ impl PyPlatform {
         self.mats(py, pose, |p, x| Ok(p.pose_dynamics(x)?.mass_matrix))
     }
 
-    /// Joint-space mass matrix `M_q = J⁻ᵀ M_x J⁻¹` (6×6, kg), without rotor inertia.
+    /// Joint-space mass matrix `M_q = J⁻ᵀ M_x J⁻¹` (6×6, kg), without rotor inertia. No friction
+    /// term is in `M_q`, `c_q` or `G_q`: the joint-space model is
+    /// `M_q q̈ + c_q + G_q + c_v q̇ (+ dry friction) = u + d`, with `c_v q̇` a separate term.
     fn joint_mass_matrix<'py>(
         &self,
         py: Python<'py>,
@@ -501,7 +715,8 @@ impl PyPlatform {
         Ok(py_batch(py, &out, b))
     }
 
-    /// `G_q = J⁻ᵀ g_x` (N): the leg forces that hold the platform still against gravity.
+    /// `G_q = J⁻ᵀ g_x` (N): the leg forces that hold the platform still against gravity
+    /// (no friction term).
     fn gravity_forces<'py>(
         &self,
         py: Python<'py>,
@@ -526,7 +741,8 @@ impl PyPlatform {
         Ok(py_batch(py, &out, b))
     }
 
-    /// Joint-space Coriolis vector `c_q(q, q̇)` (N) at a pose and leg rates `q̇` (m/s).
+    /// Joint-space Coriolis vector `c_q(q, q̇)` (N) at a pose and leg rates `q̇` (m/s); it holds
+    /// no friction (the viscous `c_v q̇` and the dry friction are separate terms).
     fn coriolis_forces<'py>(
         &self,
         py: Python<'py>,
@@ -676,4 +892,18 @@ fn vec3(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vector3<f64>> {
         ));
     }
     Ok(Vector3::new(v[0], v[1], v[2]))
+}
+
+/// Issues each parameter-file warning as a `stewart.ParameterWarning` (a `StewartWarning`),
+/// attributed to the caller's line.
+fn warn_parameters(py: Python<'_>, warnings: &[ParameterWarning]) -> PyResult<()> {
+    if warnings.is_empty() {
+        return Ok(());
+    }
+    let category = py.import("stewart.errors")?.getattr("ParameterWarning")?;
+    let warn = py.import("warnings")?.getattr("warn")?;
+    for w in warnings {
+        warn.call1((w.to_string(), &category, 1))?;
+    }
+    Ok(())
 }
