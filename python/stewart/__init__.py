@@ -25,12 +25,13 @@ from stewart.errors import (
     ConvergenceError,
     InputError,
     ParameterError,
+    ParameterWarning,
     SimulationError,
     SingularityError,
     StewartError,
+    StewartWarning,
     UnreachablePoseError,
 )
-from stewart.errors import ParameterWarning, StewartWarning  # warnings (realism)
 from stewart.results import SimulationResult, load
 from stewart.simulation import simulate
 

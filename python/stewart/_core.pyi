@@ -78,6 +78,44 @@ class Platform:
         """The same platform with ideal force actuators."""
     def with_massless_legs(self) -> Platform:
         """The same platform with massless legs."""
+    # payload, perturbed platforms, design builder, dry friction and end stops
+    @staticmethod
+    def build(
+        *,
+        base_radius: float = 0.10,
+        platform_radius: float = 0.08,
+        base_pair_angle: float | None = None,
+        platform_pair_angle: float | None = None,
+        home_height: float = 0.21,
+        leg_length: float | None = None,
+        platform_mass: float = 1.5,
+        lower_mass: float = 0.3,
+        upper_mass: float = 0.15,
+        lower_inertia: float | None = None,
+        upper_inertia: float | None = None,
+        stroke: tuple[float, float] | None = None,
+        actuator: str = "dc_motor_ball_screw",
+    ) -> Platform:
+        """A platform from the usual design parameters (radii, pair angles in rad, home height,
+        masses); the defaults give ``Platform.default()``. Raises ``InputError``."""
+    def with_payload(
+        self, mass: float, com: ArrayLike | None = None, inertia: ArrayLike | None = None
+    ) -> Platform:
+        """This platform carrying a rigid payload (parallel-axis theorem); ``InputError``."""
+    def perturbed(self, seed: int, spec: dict[str, Any]) -> Platform:
+        """Parameters drawn around this platform's, reproducibly; see docs/realism.md."""
+    def friction_forces(self, qd: ArrayLike) -> _Array:
+        """Dry friction forces (N) at leg rates ``qd``, with the sign of the rates."""
+    def friction_slopes(self, qd: ArrayLike) -> _Array:
+        """``∂f_i/∂q̇_i`` (N·s/m) of ``friction_forces`` (the Jacobian is diagonal)."""
+    def end_stop_forces(self, q: ArrayLike, qd: ArrayLike) -> _Array:
+        """End-stop forces (N) at leg lengths and rates, applied like actuator forces."""
+    def effective_leg_mass(self, pose: ArrayLike | None = None) -> float:
+        """Smallest eigenvalue of ``M_q + J_r 1`` (kg) at a pose (default: home)."""
+    def friction_substep_limit(self) -> float | None:
+        """Longest explicit substep ``2 m_eff v_s / F_s`` (s); None without dry friction."""
+    def end_stop_substep_limit(self) -> float | None:
+        """Longest explicit substep ``2/|λ|`` of the end stops (s); None without them."""
     def __eq__(self, value: object, /) -> bool: ...
     def __reduce__(self) -> tuple[Any, tuple[dict[str, Any]]]: ...
 
@@ -150,6 +188,7 @@ class Platform:
     ) -> _Array:
         """Platform acceleration ``[v̇; ẇ]`` (base frame) under axial leg forces (N).
 
+        Includes the viscous friction ``c_v q̇``; not rotor inertia, dry friction or end stops.
         With ``check``, a pose outside the stroke or beyond ``kappa_max`` is refused.
         """
     def inverse_dynamics(
@@ -160,13 +199,18 @@ class Platform:
         check: bool = True,
         kappa_max: float = 1e3,
     ) -> _Array:
-        """Leg forces (N) that give the acceleration ``[v̇; ẇ]`` at this pose and twist."""
+        """Leg forces (N) that give the acceleration ``[v̇; ẇ]`` at this pose and twist.
+
+        Includes ``c_v q̇`` (it inverts ``forward_dynamics``); not dry friction or end stops."""
     def actuator_power(self, pose: ArrayLike, twist: ArrayLike, leg_forces: ArrayLike) -> float:
         """Power ``uᵀ q̇`` the leg forces deliver at this state (W)."""
     def mass_matrix(self, pose: ArrayLike) -> _Array:
         """Task-space mass matrix ``M_x`` (6×6, or ``(N, 6, 6)``)."""
     def joint_mass_matrix(self, pose: ArrayLike) -> _Array:
-        """Joint-space mass matrix ``M_q = J⁻ᵀ M_x J⁻¹`` (kg), without rotor inertia."""
+        """Joint-space mass matrix ``M_q = J⁻ᵀ M_x J⁻¹`` (kg), without rotor inertia.
+
+        ``M_q``, ``c_q`` and ``G_q`` hold no friction: the model is
+        ``M_q q̈ + c_q + G_q + c_v q̇ (+ dry friction) = u + d``."""
     def gravity_wrench(self, pose: ArrayLike) -> _Array:
         """Task-space gravity wrench ``g_x`` (N, N·m)."""
     def gravity_forces(self, pose: ArrayLike) -> _Array:

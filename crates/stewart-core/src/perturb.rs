@@ -253,6 +253,7 @@ fn perturb_leaf(node: &mut Value, key: &str, p: &Perturbation, rng: &mut ChaCha8
                 .all(|r| r.as_array().is_some_and(|r| r.len() == n));
             if key.ends_with("inertia") && square {
                 // Symmetric: one draw per upper-triangle entry, mirrored.
+                #[allow(clippy::needless_range_loop)] // (i, j) and (j, i) of one matrix
                 for i in 0..n {
                     for j in i..n {
                         let z = draw(rng, p.distribution);

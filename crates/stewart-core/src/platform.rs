@@ -856,7 +856,7 @@ impl Platform {
                     ));
                 }
                 let a = sixty - ab - cos_delta.acos();
-                if !(a > 0.0) {
+                if a.is_nan() || a <= 0.0 {
                     return Err(Error::input(
                         "leg_length",
                         format!(
