@@ -238,4 +238,50 @@ mod tests {
             }
         }
     }
+
+    #[test]
+    fn a_mass_on_an_end_stop_never_gains_energy() {
+        // A 2 kg mass thrown into the upper stop, integrated finely by RK4: the mechanical
+        // energy plus the stop's spring energy ½ k_e depth² never increases, clamp or not.
+        let (lo, hi, m) = (0.18, 0.32, 2.0);
+        for &(k, c) in &[(1e5, 0.0), (1e5, 50.0), (1e5, 2000.0), (1e4, 1e4)] {
+            let s = EndStop {
+                stiffness: k,
+                damping: c,
+            };
+            let accel = |q: f64, v: f64| s.force(lo, hi, q, v) / m;
+            let energy = |q: f64, v: f64| {
+                let depth = (q - hi).max(0.0);
+                0.5 * m * v * v + 0.5 * k * depth * depth
+            };
+            let (mut q, mut v, h) = (0.31, 0.5, 1e-6);
+            let mut e0 = energy(q, v);
+            let mut touched = false;
+            for _ in 0..200_000 {
+                let (k1q, k1v) = (v, accel(q, v));
+                let (k2q, k2v) = (
+                    v + 0.5 * h * k1v,
+                    accel(q + 0.5 * h * k1q, v + 0.5 * h * k1v),
+                );
+                let (k3q, k3v) = (
+                    v + 0.5 * h * k2v,
+                    accel(q + 0.5 * h * k2q, v + 0.5 * h * k2v),
+                );
+                let (k4q, k4v) = (v + h * k3v, accel(q + h * k3q, v + h * k3v));
+                q += h / 6.0 * (k1q + 2.0 * k2q + 2.0 * k3q + k4q);
+                v += h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
+                touched |= q > hi;
+                let e = energy(q, v);
+                assert!(e <= e0 * (1.0 + 1e-9), "k {k} c {c}: {e} > {e0}");
+                e0 = e;
+            }
+            assert!(touched);
+            if c * c < 4.0 * m * k {
+                assert!(
+                    q < hi && v < 0.0,
+                    "an underdamped stop throws back: q {q}, v {v}"
+                );
+            }
+        }
+    }
 }
