@@ -311,12 +311,21 @@ impl Platform {
                 (k, p, rng)
             })
             .collect();
+        let follows_coulomb = spec.contains_key("legs.coulomb_friction")
+            && !spec.contains_key("legs.static_friction")
+            && self.legs.static_friction == self.legs.coulomb_friction;
         let mut last = None;
         for _ in 0..MAX_DRAWS {
             let mut v = nominal.clone();
             for (key, p, rng) in streams.iter_mut() {
                 let node = leaf(&mut v, key).expect("checked above");
                 perturb_leaf(node, key, p, rng)?;
+            }
+            if follows_coulomb {
+                // No Stribeck term in the nominal platform: the static level is the Coulomb
+                // level, drawn or not, as in a file without `static_friction`.
+                let fc = v["legs"]["coulomb_friction"].clone();
+                v["legs"]["static_friction"] = fc;
             }
             let file: FileRoot = serde_json::from_value(v).expect("the file's own shape");
             match Platform::from_file(file) {
@@ -416,6 +425,27 @@ mod tests {
             Err(Error::Parameter { key, .. }) => assert_eq!(key, "geometry.home_pose"),
             other => panic!("{other:?}"),
         }
+    }
+
+    #[test]
+    fn without_a_stribeck_term_the_static_level_follows_the_coulomb_level() {
+        let mut p = Platform::default();
+        p.legs.coulomb_friction = 2.0;
+        p.legs.static_friction = 2.0;
+        let mut spec = PerturbationSpec::new();
+        spec.insert("legs.coulomb_friction".into(), rel(0.2));
+        let mut above = 0;
+        for seed in 0..40 {
+            let q = p.perturbed(seed, &spec).unwrap();
+            assert_eq!(q.legs.static_friction, q.legs.coulomb_friction);
+            above += usize::from(q.legs.coulomb_friction > 2.0);
+        }
+        // Not truncated: draws above the nominal level are kept too.
+        assert!((10..=30).contains(&above), "{above}");
+        // With a Stribeck term the two levels are drawn on their own.
+        p.legs.static_friction = 3.0;
+        let q = p.perturbed(0, &spec).unwrap();
+        assert_eq!(q.legs.static_friction, 3.0);
     }
 
     #[test]
