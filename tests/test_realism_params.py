@@ -325,6 +325,21 @@ def test_the_friction_substep_limit_is_two_m_eff_v_s_over_f_s():
         assert platform.friction_substep_limit() == pytest.approx(expected, rel=1e-12)
 
 
+def test_a_substep_beyond_the_bounds_is_refused_naming_the_keys():
+    limit = FRICTIONAL.friction_substep_limit()
+    FRICTIONAL.check_substep(0.99 * limit)
+    with pytest.raises(stewart.ParameterError, match="legs.friction_velocity") as info:
+        FRICTIONAL.check_substep(1.01 * limit)
+    assert "legs.static_friction" in str(info.value)
+    stop_limit = STOPS.end_stop_substep_limit()
+    STOPS.check_substep(0.99 * stop_limit)
+    with pytest.raises(stewart.ParameterError, match="legs.end_stop_stiffness"):
+        STOPS.check_substep(1.01 * stop_limit)
+    DEFAULT.check_substep(1.0)
+    with pytest.raises(stewart.InputError, match="substep"):
+        DEFAULT.check_substep(-1e-3)
+
+
 # --- end stops ---------------------------------------------------------------------------------
 
 lengths = st.lists(st.floats(0.1, 0.4), min_size=6, max_size=6).map(np.array)

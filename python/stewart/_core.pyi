@@ -115,6 +115,8 @@ class Platform:
         """Smallest eigenvalue of ``M_q + J_r 1`` (kg) at a pose (default: home)."""
     def friction_substep_limit(self) -> float | None:
         """Longest explicit substep ``2 m_eff v_s / F_s`` (s); None without dry friction."""
+    def check_substep(self, h: float) -> None:
+        """Refuses a substep (s) beyond the dry friction's or end stops' explicit bound."""
     def end_stop_substep_limit(self) -> float | None:
         """Longest explicit substep ``2/|λ|`` of the end stops (s); None without them."""
     def __eq__(self, value: object, /) -> bool: ...

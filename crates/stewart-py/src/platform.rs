@@ -399,6 +399,12 @@ impl PyPlatform {
         self.inner.friction_substep_limit().py_err(py)
     }
 
+    /// Refuses an integration substep `h` (s) longer than `friction_substep_limit()` or
+    /// `end_stop_substep_limit()`: a `ParameterError` naming the keys and the bound.
+    fn check_substep(&self, py: Python<'_>, h: f64) -> PyResult<()> {
+        self.inner.check_substep(h).py_err(py)
+    }
+
     /// The longest explicit-integration substep (s) the end stops allow, `2/|λ|` of
     /// `m_eff ẍ + c_e ẋ + k_e x = 0`; `None` without end stops.
     fn end_stop_substep_limit(&self, py: Python<'_>) -> PyResult<Option<f64>> {
