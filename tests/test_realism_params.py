@@ -402,8 +402,9 @@ def test_a_mass_without_its_inertia_warns_and_a_full_body_does_not(tmp_path):
     assert record[0].filename == __file__  # attributed to the caller
     assert heavy.to_dict()["platform"]["inertia"] == DEFAULT.to_dict()["platform"]["inertia"]
     (tmp_path / "p.toml").write_text("[legs]\nupper_mass = 0.5\n", encoding="utf-8")
-    with pytest.warns(stewart.ParameterWarning, match="legs.upper_inertia"):
+    with pytest.warns(stewart.ParameterWarning, match="legs.upper_inertia") as record:
         Platform.from_toml(tmp_path / "p.toml")
+    assert str(tmp_path / "p.toml") in str(record[0].message)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         Platform.from_dict({"platform": {"mass": 50.0, "inertia": np.diag([0.1, 0.1, 0.2])}})

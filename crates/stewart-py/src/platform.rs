@@ -126,7 +126,7 @@ impl PyPlatform {
         })?;
         let (inner, warnings) = Platform::from_toml_str_with_warnings(&text)
             .map_err(|e| raise(py, "ParameterError", format!("{}: {e}", path.display())))?;
-        warn_parameters(py, &warnings)?;
+        warn_parameters_in(py, &warnings, Some(&path))?;
         Ok(PyPlatform { inner })
     }
 
@@ -903,13 +903,26 @@ fn vec3(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vector3<f64>> {
 /// Issues each parameter-file warning as a `stewart.ParameterWarning` (a `StewartWarning`),
 /// attributed to the caller's line.
 fn warn_parameters(py: Python<'_>, warnings: &[ParameterWarning]) -> PyResult<()> {
+    warn_parameters_in(py, warnings, None)
+}
+
+/// [`warn_parameters`], naming the file the warnings are about.
+fn warn_parameters_in(
+    py: Python<'_>,
+    warnings: &[ParameterWarning],
+    file: Option<&std::path::Path>,
+) -> PyResult<()> {
     if warnings.is_empty() {
         return Ok(());
     }
     let category = py.import("stewart.errors")?.getattr("ParameterWarning")?;
     let warn = py.import("warnings")?.getattr("warn")?;
     for w in warnings {
-        warn.call1((w.to_string(), &category, 1))?;
+        let text = match file {
+            Some(f) => format!("{}: {w}", f.display()),
+            None => w.to_string(),
+        };
+        warn.call1((text, &category, 1))?;
     }
     Ok(())
 }
