@@ -49,14 +49,40 @@ def test_every_public_error_is_covered_above():
 
 
 def test_simulation_error_keeps_where_and_why_it_stopped_through_pickle():
-    err = stewart.SimulationError("leg 3 hit its stroke limit", time=1.25, leg=3, reason="stroke")
+    event = stewart.Event(
+        kind="stroke_exceeded",
+        time=1.25,
+        message="leg 3 left its stroke [0.18, 0.32] m: length 0.330000 m",
+        leg=3,
+        length=0.33,
+        limits=(0.18, 0.32),
+    )
+    err = stewart.SimulationError(
+        "leg 3 hit its stroke limit", time=1.25, leg=3, reason="stroke", event=event
+    )
     copy = pickle.loads(pickle.dumps(err))
-    assert (str(copy), copy.time, copy.leg, copy.reason) == (
+    assert (str(copy), copy.time, copy.leg, copy.reason, copy.event) == (
         "leg 3 hit its stroke limit",
         1.25,
         3,
         "stroke",
+        event,
     )
+    assert stewart.Event.from_dict(event.to_dict()) == event
+
+
+def test_the_named_defaults_are_the_defaults_of_the_signatures():
+    import inspect
+
+    assert stewart.DEFAULT_KAPPA_MAX == 1e3
+    assert stewart.DEFAULT_CONTROL_PERIOD == 1.0 / stewart.DEFAULT_CONTROL_RATE
+    sim = inspect.signature(stewart.simulate).parameters
+    assert sim["kappa_max"].default == stewart.DEFAULT_KAPPA_MAX
+    assert sim["control_rate"].default == stewart.DEFAULT_CONTROL_RATE
+    ideal = stewart.Platform.default().with_ideal_actuators()
+    assert stewart.Plant(ideal).substeps == stewart.DEFAULT_SUBSTEPS_IDEAL
+    assert stewart.Plant(stewart.Platform.default()).substeps == stewart.DEFAULT_SUBSTEPS_DC_MOTOR
+    assert stewart.Plant(ideal).control_period == stewart.DEFAULT_CONTROL_PERIOD
 
 
 def test_cli_prints_the_version(capsys):

@@ -259,6 +259,16 @@ def test_a_plant_event_raises_with_time_and_leg_and_keeps_the_last_valid_state()
     lo, hi = IDEAL.stroke
     assert err.leg in range(1, 7)
     assert err.time == pytest.approx(plant.time + plant.control_period)
+    event = err.event
+    assert (event.kind, event.leg, event.time, event.limits) == (
+        "stroke_exceeded",
+        err.leg,
+        err.time,
+        (lo, hi),
+    )
+    # The push extends every leg: the reported one is past L_max, the others were not before.
+    assert event.length > hi
+    assert np.all(last_valid["q"] <= hi)
     assert plant.time > 0
     after = plant.state
     for key, value in last_valid.items():
@@ -268,6 +278,7 @@ def test_a_plant_event_raises_with_time_and_leg_and_keeps_the_last_valid_state()
     with pytest.raises(stewart.SimulationError) as again:
         plant.step(push)
     assert (again.value.time, again.value.leg) == (err.time, err.leg)
+    assert again.value.event == event
     # A reset brings the plant back into service.
     plant.reset(HOME)
     plant.step(IDEAL.gravity_forces(HOME))
@@ -284,6 +295,8 @@ def test_a_step_whose_pose_estimate_fails_leaves_the_plant_where_it_was():
             before = plant.time
             plant.step(g)
     assert info.value.leg is None
+    assert info.value.event.kind == "estimate_failed"
+    assert info.value.event.iterations >= 1
     assert plant.time == before
 
 
@@ -297,6 +310,9 @@ def test_a_plant_near_its_singularity_limit_stops_with_the_reason():
             plant.step(tilt)
     assert info.value.leg is None
     assert IDEAL.condition_number(plant.state["pose"]) <= 1.0001 * kappa
+    event = info.value.event
+    assert event.kind == "singular" and event.kappa_max == 1.0001 * kappa
+    assert event.kappa > event.kappa_max
 
 
 def test_voltage_commands_are_clamped_to_the_supply():

@@ -195,6 +195,12 @@ def _on_a_tick(t, period=1e-3):
     return abs(t / period - round(t / period)) < 1e-9
 
 
+def _with_stroke(platform, lo, hi):
+    params = platform.to_dict()
+    params["legs"]["stroke"] = [lo, hi]
+    return stewart.Platform.from_dict(params)
+
+
 def test_a_leg_leaving_its_stroke_raises_with_time_leg_and_the_partial_result():
     with pytest.raises(stewart.SimulationError, match="stroke") as info:
         stewart.simulate(IDEAL, OUT_OF_STROKE, pd_plus(), 1.0)
@@ -202,9 +208,21 @@ def test_a_leg_leaving_its_stroke_raises_with_time_leg_and_the_partial_result():
     assert 0.0 < err.time < 1.0 and _on_a_tick(err.time)
     assert err.leg in range(1, 7)
     assert "stroke" in err.reason
+    event = err.event
+    assert isinstance(event, stewart.Event)
+    assert (event.kind, event.time, event.leg, event.message) == (
+        "stroke_exceeded",
+        err.time,
+        err.leg,
+        err.reason,
+    )
+    assert event.limits == IDEAL.stroke
+    assert event.length > event.limits[1]
+    assert str(err) == f"simulation stopped at t = {err.time:.6f} s: {event.message}"
     r = err.result
     assert r.status == "stopped" and not r.completed
     assert (r.stop_time, r.stop_leg, r.stop_reason) == (err.time, err.leg, err.reason)
+    assert r.event == event
     assert r.time[-1] < err.time
     lo, hi = IDEAL.stroke
     # Every recorded state is valid; the leg that stopped the run was about to leave.
@@ -213,6 +231,22 @@ def test_a_leg_leaving_its_stroke_raises_with_time_leg_and_the_partial_result():
     assert min(hi - leg[-1], leg[-1] - lo) < 2e-3
     for name in ("pose", "twist", "force", "lyapunov"):
         assert np.all(np.isfinite(r.arrays[name]))
+
+
+def test_the_reported_leg_is_the_first_one_outside_the_stroke_at_that_time():
+    """The stroke does not enter the dynamics: with a longer one the same run goes on through
+    the same states, so at the stop time its legs say which one was out, and how far."""
+    err = stewart.simulate(IDEAL, OUT_OF_STROKE, pd_plus(), 1.0, on_event="return").event
+    lo, hi = err.limits
+    wide = stewart.simulate(
+        _with_stroke(IDEAL, lo, 0.5), OUT_OF_STROKE, pd_plus(), 1.0, on_event="return"
+    )
+    k = int(np.flatnonzero(wide.time == err.time)[0])
+    q = wide.q[k]
+    outside = np.flatnonzero((q < lo) | (q > hi)) + 1
+    assert err.leg == outside[0]
+    assert q[err.leg - 1] == pytest.approx(err.length, abs=1e-12)
+    assert np.all((wide.q[:k] >= lo) & (wide.q[:k] <= hi))
 
 
 def test_on_event_return_reports_the_stop_in_the_status():
@@ -241,6 +275,18 @@ def test_a_run_near_a_singularity_stops_when_kappa_passes_its_limit():
     assert 0.0 < err.time < 1.0 and _on_a_tick(err.time)
     kappas = [IDEAL.condition_number(x) for x in err.result.pose]
     assert max(kappas) <= limit
+    event = err.event
+    assert (event.kind, event.kappa_max, event.leg, event.time) == (
+        "singular",
+        limit,
+        None,
+        err.time,
+    )
+    # The reported κ is the one of the pose at the stop time, as a run without the limit has it.
+    free = stewart.simulate(IDEAL, CASE2, pd_plus(), 1.0)
+    k = int(np.flatnonzero(free.time == err.time)[0])
+    assert event.kappa == pytest.approx(IDEAL.condition_number(free.pose[k]), rel=1e-9)
+    assert event.kappa > limit
 
 
 def test_a_start_beyond_the_singularity_limit_is_refused_before_running():
@@ -266,9 +312,17 @@ def test_forward_kinematics_failing_on_the_measured_legs_stops_the_run():
     err = info.value
     assert err.leg is None
     assert err.result.status == "stopped"
+    event = err.event
+    assert event.kind == "estimate_failed" and event.leg is None
+    assert event.failure in event.message
+    assert 1 <= event.iterations <= stewart.DEFAULT_FK_MAX_ITERATIONS
+    assert (
+        event.residual > stewart.DEFAULT_FK_TOLERANCE or event.failure != "iteration limit reached"
+    )
     r = stewart.simulate(IDEAL, CASE2, pd_plus(), 1.0, sensors=WILD_SENSORS, on_event="return")
     assert r.status == "stopped" and "forward kinematics" in r.stop_reason
     assert r.stop_time == err.time
+    assert r.event == event
 
 
 def test_forward_kinematics_failing_at_the_first_tick_is_reported_like_any_other_event():
@@ -292,6 +346,8 @@ def test_a_diverging_run_stops_with_a_finite_partial_result():
 def test_a_diverging_run_says_that_the_state_diverged():
     r = stewart.simulate(IDEAL, CASE2, pd_plus(), 1.0, disturbance=HUGE, on_event="return")
     assert "non-finite" in r.stop_reason or "diverged" in r.stop_reason
+    assert r.event.kind == "non_finite" and r.event.leg is None
+    assert r.event.time == r.stop_time and r.event.message == r.stop_reason
 
 
 def test_continuous_control_with_dc_motors_is_refused_as_invalid_input():
@@ -360,6 +416,7 @@ def test_a_stopped_result_keeps_where_and_why_through_save_and_load(tmp_path):
         r.stop_leg,
         r.stop_reason,
     )
+    assert back.event == r.event and back.event.kind == "stroke_exceeded"
     np.testing.assert_array_equal(back.q, r.q)
 
 

@@ -7,6 +7,16 @@ origin and the angular velocity, both in the base frame; joint space is the six 
 """
 
 from stewart._core import (
+    DEFAULT_CONTROL_PERIOD,
+    DEFAULT_CONTROL_RATE,
+    DEFAULT_CURRENT_BANDWIDTH,
+    DEFAULT_FK_MAX_ITERATIONS,
+    DEFAULT_FK_TOLERANCE,
+    DEFAULT_KAPPA_CHECK_EVERY,
+    DEFAULT_KAPPA_MAX,
+    DEFAULT_MAX_SUBSTEPS,
+    DEFAULT_SUBSTEPS_DC_MOTOR,
+    DEFAULT_SUBSTEPS_IDEAL,
     Controller,
     Disturbance,
     JointReference,
@@ -30,13 +40,25 @@ from stewart.errors import (
     StewartError,
     UnreachablePoseError,
 )
+from stewart.events import Event
 from stewart.results import SimulationResult, load
 from stewart.simulation import simulate
 
 __all__ = [
+    "DEFAULT_CONTROL_PERIOD",
+    "DEFAULT_CONTROL_RATE",
+    "DEFAULT_CURRENT_BANDWIDTH",
+    "DEFAULT_FK_MAX_ITERATIONS",
+    "DEFAULT_FK_TOLERANCE",
+    "DEFAULT_KAPPA_CHECK_EVERY",
+    "DEFAULT_KAPPA_MAX",
+    "DEFAULT_MAX_SUBSTEPS",
+    "DEFAULT_SUBSTEPS_DC_MOTOR",
+    "DEFAULT_SUBSTEPS_IDEAL",
     "ConvergenceError",
     "Controller",
     "Disturbance",
+    "Event",
     "InputError",
     "JointReference",
     "Measurement",

@@ -12,6 +12,26 @@ from typing import Any, ClassVar, final
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from stewart.events import Event
+
+# Named defaults of the core (one definition for Rust and Python).
+#: Limit of the scaled condition number κ (checks, forward kinematics, the plant's event).
+DEFAULT_KAPPA_MAX: float
+#: Control rate (Hz) and period (s).
+DEFAULT_CONTROL_RATE: float
+DEFAULT_CONTROL_PERIOD: float
+#: RK4 substeps per control period by default: ideal actuators, DC motors; the largest allowed.
+DEFAULT_SUBSTEPS_IDEAL: int
+DEFAULT_SUBSTEPS_DC_MOTOR: int
+DEFAULT_MAX_SUBSTEPS: int
+#: Ticks between checks of the condition number.
+DEFAULT_KAPPA_CHECK_EVERY: int
+#: Current-loop bandwidth of the DC-motor drive (rad/s): 2π·300 Hz.
+DEFAULT_CURRENT_BANDWIDTH: float
+#: Forward kinematics: residual tolerance (m) and iteration limit.
+DEFAULT_FK_TOLERANCE: float
+DEFAULT_FK_MAX_ITERATIONS: int
+
 __all__ = [
     "__version__",
     "_ping",
@@ -28,6 +48,16 @@ __all__ = [
     "euler_angles",
     "euler_rates_to_angular_velocity",
     "angular_velocity_to_euler_rates",
+    "DEFAULT_KAPPA_MAX",
+    "DEFAULT_CONTROL_RATE",
+    "DEFAULT_CONTROL_PERIOD",
+    "DEFAULT_SUBSTEPS_IDEAL",
+    "DEFAULT_SUBSTEPS_DC_MOTOR",
+    "DEFAULT_MAX_SUBSTEPS",
+    "DEFAULT_KAPPA_CHECK_EVERY",
+    "DEFAULT_CURRENT_BANDWIDTH",
+    "DEFAULT_FK_TOLERANCE",
+    "DEFAULT_FK_MAX_ITERATIONS",
 ]
 
 _Array = NDArray[np.float64]
@@ -397,8 +427,10 @@ def simulate(
     current_bandwidth: float | None = None,
     continuous_control: bool = False,
     check_signals: bool = True,
-) -> tuple[dict[str, _Array], tuple[str, float, int | None, str]]:
+) -> tuple[dict[str, _Array], tuple[str, float, Event | None, str]]:
     """Runs the closed loop in Rust with the GIL released.
 
-    Returns ``(arrays, (kind, time, leg, reason))``: a dict of numpy arrays and the run status.
+    Returns ``(arrays, (kind, time, event, message))``: a dict of numpy arrays and the run
+    status; ``event`` (a :class:`stewart.events.Event`) and the error ``message`` are set when
+    an event stopped the run.
     """

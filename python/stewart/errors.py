@@ -8,6 +8,8 @@ already catches ``ValueError`` or ``RuntimeError`` keeps working.
 
 from __future__ import annotations
 
+from stewart.events import Event
+
 __all__ = [
     "ConvergenceError",
     "InputError",
@@ -55,6 +57,8 @@ class SimulationError(StewartError, RuntimeError):
         leg: number (1 to 6, as in the parameter file's row order) of the leg that
             caused the stop, or ``None`` if the event does not concern a single leg.
         reason: what happened, e.g. ``"leg 6 left its stroke [0.18, 0.32] m: ..."``.
+        event: the event as data (:class:`stewart.events.Event`: ``kind``, ``leg``,
+            ``length``, ``limits``, ``kappa``, ...), or ``None`` when raised by hand.
         result: with :func:`stewart.simulate`, the partial
             :class:`~stewart.SimulationResult` up to the stop.
     """
@@ -66,22 +70,31 @@ class SimulationError(StewartError, RuntimeError):
         time: float | None = None,
         leg: int | None = None,
         reason: str | None = None,
+        event: Event | None = None,
     ) -> None:
         super().__init__(message)
         self.time = time
         self.leg = leg
         self.reason = reason
+        self.event = event
 
     def __reduce__(self) -> tuple[object, ...]:
         # Keyword-only attributes are not in self.args, so the default pickling
         # would drop them; rebuild through a helper that restores all of them.
-        return (_rebuild_simulation_error, (str(self), self.time, self.leg, self.reason))
+        return (
+            _rebuild_simulation_error,
+            (str(self), self.time, self.leg, self.reason, self.event),
+        )
 
 
 def _rebuild_simulation_error(
-    message: str, time: float | None, leg: int | None, reason: str | None
+    message: str,
+    time: float | None,
+    leg: int | None,
+    reason: str | None,
+    event: Event | None = None,
 ) -> SimulationError:
-    return SimulationError(message, time=time, leg=leg, reason=reason)
+    return SimulationError(message, time=time, leg=leg, reason=reason, event=event)
 
 
 class InputError(StewartError, ValueError):

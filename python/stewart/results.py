@@ -9,6 +9,8 @@ from typing import Any
 
 import numpy as np
 
+from stewart.events import Event
+
 #: Per-tick arrays of a result: name -> (unit, description). Rows are control ticks.
 ARRAYS: dict[str, tuple[str, str]] = {
     "time": ("s", "time of the control tick t_k = k T_c"),
@@ -36,7 +38,8 @@ class SimulationResult:
     """Arrays of a run (see :data:`ARRAYS` for units) and how it ended.
 
     ``status`` is ``"completed"``, ``"stopped"`` (an event; ``stop_time``, ``stop_leg`` 1–6 or
-    None, ``stop_reason`` say which) or ``"interrupted"``.
+    None, ``stop_reason`` say which, and ``event`` gives it as data: a
+    :class:`stewart.events.Event`) or ``"interrupted"``.
     """
 
     arrays: dict[str, np.ndarray]
@@ -45,6 +48,7 @@ class SimulationResult:
     stop_leg: int | None = None
     stop_reason: str = ""
     metadata: dict[str, Any] = field(default_factory=dict)
+    event: Event | None = None
 
     def __getattr__(self, name: str) -> np.ndarray:
         arrays = self.__dict__.get("arrays", {})
@@ -99,6 +103,7 @@ class SimulationResult:
             "stop_time": self.stop_time,
             "stop_leg": self.stop_leg,
             "stop_reason": self.stop_reason,
+            "event": None if self.event is None else self.event.to_dict(),
             "metadata": self.metadata,
         }
         np.savez_compressed(path, __meta__=np.array(json.dumps(meta)), **self.arrays)
@@ -171,4 +176,5 @@ def load(path: str | Path) -> SimulationResult:
         stop_leg=meta["stop_leg"],
         stop_reason=meta["stop_reason"],
         metadata=meta.get("metadata", {}),
+        event=None if meta.get("event") is None else Event.from_dict(meta["event"]),
     )

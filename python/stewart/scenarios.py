@@ -148,9 +148,9 @@ class Scenario:
     controller_kind: str
     gains: dict[str, Any]
     force_limit: float | None = None
-    control_rate: float = 1000.0
+    control_rate: float = _core.DEFAULT_CONTROL_RATE
     substeps: int | None = None
-    kappa_max: float = 1e3
+    kappa_max: float = _core.DEFAULT_KAPPA_MAX
     current_bandwidth: float | None = None
     continuous_control: bool = False
     disturbance: _core.Disturbance | None = None
@@ -403,8 +403,12 @@ class _Parser:
         name = self.string(head, "scenario", "name", default_name)
         self.where = str(self.path) if self.path is not None else f"scenario {name!r}"
         duration = self.number(head, "scenario", "duration", required=True, positive=True)
-        rate = self.number(head, "scenario", "control_rate", 1000.0, positive=True)
-        kappa_max = self.number(head, "scenario", "kappa_max", 1e3, positive=True)
+        rate = self.number(
+            head, "scenario", "control_rate", _core.DEFAULT_CONTROL_RATE, positive=True
+        )
+        kappa_max = self.number(
+            head, "scenario", "kappa_max", _core.DEFAULT_KAPPA_MAX, positive=True
+        )
         bandwidth = self.number(head, "scenario", "current_bandwidth", None, positive=True)
 
         platform = self.platform(self.table(data, "platform"))

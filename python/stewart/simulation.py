@@ -8,6 +8,7 @@ from typing import Any, Literal
 import numpy as np
 
 from stewart import _core
+from stewart._core import DEFAULT_CONTROL_RATE, DEFAULT_KAPPA_CHECK_EVERY, DEFAULT_KAPPA_MAX
 from stewart.errors import SimulationError
 from stewart.results import SimulationResult
 
@@ -18,14 +19,14 @@ def simulate(
     controller: _core.Controller,
     duration: float,
     *,
-    control_rate: float = 1000.0,
+    control_rate: float = DEFAULT_CONTROL_RATE,
     substeps: int | None = None,
     disturbance: _core.Disturbance | None = None,
     sensors: _core.Sensors | None = None,
     initial_pose: Any = None,
     initial_twist: Any = None,
-    kappa_max: float = 1e3,
-    kappa_check_every: int = 1,
+    kappa_max: float = DEFAULT_KAPPA_MAX,
+    kappa_check_every: int = DEFAULT_KAPPA_CHECK_EVERY,
     current_bandwidth: float | None = None,
     continuous_control: bool = False,
     on_event: Literal["raise", "return"] = "raise",
@@ -44,15 +45,16 @@ def simulate(
 
     An event (a leg leaving its stroke, κ above ``kappa_max``, a non-finite state, forward
     kinematics failing) stops the run: with ``on_event="raise"`` (default) a
-    :class:`~stewart.SimulationError` carries ``time``, ``leg`` and the partial ``result``;
-    with ``"return"`` the result says so in ``status``. Ctrl-C raises ``KeyboardInterrupt``.
+    :class:`~stewart.SimulationError` carries ``time``, ``leg``, the typed ``event``
+    (:class:`stewart.events.Event`) and the partial ``result``; with ``"return"`` the result
+    says so in ``status`` and ``event``. Ctrl-C raises ``KeyboardInterrupt``.
     """
     if on_event not in ("raise", "return"):
         raise ValueError(f"on_event must be 'raise' or 'return', got {on_event!r}")
     rate = float(control_rate)
     if not np.isfinite(rate) or rate <= 0:
         raise _input_error("control_rate", f"{control_rate} must be a positive rate in Hz")
-    arrays, (status, time, leg, reason) = _core.simulate(
+    arrays, (status, time, event, message) = _core.simulate(
         platform,
         trajectory,
         controller,
@@ -73,8 +75,9 @@ def simulate(
         arrays=arrays,
         status=status,
         stop_time=None if status == "completed" else time,
-        stop_leg=leg,
-        stop_reason=reason,
+        stop_leg=None if event is None else event.leg,
+        stop_reason="interrupted" if status == "interrupted" else (event.message if event else ""),
+        event=event,
         metadata={
             "controller": controller.kind,
             "control_rate": rate,
@@ -83,9 +86,7 @@ def simulate(
         },
     )
     if status == "stopped" and on_event == "raise":
-        err = SimulationError(
-            f"simulation stopped at t = {time:.6f} s: {reason}", time=time, leg=leg, reason=reason
-        )
+        err = SimulationError(message, time=time, leg=event.leg, reason=event.message, event=event)
         err.result = result  # type: ignore[attr-defined]
         raise err
     return result

@@ -20,7 +20,7 @@ use std::hint::black_box;
 use std::process::ExitCode;
 
 use nalgebra::Vector6;
-use stewart_core::{Controller, PdPlus, Plant, PlantOptions, Platform, Trajectory};
+use stewart_core::{ActuatorModel, Controller, PdPlus, Plant, PlantOptions, Platform, Trajectory};
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().collect();
@@ -85,11 +85,7 @@ fn main() -> ExitCode {
     println!(
         "{ticks} PD+ ticks ({}, {} substeps, condition number every {kappa_check_every} ticks): \
          max |e| {worst:.3e} m",
-        if matches!(platform.actuator, stewart_core::Actuator::Ideal) {
-            "ideal"
-        } else {
-            "dc"
-        },
+        platform.actuator.name(),
         plant.substeps()
     );
     ExitCode::SUCCESS

@@ -1,9 +1,330 @@
-//! DC motor and ball-screw actuators (dynamics.md §3) and their inner current loop.
+//! Actuators behind one trait, [`ActuatorModel`]: the ideal force actuator and the DC motor
+//! with ball screw (dynamics.md §3), their states, the force they apply, the reflected
+//! inertia and damping the laws see, and their drive (the DC motor's inner current loop).
+//!
+//! [`Actuator`] (the platform's parameter) dispatches to the two by a single `match`, so the
+//! plant's inner loop pays no indirection; a new actuator is one more variant and one impl.
 
 use nalgebra::Vector6;
 
 use crate::error::{Error, Result};
-use crate::platform::DcMotorParams;
+use crate::kinematics::Legs;
+use crate::platform::{Actuator, DcMotorParams};
+
+/// What the plant's command means, chosen when the plant is made.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CommandKind {
+    /// Leg forces (N). Ideal actuators apply them; DC motors track them through the plant's
+    /// own current loop (`i* = F*/(N k_T)`), as a drive with a current loop would.
+    Force,
+    /// Armature current references (A), tracked by the plant's current loop. DC motors only.
+    Current,
+    /// Raw armature voltages (V), clamped to `±V_max`. DC motors only.
+    Voltage,
+}
+
+/// What an actuator contributes to the plant and the laws.
+pub trait ActuatorModel {
+    /// Its name as parameter files and bindings give it (`ideal`, `dc_motor_ball_screw`).
+    fn name(&self) -> &'static str;
+    /// Whether it has states of its own (the armature currents), integrated with the mechanics.
+    fn has_states(&self) -> bool;
+    /// RK4 substeps per control period a plant takes by default (its states' stiffness).
+    fn default_substeps(&self) -> usize;
+    /// Inertia reflected to each leg, `J_r` (kg); the laws and the mechanics add `J_r I` to `M_q`.
+    fn reflected_inertia(&self) -> f64;
+    /// Damping reflected to each leg, `b_r` (N·s/m).
+    fn reflected_damping(&self) -> f64;
+    /// The axial force on each leg (N): its own (from its states `current`) plus `external`
+    /// (the held command of a force actuator, disturbances).
+    fn applied_force(&self, current: &Vector6<f64>, external: &Vector6<f64>) -> Vector6<f64>;
+    /// The derivative of its states under the held `voltage`, the legs at the state being
+    /// `legs` moving with `twist`.
+    fn state_rate(
+        &self,
+        voltage: &Vector6<f64>,
+        current: &Vector6<f64>,
+        legs: &Legs,
+        twist: &Vector6<f64>,
+    ) -> Vector6<f64>;
+    /// The energy it stores (J): rotor kinetic `½ J_r |q̇|²` and inductors `½ L_a |i|²`.
+    fn stored_energy(&self, legs: &Legs, twist: &Vector6<f64>, current: &Vector6<f64>) -> f64;
+    /// The states that hold the leg forces `force` at rest (the DC motor's `F / (N k_T)`).
+    fn holding_state(&self, force: &Vector6<f64>) -> Vector6<f64>;
+    /// The drive that turns commands of `kind` into its inputs, with a current loop of
+    /// bandwidth `bandwidth` (rad/s) where it has one; refuses a kind it cannot take.
+    fn drive(&self, kind: CommandKind, bandwidth: f64) -> Result<Drive>;
+    /// Checks its parameters (named by their file keys).
+    fn validate(&self) -> Result<()>;
+}
+
+/// The ideal actuator: the commanded axial force acts directly; no states.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct IdealActuator;
+
+impl ActuatorModel for IdealActuator {
+    fn name(&self) -> &'static str {
+        "ideal"
+    }
+    #[inline]
+    fn has_states(&self) -> bool {
+        false
+    }
+    fn default_substeps(&self) -> usize {
+        crate::defaults::SUBSTEPS_IDEAL
+    }
+    #[inline]
+    fn reflected_inertia(&self) -> f64 {
+        0.0
+    }
+    #[inline]
+    fn reflected_damping(&self) -> f64 {
+        0.0
+    }
+    #[inline]
+    fn applied_force(&self, _current: &Vector6<f64>, external: &Vector6<f64>) -> Vector6<f64> {
+        *external
+    }
+    #[inline]
+    fn state_rate(
+        &self,
+        _voltage: &Vector6<f64>,
+        _current: &Vector6<f64>,
+        _legs: &Legs,
+        _twist: &Vector6<f64>,
+    ) -> Vector6<f64> {
+        Vector6::zeros()
+    }
+    #[inline]
+    fn stored_energy(&self, _legs: &Legs, _twist: &Vector6<f64>, _current: &Vector6<f64>) -> f64 {
+        0.0
+    }
+    fn holding_state(&self, _force: &Vector6<f64>) -> Vector6<f64> {
+        Vector6::zeros()
+    }
+    fn drive(&self, kind: CommandKind, _bandwidth: f64) -> Result<Drive> {
+        match kind {
+            CommandKind::Force => Ok(Drive::Direct),
+            kind => Err(Error::input(
+                "command",
+                format!("{kind:?} commands need DC-motor actuators; this platform has ideal ones"),
+            )),
+        }
+    }
+    fn validate(&self) -> Result<()> {
+        Ok(())
+    }
+}
+
+impl ActuatorModel for DcMotorParams {
+    fn name(&self) -> &'static str {
+        "dc_motor_ball_screw"
+    }
+    #[inline]
+    fn has_states(&self) -> bool {
+        true
+    }
+    fn default_substeps(&self) -> usize {
+        crate::defaults::SUBSTEPS_DC_MOTOR
+    }
+    #[inline]
+    fn reflected_inertia(&self) -> f64 {
+        DcMotorParams::reflected_inertia(self)
+    }
+    #[inline]
+    fn reflected_damping(&self) -> f64 {
+        DcMotorParams::reflected_damping(self)
+    }
+    #[inline]
+    fn applied_force(&self, current: &Vector6<f64>, external: &Vector6<f64>) -> Vector6<f64> {
+        self.torque_force(current) + external
+    }
+    #[inline]
+    fn state_rate(
+        &self,
+        voltage: &Vector6<f64>,
+        current: &Vector6<f64>,
+        legs: &Legs,
+        twist: &Vector6<f64>,
+    ) -> Vector6<f64> {
+        let ldot = legs.rates(twist);
+        self.current_rate(voltage, current, &ldot)
+    }
+    #[inline]
+    fn stored_energy(&self, legs: &Legs, twist: &Vector6<f64>, current: &Vector6<f64>) -> f64 {
+        let qd = legs.rates(twist);
+        0.5 * DcMotorParams::reflected_inertia(self) * qd.norm_squared()
+            + 0.5 * self.armature_inductance * current.norm_squared()
+    }
+    fn holding_state(&self, force: &Vector6<f64>) -> Vector6<f64> {
+        force / self.force_constant()
+    }
+    fn drive(&self, kind: CommandKind, bandwidth: f64) -> Result<Drive> {
+        Ok(Drive::Motor {
+            motor: *self,
+            kind,
+            current_loop: CurrentLoop::new(self, bandwidth)?,
+        })
+    }
+    fn validate(&self) -> Result<()> {
+        use crate::platform::scalar;
+        let m = self;
+        scalar(
+            "actuator.armature_resistance",
+            m.armature_resistance,
+            0.0,
+            true,
+        )?;
+        scalar(
+            "actuator.armature_inductance",
+            m.armature_inductance,
+            0.0,
+            true,
+        )?;
+        scalar("actuator.torque_constant", m.torque_constant, 0.0, true)?;
+        scalar("actuator.back_emf_constant", m.back_emf_constant, 0.0, true)?;
+        scalar("actuator.rotor_inertia", m.rotor_inertia, 0.0, false)?;
+        scalar("actuator.rotor_damping", m.rotor_damping, 0.0, false)?;
+        scalar("actuator.screw_lead", m.screw_lead, 0.0, true)?;
+        scalar("actuator.max_voltage", m.max_voltage, 0.0, true)?;
+        Ok(())
+    }
+}
+
+/// Calls `$body` with `$a` bound to the actuator behind an [`Actuator`].
+macro_rules! dispatch {
+    ($self:ident, $a:ident => $body:expr) => {
+        match $self {
+            Actuator::Ideal => {
+                let $a = &IdealActuator;
+                $body
+            }
+            Actuator::DcMotor($a) => $body,
+        }
+    };
+}
+
+impl ActuatorModel for Actuator {
+    fn name(&self) -> &'static str {
+        dispatch!(self, a => a.name())
+    }
+    #[inline]
+    fn has_states(&self) -> bool {
+        dispatch!(self, a => a.has_states())
+    }
+    fn default_substeps(&self) -> usize {
+        dispatch!(self, a => a.default_substeps())
+    }
+    #[inline]
+    fn reflected_inertia(&self) -> f64 {
+        dispatch!(self, a => ActuatorModel::reflected_inertia(a))
+    }
+    #[inline]
+    fn reflected_damping(&self) -> f64 {
+        dispatch!(self, a => ActuatorModel::reflected_damping(a))
+    }
+    #[inline]
+    fn applied_force(&self, current: &Vector6<f64>, external: &Vector6<f64>) -> Vector6<f64> {
+        dispatch!(self, a => a.applied_force(current, external))
+    }
+    #[inline]
+    fn state_rate(
+        &self,
+        voltage: &Vector6<f64>,
+        current: &Vector6<f64>,
+        legs: &Legs,
+        twist: &Vector6<f64>,
+    ) -> Vector6<f64> {
+        dispatch!(self, a => a.state_rate(voltage, current, legs, twist))
+    }
+    #[inline]
+    fn stored_energy(&self, legs: &Legs, twist: &Vector6<f64>, current: &Vector6<f64>) -> f64 {
+        dispatch!(self, a => a.stored_energy(legs, twist, current))
+    }
+    fn holding_state(&self, force: &Vector6<f64>) -> Vector6<f64> {
+        dispatch!(self, a => a.holding_state(force))
+    }
+    fn drive(&self, kind: CommandKind, bandwidth: f64) -> Result<Drive> {
+        dispatch!(self, a => a.drive(kind, bandwidth))
+    }
+    fn validate(&self) -> Result<()> {
+        dispatch!(self, a => a.validate())
+    }
+}
+
+/// The drive between the plant's command and its actuators, with its own state (the current
+/// loop's integrator). The plant holds one and runs it once per substep.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Drive {
+    /// The command is the leg force, applied as is (ideal actuators).
+    Direct,
+    /// A DC-motor drive: force (`i* = F*/(N k_T)`) and current commands go through its
+    /// current loop, voltage commands are clamped to `±V_max`.
+    Motor {
+        motor: DcMotorParams,
+        kind: CommandKind,
+        current_loop: CurrentLoop,
+    },
+}
+
+impl Drive {
+    /// The external axial force held over a substep: the command itself (plus the
+    /// disturbance) for a direct drive; only the disturbance when the motors make the force.
+    #[inline]
+    pub fn held_force(&self, command: &Vector6<f64>, disturbance: &Vector6<f64>) -> Vector6<f64> {
+        match self {
+            Drive::Direct => command + disturbance,
+            Drive::Motor { .. } => *disturbance,
+        }
+    }
+
+    /// The voltage to hold over a substep of length `h` (zero for a direct drive), from the
+    /// command and the armature currents; `leg_rate` gives the leg rates when the current
+    /// loop needs them (its back-EMF feed-forward).
+    #[inline]
+    pub fn voltage(
+        &mut self,
+        command: &Vector6<f64>,
+        current: &Vector6<f64>,
+        leg_rate: impl FnOnce() -> Result<Vector6<f64>>,
+        h: f64,
+    ) -> Result<Vector6<f64>> {
+        match self {
+            Drive::Direct => Ok(Vector6::zeros()),
+            Drive::Motor {
+                motor,
+                kind,
+                current_loop,
+            } => Ok(match kind {
+                CommandKind::Voltage => {
+                    command.map(|x| x.clamp(-motor.max_voltage, motor.max_voltage))
+                }
+                kind => {
+                    let i_ref = if *kind == CommandKind::Force {
+                        command / motor.force_constant()
+                    } else {
+                        *command
+                    };
+                    let ldot = leg_rate()?;
+                    current_loop.update(motor, &i_ref, current, &ldot, h)
+                }
+            }),
+        }
+    }
+
+    /// Sets the drive's state to hold the armature currents `current` at rest (the current
+    /// loop's integrator at the matching voltage `R_a i`).
+    pub fn hold(&mut self, current: &Vector6<f64>) {
+        if let Drive::Motor {
+            motor,
+            current_loop,
+            ..
+        } = self
+        {
+            current_loop.integrator = current * motor.armature_resistance;
+        }
+    }
+}
 
 impl DcMotorParams {
     /// Armature current derivative `di/dt = (V − R_a i − k_b N L̇) / L_a` (A/s), per leg.
@@ -54,7 +375,7 @@ pub struct CurrentLoop {
 }
 
 /// The default current-loop bandwidth, rad/s (300 Hz: `ω_c h` = 0.19 at 10 kHz substeps).
-pub const DEFAULT_CURRENT_BANDWIDTH: f64 = 2.0 * std::f64::consts::PI * 300.0;
+pub const DEFAULT_CURRENT_BANDWIDTH: f64 = crate::defaults::CURRENT_BANDWIDTH;
 
 impl CurrentLoop {
     /// Pole-zero cancelling gains for a bandwidth `omega_c` (rad/s): `i/i* ≈ ω_c/(s + ω_c)`.

@@ -6,9 +6,10 @@
 
 use nalgebra::Vector6;
 
+use crate::actuator::ActuatorModel;
 use crate::dynamics::JointDynamics;
 use crate::error::{Error, Result};
-use crate::platform::{Actuator, Platform};
+use crate::platform::Platform;
 use crate::trajectory::JointReference;
 
 /// What a controller sees at one tick.
@@ -28,10 +29,8 @@ pub struct ControlInput<'a> {
 
 impl ControlInput<'_> {
     fn rotor(&self) -> (f64, f64) {
-        match &self.platform.actuator {
-            Actuator::Ideal => (0.0, 0.0),
-            Actuator::DcMotor(m) => (m.reflected_inertia(), m.reflected_damping()),
-        }
+        let a = &self.platform.actuator;
+        (a.reflected_inertia(), a.reflected_damping())
     }
 
     /// `(M_q + J_r I) y`.

@@ -59,12 +59,11 @@ pub enum Error {
         residual: f64,
     },
 
-    /// A simulation stopped by an event.
-    #[error("simulation stopped at t = {time:.6} s: {reason}")]
+    /// A simulation stopped by an event at `time` (s).
+    #[error("simulation stopped at t = {time:.6} s: {event}")]
     Simulation {
         time: f64,
-        leg: Option<usize>,
-        reason: String,
+        event: crate::plant::Event,
     },
 }
 

@@ -117,9 +117,9 @@ pub struct FkOptions {
 impl Default for FkOptions {
     fn default() -> Self {
         FkOptions {
-            tolerance: 1e-12,
-            max_iterations: 20,
-            kappa_max: 1e3,
+            tolerance: crate::defaults::FK_TOLERANCE,
+            max_iterations: crate::defaults::FK_MAX_ITERATIONS,
+            kappa_max: crate::defaults::KAPPA_MAX,
         }
     }
 }

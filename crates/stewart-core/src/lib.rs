@@ -6,6 +6,7 @@
 
 pub mod actuator;
 pub mod controller;
+pub mod defaults;
 pub mod dynamics;
 pub mod error;
 pub mod kinematics;
@@ -18,13 +19,13 @@ pub mod simulator;
 mod test_states;
 pub mod trajectory;
 
-pub use actuator::CurrentLoop;
+pub use actuator::{ActuatorModel, CurrentLoop, Drive, IdealActuator};
 pub use controller::{ComputedTorque, ControlInput, Controller, PdGravity, PdPlus, SlotineLi};
 pub use dynamics::{Energy, JointDynamics, PoseDynamics};
 pub use error::{Error, FkFailure, Result};
 pub use kinematics::{FkOptions, FkSolution, FkStatus, Legs, Pose, StrokeViolation};
 pub use plant::{
-    CommandKind, Disturbance, Measurement, Plant, PlantOptions, PlantState, SensorOptions,
+    CommandKind, Disturbance, Event, Measurement, Plant, PlantOptions, PlantState, SensorOptions,
 };
 pub use platform::{Actuator, DcMotorParams, LegParams, Platform};
 pub use simulator::{control_step, control_with, simulate, RunStatus, SimOptions, SimResult};

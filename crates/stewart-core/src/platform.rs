@@ -298,7 +298,7 @@ fn matrix3(key: &str, rows: &[Vec<f64>]) -> Result<Matrix3<f64>> {
     Ok(m)
 }
 
-fn scalar(key: &str, v: f64, min: f64, strict: bool) -> Result<f64> {
+pub(crate) fn scalar(key: &str, v: f64, min: f64, strict: bool) -> Result<f64> {
     let ok = v.is_finite() && if strict { v > min } else { v >= min };
     if ok {
         Ok(v)
@@ -571,26 +571,7 @@ impl Platform {
                 ),
             ));
         }
-        if let Actuator::DcMotor(m) = &self.actuator {
-            scalar(
-                "actuator.armature_resistance",
-                m.armature_resistance,
-                0.0,
-                true,
-            )?;
-            scalar(
-                "actuator.armature_inductance",
-                m.armature_inductance,
-                0.0,
-                true,
-            )?;
-            scalar("actuator.torque_constant", m.torque_constant, 0.0, true)?;
-            scalar("actuator.back_emf_constant", m.back_emf_constant, 0.0, true)?;
-            scalar("actuator.rotor_inertia", m.rotor_inertia, 0.0, false)?;
-            scalar("actuator.rotor_damping", m.rotor_damping, 0.0, false)?;
-            scalar("actuator.screw_lead", m.screw_lead, 0.0, true)?;
-            scalar("actuator.max_voltage", m.max_voltage, 0.0, true)?;
-        }
+        crate::actuator::ActuatorModel::validate(&self.actuator)?;
         if self.platform_radius() <= 1e-9 {
             return Err(Error::parameter(
                 "geometry.platform_joints",
@@ -637,10 +618,7 @@ impl Platform {
 
     /// The reflected rotor inertia `J_r` (kg), zero for ideal actuators.
     pub fn reflected_inertia(&self) -> f64 {
-        match &self.actuator {
-            Actuator::Ideal => 0.0,
-            Actuator::DcMotor(m) => m.reflected_inertia(),
-        }
+        crate::actuator::ActuatorModel::reflected_inertia(&self.actuator)
     }
 
     /// The same platform with ideal force actuators.

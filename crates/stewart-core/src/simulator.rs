@@ -2,11 +2,12 @@
 
 use nalgebra::Vector6;
 
+use crate::actuator::ActuatorModel;
 use crate::controller::{ControlInput, Controller};
 use crate::dynamics::JointDynamics;
 use crate::error::{Error, Result};
 use crate::kinematics::Pose;
-use crate::plant::{Measurement, Plant, PlantOptions};
+use crate::plant::{Event, Measurement, Plant, PlantOptions};
 use crate::platform::Platform;
 use crate::trajectory::{JointReference, Trajectory};
 
@@ -47,48 +48,13 @@ pub fn control_with(
     (u, v)
 }
 
-impl Plant {
-    /// The joint-space model at the pose `measurement` reports: the plant's own pose terms when
-    /// that is the plant's true pose now (they also serve its next RK4 stage), computed afresh
-    /// otherwise (estimated poses, older measurements).
-    pub fn model_for(&mut self, measurement: &Measurement) -> Result<JointDynamics> {
-        if measurement.pose == self.state().pose() {
-            let task = self.state_dynamics().clone();
-            self.platform().joint_dynamics_of(task)
-        } else {
-            self.platform().joint_dynamics(&measurement.pose)
-        }
-    }
-
-    /// [`control_step`] against this plant, sharing its pose terms (see [`Plant::model_for`]).
-    pub fn control(
-        &mut self,
-        controller: &mut dyn Controller,
-        measurement: &Measurement,
-        reference: &JointReference,
-    ) -> Result<(Vector6<f64>, f64)> {
-        let model = self.model_for(measurement)?;
-        Ok(control_with(
-            self.platform(),
-            controller,
-            measurement,
-            reference,
-            &model,
-        ))
-    }
-}
-
 /// How a run ended.
 #[derive(Debug, Clone, PartialEq)]
 pub enum RunStatus {
     /// It ran for the whole duration.
     Completed,
-    /// An event stopped it.
-    Stopped {
-        time: f64,
-        leg: Option<usize>,
-        reason: String,
-    },
+    /// An event stopped it at `time` (s).
+    Stopped { time: f64, event: Event },
     /// The caller interrupted it (e.g. Ctrl-C).
     Interrupted { time: f64 },
 }
@@ -185,7 +151,7 @@ pub fn simulate(
             format!("{} s is too many control periods", options.duration),
         ));
     }
-    if options.continuous_control && platform.actuator != crate::platform::Actuator::Ideal {
+    if options.continuous_control && platform.actuator.has_states() {
         return Err(Error::input(
             "continuous_control",
             "continuous control applies forces directly: it needs ideal actuators",
@@ -205,8 +171,8 @@ pub fn simulate(
     let mut meas = match plant.reset(&pose0, &twist0) {
         Ok(m) => m,
         // The first reading can fail (forward kinematics of noisy legs): a stop at t = 0.
-        Err(Error::Simulation { time, leg, reason }) => {
-            r.status = Some(RunStatus::Stopped { time, leg, reason });
+        Err(Error::Simulation { time, event }) => {
+            r.status = Some(RunStatus::Stopped { time, event });
             return Ok(r);
         }
         Err(e) => return Err(e),
@@ -237,11 +203,10 @@ pub fn simulate(
         let t = k as f64 * tc;
         let reference = platform.joint_reference(&trajectory.sample(t))?;
         let stop = |e: Error| match e {
-            Error::Simulation { time, leg, reason } => RunStatus::Stopped { time, leg, reason },
+            Error::Simulation { time, event } => RunStatus::Stopped { time, event },
             other => RunStatus::Stopped {
                 time: t,
-                leg: None,
-                reason: other.to_string(),
+                event: Event::from_error(other),
             },
         };
         // Without pose estimation the controller's model is at the true pose: it is built
@@ -274,8 +239,12 @@ pub fn simulate(
         r.force.push(u);
         r.current.push(state.current);
         r.voltage.push(plant.last_voltage());
-        r.disturbance
-            .push(plant.options().disturbance.at(t, 1e-9 * tc));
+        r.disturbance.push(
+            plant
+                .options()
+                .disturbance
+                .at(t, crate::defaults::TIME_SLACK * tc),
+        );
         r.energy.push(energy);
         r.actuator_energy.push(stored);
         r.lyapunov.push(lyap);

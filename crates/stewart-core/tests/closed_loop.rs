@@ -279,17 +279,40 @@ fn a_leg_leaving_its_stroke_stops_the_run_with_time_and_leg() {
     match r.status {
         Some(RunStatus::Stopped {
             time,
-            leg: Some(leg),
-            reason,
+            event:
+                ref event @ Event::StrokeExceeded {
+                    leg,
+                    length,
+                    min,
+                    max,
+                },
         }) => {
             assert!(time > 0.0 && time < 1.0);
             assert!((1..=6).contains(&leg));
-            assert!(reason.contains("stroke"), "{reason}");
+            assert_eq!(event.leg(), Some(leg));
+            assert!(event.to_string().contains("stroke"), "{event}");
+            assert_eq!((min, max), (p.legs.stroke_min, p.legs.stroke_max));
+            assert!(length > max, "{length}");
             // Stopped at the first tick whose state is outside.
             let q = p
                 .leg_lengths(&Pose::from_vector(r.pose.last().unwrap()))
                 .unwrap();
             assert!(q.iter().all(|&x| x <= p.legs.stroke_max));
+            // The stroke does not enter the dynamics: with a longer one the run goes on
+            // through the same states, and at the stop time the reported leg is the first
+            // one past L_max, at the reported length.
+            let mut wide = p.clone();
+            wide.legs.stroke_max = 0.5;
+            let w = run_pd_plus(&wide, &traj, &options);
+            let k = w.time.iter().position(|&t| t == time).unwrap();
+            let q = wide.leg_lengths(&Pose::from_vector(&w.pose[k])).unwrap();
+            let first = q.iter().position(|&x| x > max).unwrap() + 1;
+            assert_eq!(first, leg);
+            assert!(
+                (q[leg - 1] - length).abs() < 1e-12,
+                "{} {length}",
+                q[leg - 1]
+            );
         }
         other => panic!("expected a stroke stop, got {other:?}"),
     }
@@ -305,7 +328,7 @@ fn divergence_and_bad_commands_are_reported_not_returned_as_nan() {
     ));
     // A huge force throws the platform out of its stroke at once.
     match plant.step(&Vector6::repeat(1e7)) {
-        Err(Error::Simulation { leg, .. }) => assert!(leg.is_some()),
+        Err(Error::Simulation { event, .. }) => assert!(event.leg().is_some(), "{event}"),
         other => panic!("{other:?}"),
     }
 }

@@ -5,6 +5,7 @@
 
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
 
 /// Builds an instance of `stewart.errors.<class_name>(msg)` as a `PyErr`.
 ///
@@ -33,30 +34,89 @@ pub fn to_pyerr(py: Python<'_>, e: &stewart_core::Error) -> PyErr {
         E::UnreachablePose { .. } => "UnreachablePoseError",
         E::Singular { .. } => "SingularityError",
         E::ForwardKinematics { .. } => "ConvergenceError",
-        E::Simulation { time, leg, reason } => {
-            return simulation_error(py, e.to_string(), *time, *leg, reason);
+        E::Simulation { time, event } => {
+            return simulation_error(py, e.to_string(), *time, event);
         }
         _ => "StewartError",
     };
     raise(py, class, e.to_string())
 }
 
-/// A `SimulationError` with its `time`, `leg` (1 to 6, or None) and `reason` attributes.
+/// The fields of an event as keyword arguments of `stewart.events.Event`.
+fn event_kwargs<'py>(
+    py: Python<'py>,
+    time: f64,
+    event: &stewart_core::Event,
+) -> PyResult<Bound<'py, PyDict>> {
+    use stewart_core::Event as Ev;
+    let kw = PyDict::new(py);
+    kw.set_item("kind", event.kind())?;
+    kw.set_item("time", time)?;
+    kw.set_item("message", event.to_string())?;
+    kw.set_item("leg", event.leg())?;
+    match event {
+        Ev::StrokeExceeded {
+            length, min, max, ..
+        } => {
+            kw.set_item("length", *length)?;
+            kw.set_item("limits", (*min, *max))?;
+        }
+        Ev::Singular { kappa, limit } => {
+            kw.set_item("kappa", *kappa)?;
+            kw.set_item("kappa_max", *limit)?;
+        }
+        Ev::NonFinite { cause } => {
+            kw.set_item("cause", cause.as_ref().map(|c| c.to_string()))?;
+        }
+        Ev::EstimateFailed {
+            reason,
+            iterations,
+            residual,
+        } => {
+            kw.set_item("failure", reason.to_string())?;
+            kw.set_item("iterations", *iterations)?;
+            kw.set_item("residual", *residual)?;
+        }
+        Ev::EndStopContact { depth, .. } => {
+            kw.set_item("depth", *depth)?;
+        }
+        Ev::ModelFailed { cause } => {
+            kw.set_item("cause", cause.to_string())?;
+        }
+        _ => {}
+    }
+    Ok(kw)
+}
+
+/// An event at `time` as a `stewart.events.Event`.
+pub fn event_object<'py>(
+    py: Python<'py>,
+    time: f64,
+    event: &stewart_core::Event,
+) -> PyResult<Bound<'py, PyAny>> {
+    let kw = event_kwargs(py, time, event)?;
+    py.import("stewart.events")?
+        .getattr("Event")?
+        .call((), Some(&kw))
+}
+
+/// A `SimulationError` with its `time`, `leg` (1 to 6, or None), `reason` (the event's
+/// message) and `event` (a `stewart.events.Event`) attributes.
 pub fn simulation_error(
     py: Python<'_>,
     message: String,
     time: f64,
-    leg: Option<usize>,
-    reason: &str,
+    event: &stewart_core::Event,
 ) -> PyErr {
     let built = py
         .import("stewart.errors")
         .and_then(|m| m.getattr("SimulationError"))
         .and_then(|cls| {
-            let kwargs = pyo3::types::PyDict::new(py);
+            let kwargs = PyDict::new(py);
             kwargs.set_item("time", time)?;
-            kwargs.set_item("leg", leg)?;
-            kwargs.set_item("reason", reason)?;
+            kwargs.set_item("leg", event.leg())?;
+            kwargs.set_item("reason", event.to_string())?;
+            kwargs.set_item("event", event_object(py, time, event)?)?;
             cls.call((message.as_str(),), Some(&kwargs))
         });
     match built {

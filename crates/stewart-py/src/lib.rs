@@ -19,9 +19,26 @@ fn ping() -> &'static str {
     "pong"
 }
 
+/// The core's named defaults as `DEFAULT_*` attributes (`stewart.DEFAULT_KAPPA_MAX`, ...).
+fn add_defaults(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    use stewart_core::defaults as d;
+    m.add("DEFAULT_KAPPA_MAX", d::KAPPA_MAX)?;
+    m.add("DEFAULT_CONTROL_RATE", d::CONTROL_RATE)?;
+    m.add("DEFAULT_CONTROL_PERIOD", d::CONTROL_PERIOD)?;
+    m.add("DEFAULT_SUBSTEPS_IDEAL", d::SUBSTEPS_IDEAL)?;
+    m.add("DEFAULT_SUBSTEPS_DC_MOTOR", d::SUBSTEPS_DC_MOTOR)?;
+    m.add("DEFAULT_MAX_SUBSTEPS", d::MAX_SUBSTEPS)?;
+    m.add("DEFAULT_KAPPA_CHECK_EVERY", d::KAPPA_CHECK_EVERY)?;
+    m.add("DEFAULT_CURRENT_BANDWIDTH", d::CURRENT_BANDWIDTH)?;
+    m.add("DEFAULT_FK_TOLERANCE", d::FK_TOLERANCE)?;
+    m.add("DEFAULT_FK_MAX_ITERATIONS", d::FK_MAX_ITERATIONS)?;
+    Ok(())
+}
+
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    add_defaults(m)?;
     m.add_function(wrap_pyfunction!(ping, m)?)?;
     m.add_class::<platform::PyPlatform>()?;
     m.add_class::<trajectory::PyTrajectory>()?;

@@ -159,10 +159,7 @@ impl PyPlatform {
     }
 
     fn __repr__(&self) -> String {
-        let kind = match self.inner.actuator {
-            stewart_core::Actuator::Ideal => "ideal",
-            stewart_core::Actuator::DcMotor(_) => "dc_motor_ball_screw",
-        };
+        let kind = stewart_core::ActuatorModel::name(&self.inner.actuator);
         format!(
             "Platform(mass={} kg, legs {}+{} kg, stroke [{}, {}] m, actuator={kind})",
             self.inner.mass,
@@ -231,10 +228,7 @@ impl PyPlatform {
     /// `"ideal"` or `"dc_motor_ball_screw"`.
     #[getter]
     fn actuator_kind(&self) -> &'static str {
-        match self.inner.actuator {
-            stewart_core::Actuator::Ideal => "ideal",
-            stewart_core::Actuator::DcMotor(_) => "dc_motor_ball_screw",
-        }
+        stewart_core::ActuatorModel::name(&self.inner.actuator)
     }
 
     /// Rotor inertia reflected to each leg `J_r = J_m (2π/p_s)²` (kg); 0 for ideal actuators.
@@ -318,7 +312,7 @@ impl PyPlatform {
     ///
     /// Returns `(pose, converged, iterations, residual)`; with `raise_on_failure` (default)
     /// a failure raises `ConvergenceError` instead. `guess` defaults to the home pose.
-    #[pyo3(signature = (lengths, guess=None, tolerance=1e-12, max_iterations=20, kappa_max=1e3, raise_on_failure=true))]
+    #[pyo3(signature = (lengths, guess=None, tolerance=stewart_core::defaults::FK_TOLERANCE, max_iterations=stewart_core::defaults::FK_MAX_ITERATIONS as i64, kappa_max=stewart_core::defaults::KAPPA_MAX, raise_on_failure=true))]
     #[allow(clippy::too_many_arguments)]
     fn forward_kinematics<'py>(
         &self,
@@ -385,7 +379,7 @@ impl PyPlatform {
 
     /// Refuses a pose outside the stroke (`UnreachablePoseError`) or beyond `kappa_max`
     /// (`SingularityError`); returns the leg lengths otherwise.
-    #[pyo3(signature = (pose, kappa_max=1e3))]
+    #[pyo3(signature = (pose, kappa_max=stewart_core::defaults::KAPPA_MAX))]
     fn check_pose<'py>(
         &self,
         py: Python<'py>,
@@ -406,7 +400,7 @@ impl PyPlatform {
     ///
     /// With `check` (default) a pose outside the stroke raises `UnreachablePoseError` and one
     /// whose scaled condition number exceeds `kappa_max` raises `SingularityError`.
-    #[pyo3(signature = (pose, twist, leg_forces, check=true, kappa_max=1e3))]
+    #[pyo3(signature = (pose, twist, leg_forces, check=true, kappa_max=stewart_core::defaults::KAPPA_MAX))]
     fn forward_dynamics<'py>(
         &self,
         py: Python<'py>,
@@ -432,7 +426,7 @@ impl PyPlatform {
 
     /// Leg forces (N) that give the acceleration `[v̇; ẇ]` at this pose and twist; `check` and
     /// `kappa_max` as in `forward_dynamics`.
-    #[pyo3(signature = (pose, twist, accel, check=true, kappa_max=1e3))]
+    #[pyo3(signature = (pose, twist, accel, check=true, kappa_max=stewart_core::defaults::KAPPA_MAX))]
     fn inverse_dynamics<'py>(
         &self,
         py: Python<'py>,

@@ -162,7 +162,7 @@ pub struct PyPlant {
 #[pymethods]
 impl PyPlant {
     #[new]
-    #[pyo3(signature = (platform, command="force", control_period=1e-3, substeps=None, disturbance=None, sensors=None, kappa_max=1e3, kappa_check_every=1, current_bandwidth=None))]
+    #[pyo3(signature = (platform, command="force", control_period=stewart_core::defaults::CONTROL_PERIOD, substeps=None, disturbance=None, sensors=None, kappa_max=stewart_core::defaults::KAPPA_MAX, kappa_check_every=stewart_core::defaults::KAPPA_CHECK_EVERY, current_bandwidth=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -290,13 +290,15 @@ impl PyPlant {
     }
 }
 
-/// How a run ended: `(kind, time, leg, reason)`, kind `completed`, `stopped` or `interrupted`.
-type RunOutcome = (String, f64, Option<usize>, String);
+/// How a run ended: `(kind, time, event, message)`, kind `completed`, `stopped` or
+/// `interrupted`; `event` a `stewart.events.Event` (None unless stopped) and `message` the
+/// error's text (empty unless stopped).
+type RunOutcome<'py> = (String, f64, Option<Bound<'py, PyAny>>, String);
 
 /// Runs the closed loop wholly in Rust with the GIL released and returns
-/// `(arrays, status)`: a dict of numpy arrays and `(kind, time, leg, reason)`.
+/// `(arrays, status)`: a dict of numpy arrays and `(kind, time, event, message)`.
 #[pyfunction]
-#[pyo3(signature = (platform, trajectory, controller, duration, control_period=1e-3, substeps=None, disturbance=None, sensors=None, initial_pose=None, initial_twist=None, kappa_max=1e3, kappa_check_every=1, current_bandwidth=None, continuous_control=false, check_signals=true))]
+#[pyo3(signature = (platform, trajectory, controller, duration, control_period=stewart_core::defaults::CONTROL_PERIOD, substeps=None, disturbance=None, sensors=None, initial_pose=None, initial_twist=None, kappa_max=stewart_core::defaults::KAPPA_MAX, kappa_check_every=stewart_core::defaults::KAPPA_CHECK_EVERY, current_bandwidth=None, continuous_control=false, check_signals=true))]
 #[allow(clippy::too_many_arguments)]
 pub fn simulate<'py>(
     py: Python<'py>,
@@ -315,7 +317,7 @@ pub fn simulate<'py>(
     current_bandwidth: Option<f64>,
     continuous_control: bool,
     check_signals: bool,
-) -> PyResult<(Bound<'py, PyDict>, RunOutcome)> {
+) -> PyResult<(Bound<'py, PyDict>, RunOutcome<'py>)> {
     let plant = plant_options(
         py,
         "force",
@@ -388,13 +390,16 @@ pub fn simulate<'py>(
     d.set_item("lyapunov", Array1::from_vec(r.lyapunov).into_pyarray(py))?;
     let status = match r.status.unwrap_or(RunStatus::Completed) {
         RunStatus::Completed => ("completed".to_string(), duration, None, String::new()),
-        RunStatus::Stopped { time, leg, reason } => ("stopped".to_string(), time, leg, reason),
-        RunStatus::Interrupted { time } => (
-            "interrupted".to_string(),
-            time,
-            None,
-            "interrupted".to_string(),
-        ),
+        RunStatus::Stopped { time, event } => {
+            let message = stewart_core::Error::Simulation {
+                time,
+                event: event.clone(),
+            }
+            .to_string();
+            let object = crate::errors::event_object(py, time, &event)?;
+            ("stopped".to_string(), time, Some(object), message)
+        }
+        RunStatus::Interrupted { time } => ("interrupted".to_string(), time, None, String::new()),
     };
     Ok((d, status))
 }

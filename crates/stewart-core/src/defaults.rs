@@ -1,0 +1,38 @@
+//! Named defaults shared by the core, the bindings and the Python package (which exports them
+//! as `stewart.DEFAULT_*`), so that a default is written once.
+
+/// Limit of the scaled condition number κ of the Jacobian: a pose beyond it counts as
+/// singular (checks, forward kinematics, the plant's singularity event).
+pub const KAPPA_MAX: f64 = 1e3;
+
+/// Control rate (Hz) of the plant and the closed loop.
+pub const CONTROL_RATE: f64 = 1000.0;
+
+/// Control period `T_c = 1 / CONTROL_RATE` (s).
+pub const CONTROL_PERIOD: f64 = 1e-3;
+
+/// RK4 substeps per control period with ideal actuators: RK4 resolves the mechanics at 1 ms.
+pub const SUBSTEPS_IDEAL: usize = 1;
+
+/// RK4 substeps per control period with DC motors: `h ≤ 0.15 / max(R_a/L_a, |λ|max)`.
+pub const SUBSTEPS_DC_MOTOR: usize = 10;
+
+/// Largest number of substeps a plant accepts.
+pub const MAX_SUBSTEPS: usize = 100_000;
+
+/// Ticks between checks of the condition number.
+pub const KAPPA_CHECK_EVERY: usize = 1;
+
+/// Current-loop bandwidth `ω_c` of the DC-motor drive (rad/s): 2π·300 Hz, so that
+/// `ω_c h` = 0.19 at 10 kHz substeps.
+pub const CURRENT_BANDWIDTH: f64 = 2.0 * std::f64::consts::PI * 300.0;
+
+/// Forward kinematics succeeds when `max |q − L(pose)|` falls below this (m).
+pub const FK_TOLERANCE: f64 = 1e-12;
+
+/// Iteration limit of forward kinematics.
+pub const FK_MAX_ITERATIONS: usize = 20;
+
+/// A time within this fraction of a control period of a step or sample time counts as at it
+/// (absorbs the rounding of `t = k T_c`).
+pub const TIME_SLACK: f64 = 1e-9;
