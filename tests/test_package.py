@@ -82,7 +82,7 @@ def test_the_named_defaults_are_the_defaults_of_the_signatures():
     ideal = stewart.Platform.default().with_ideal_actuators()
     assert stewart.Plant(ideal).substeps == stewart.DEFAULT_SUBSTEPS_IDEAL
     assert stewart.Plant(stewart.Platform.default()).substeps == stewart.DEFAULT_SUBSTEPS_DC_MOTOR
-    assert stewart.Plant(ideal).control_period == stewart.DEFAULT_CONTROL_PERIOD
+    assert stewart.Plant(ideal).control_rate == stewart.DEFAULT_CONTROL_RATE
 
 
 def test_cli_prints_the_version(capsys):
