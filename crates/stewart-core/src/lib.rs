@@ -6,12 +6,15 @@
 
 pub mod actuator;
 pub mod controller;
+pub mod defaults;
 pub mod dynamics;
 pub mod error;
+pub mod friction;
 pub mod kinematics;
 pub mod lu6;
 // Linearization (docs/linearization.md).
 pub mod linearize;
+pub mod perturb;
 pub mod plant;
 pub mod platform;
 pub mod rotation;
@@ -20,14 +23,18 @@ pub mod simulator;
 mod test_states;
 pub mod trajectory;
 
-pub use actuator::CurrentLoop;
+pub use actuator::{ActuatorModel, CurrentLoop, Drive, IdealActuator};
 pub use controller::{ComputedTorque, ControlInput, Controller, PdGravity, PdPlus, SlotineLi};
 pub use dynamics::{Energy, JointDynamics, PoseDynamics};
 pub use error::{Error, FkFailure, Result};
 pub use kinematics::{FkOptions, FkSolution, FkStatus, Legs, Pose, StrokeViolation};
 pub use plant::{
-    CommandKind, Disturbance, Measurement, Plant, PlantOptions, PlantState, SensorOptions,
+    CommandKind, Disturbance, Event, Measurement, Plant, PlantOptions, PlantState, SensorOptions,
 };
 pub use platform::{Actuator, DcMotorParams, LegParams, Platform};
 pub use simulator::{control_step, control_with, simulate, RunStatus, SimOptions, SimResult};
 pub use trajectory::{JointReference, PoseSample, SampledTrajectory, TaskReference, Trajectory};
+// Payload, perturbed platforms, dry friction and end stops (realism of the plant).
+pub use friction::{DryFriction, EndStop};
+pub use perturb::{Distribution, Perturbation, PerturbationSpec, Spread};
+pub use platform::{Design, ParameterWarning};
