@@ -373,3 +373,21 @@ def test_report_section_lists_the_modes_and_stiffness():
         inputs=list(analysis.closed_loop.inputs[6:]), outputs=list(analysis.closed_loop.outputs[6:])
     ).static_gain()
     np.testing.assert_allclose(analysis.stiffness @ compliance, np.eye(6), atol=1e-9)
+
+
+def test_drive_current_reference_against_the_plant():
+    # DC motors behind the drive's current loop, open loop, at the 1 kHz rate with 10 substeps.
+    platform = st.Platform.default()
+    model = st.linearize(platform, TILTED, inputs=("current",), outputs=("q", "current"),
+                         control_rate=1000.0)  # fmt: skip
+    assert len(model.states) == 24
+    i0 = model.operating_point["current"]
+    ticks = 300
+    _, di = _series(1e-6 * np.abs(i0).max(), 1e-3, ticks, 4)
+    plant = st.Plant(platform, command="current")
+    plant.reset(TILTED)
+    q = [plant.measure().q]
+    for k in range(ticks):
+        q.append(plant.step(i0 + di[k]).q)
+    y, _ = model.response(np.arange(ticks + 1) * 1e-3, np.vstack([di, di[-1:]]).T)
+    _agree(y[:6].T, np.array(q) - model.operating_point["q"])
