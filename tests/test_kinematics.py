@@ -465,11 +465,18 @@ def test_sampled_trajectory_holds_its_end_poses_outside_the_sampled_span():
     times = np.array([0.0, 0.5, 1.0, 2.0])
     poses = HOME + np.outer([0.0, 0.01, -0.01, 0.005], np.ones(6))
     trajectory = stewart.Trajectory.sampled(times, poses)
-    for t, pose in ((-1.0, poses[0]), (0.0, poses[0]), (2.0, poses[-1]), (5.0, poses[-1])):
+    for t, pose in ((-1.0, poses[0]), (-1e-9, poses[0]), (2.0 + 1e-9, poses[-1]), (5.0, poses[-1])):
         x, rate, accel = trajectory.sample(t)
         np.testing.assert_allclose(x, pose, atol=1e-15)
         np.testing.assert_array_equal(rate, 0.0)
         np.testing.assert_array_equal(accel, 0.0)
+    # The end times belong to the span: the spline's one-sided rates there, not rest.
+    for t, side in ((0.0, 1.0), (2.0, -1.0)):
+        x, rate, _ = trajectory.sample(t)
+        h = 1e-7
+        x_h, _, _ = trajectory.sample(t + side * h)
+        np.testing.assert_allclose(rate, side * (x_h - x) / h, atol=1e-6)
+        assert np.abs(rate).max() > 1e-3
 
 
 def test_sampled_trajectory_of_a_smooth_motion_converges_to_it_with_exact_derivatives():

@@ -161,14 +161,29 @@ _LABELS = {
 
 def load(path: str | Path) -> SimulationResult:
     """Reads a result written by :meth:`SimulationResult.save`."""
-    with np.load(Path(path), allow_pickle=False) as data:
-        meta = json.loads(str(data["__meta__"]))
-        arrays = {k: data[k] for k in data.files if k != "__meta__"}
-    return SimulationResult(
-        arrays=arrays,
-        status=meta["status"],
-        stop_time=meta["stop_time"],
-        stop_leg=meta["stop_leg"],
-        stop_reason=meta["stop_reason"],
-        metadata=meta.get("metadata", {}),
-    )
+    from stewart.errors import InputError
+
+    path = Path(path)
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            if "__meta__" not in data.files:
+                raise InputError(
+                    f"invalid `path`: {path} was not written by SimulationResult.save "
+                    "(it has no `__meta__` entry)"
+                )
+            meta = json.loads(str(data["__meta__"]))
+            arrays = {k: data[k] for k in data.files if k != "__meta__"}
+        return SimulationResult(
+            arrays=arrays,
+            status=meta["status"],
+            stop_time=meta["stop_time"],
+            stop_leg=meta["stop_leg"],
+            stop_reason=meta["stop_reason"],
+            metadata=meta.get("metadata", {}),
+        )
+    except InputError:
+        raise
+    except (OSError, ValueError, KeyError, TypeError, AttributeError) as exc:
+        raise InputError(
+            f"invalid `path`: {path} is not a result written by SimulationResult.save ({exc!r})"
+        ) from exc

@@ -47,11 +47,12 @@ def simulate(
     :class:`~stewart.SimulationError` carries ``time``, ``leg`` and the partial ``result``;
     with ``"return"`` the result says so in ``status``. Ctrl-C raises ``KeyboardInterrupt``.
     """
-    if on_event not in ("raise", "return"):
-        raise ValueError(f"on_event must be 'raise' or 'return', got {on_event!r}")
-    rate = float(control_rate)
+    if not isinstance(on_event, str) or on_event not in ("raise", "return"):
+        raise _input_error("on_event", f"{on_event!r}; expected 'raise' or 'return'")
+    rate = _real(control_rate, "control_rate")
     if not np.isfinite(rate) or rate <= 0:
         raise _input_error("control_rate", f"{control_rate} must be a positive rate in Hz")
+    duration = _real(duration, "duration")
     arrays, (status, time, leg, reason) = _core.simulate(
         platform,
         trajectory,
@@ -89,6 +90,15 @@ def simulate(
         err.result = result  # type: ignore[attr-defined]
         raise err
     return result
+
+
+def _real(value: Any, name: str) -> float:
+    """A real number (int or float, Python or NumPy): not a string, a bool or complex."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(
+        value, (int, float, np.integer, np.floating)
+    ):
+        raise _input_error(name, f"expected a real number, got {type(value).__name__} {value!r}")
+    return float(value)
 
 
 def _input_error(name: str, reason: str) -> Exception:

@@ -28,4 +28,6 @@ pub use plant::{
 };
 pub use platform::{Actuator, DcMotorParams, LegParams, Platform};
 pub use simulator::{control_step, control_with, simulate, RunStatus, SimOptions, SimResult};
-pub use trajectory::{JointReference, PoseSample, SampledTrajectory, TaskReference, Trajectory};
+pub use trajectory::{
+    HermiteTrajectory, JointReference, PoseSample, SampledTrajectory, TaskReference, Trajectory,
+};

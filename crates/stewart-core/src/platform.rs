@@ -341,7 +341,14 @@ impl Platform {
         let mut de = serde_json::Deserializer::from_str(text);
         let root: FileRoot = serde_path_to_error::deserialize(&mut de).map_err(|e| {
             let path = e.path().to_string();
-            parse_error(e.inner(), path)
+            // serde_json's message ends with a position in the JSON text, which the caller
+            // (a dict) never saw: keep the key path and the reason only.
+            let msg = e.inner().to_string();
+            let msg = match msg.rfind(" at line ") {
+                Some(i) if e.inner().line() > 0 => msg[..i].to_string(),
+                _ => msg,
+            };
+            parse_error(msg, path)
         })?;
         Self::from_file(root)
     }

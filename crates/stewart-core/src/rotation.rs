@@ -49,6 +49,36 @@ pub fn euler_zyx(r: &Matrix3<f64>) -> Vector3<f64> {
     Vector3::new(alpha, beta, gamma)
 }
 
+/// How far `r` is from a rotation matrix: `max |RᵀR − I|` (element-wise); infinite if
+/// `det R <= 0` or an element is not finite.
+pub fn rotation_defect(r: &Matrix3<f64>) -> f64 {
+    if !r.iter().all(|x| x.is_finite()) || r.determinant() <= 0.0 {
+        return f64::INFINITY;
+    }
+    (r.transpose() * r - Matrix3::identity()).amax()
+}
+
+/// [`euler_zyx`] of a matrix checked to be a rotation: refuses (naming `name`) a matrix with
+/// `max |RᵀR − I| > tolerance` or `det R <= 0`.
+pub fn euler_zyx_checked(
+    r: &Matrix3<f64>,
+    name: &str,
+    tolerance: f64,
+) -> crate::error::Result<Vector3<f64>> {
+    let defect = rotation_defect(r);
+    if defect > tolerance {
+        return Err(crate::error::Error::InvalidInput {
+            name: name.to_string(),
+            reason: format!(
+                "is not a rotation matrix (max |RᵀR − I| = {defect:.3e} > {tolerance:.0e}, \
+                 det = {:.6})",
+                r.determinant()
+            ),
+        });
+    }
+    Ok(euler_zyx(r))
+}
+
 /// `E(eta)` with `w = E(eta) eta_dot` (w in the base frame). `det E = cos(beta)`.
 pub fn euler_rate_matrix(eta: &Vector3<f64>) -> Matrix3<f64> {
     let (sb, cb) = eta[1].sin_cos();
@@ -163,6 +193,30 @@ mod tests {
             let r = rotation_zyx(&eta);
             let back = rotation_zyx(&euler_zyx(&r));
             assert!((r - back).norm() < 1e-13);
+        }
+    }
+
+    #[test]
+    fn euler_angles_refuse_matrices_that_are_not_rotations() {
+        for eta in angles() {
+            let r = rotation_zyx(&eta);
+            assert!(rotation_defect(&r) < 1e-14);
+            assert_eq!(
+                euler_zyx_checked(&r, "rotation", 1e-9).unwrap(),
+                euler_zyx(&r)
+            );
+            // A reflection, a scaling and a shear are not rotations.
+            for bad in [
+                -r,
+                r * 2.0,
+                r * Matrix3::new(1.0, 1e-6, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0),
+            ] {
+                assert!(euler_zyx_checked(&bad, "rotation", 1e-9).is_err());
+            }
+        }
+        for bad in [Matrix3::zeros(), Matrix3::identity() * 2.0] {
+            let e = euler_zyx_checked(&bad, "rotation", 1e-9).unwrap_err();
+            assert!(e.to_string().contains("`rotation`"), "{e}");
         }
     }
 

@@ -18,13 +18,76 @@ pub fn control_step(
     reference: &JointReference,
 ) -> Result<(Vector6<f64>, f64)> {
     let model = platform.joint_dynamics(&measurement.pose)?;
-    Ok(control_with(
-        platform,
-        controller,
-        measurement,
-        reference,
-        &model,
-    ))
+    let (u, v) = control_with(platform, controller, measurement, reference, &model);
+    check_command(controller, &u, measurement, reference)?;
+    Ok((u, v))
+}
+
+/// Refuses a command with a non-finite entry (inputs so large that the law overflows),
+/// naming the controller, the leg and the measurement and reference it came from.
+pub fn check_command(
+    controller: &dyn Controller,
+    u: &Vector6<f64>,
+    measurement: &Measurement,
+    reference: &JointReference,
+) -> Result<()> {
+    match u.iter().position(|x| !x.is_finite()) {
+        None => Ok(()),
+        Some(i) => Err(Error::input(
+            "controller",
+            format!(
+                "`{}` gave a non-finite command ({} N on leg {}) for the measurement q = {:?}, \
+                 qd = {:?} and the reference q = {:?}, qd = {:?}, qdd = {:?}",
+                controller.name(),
+                u[i],
+                i + 1,
+                measurement.q.as_slice(),
+                measurement.qdot.as_slice(),
+                reference.q.as_slice(),
+                reference.qd.as_slice(),
+                reference.qdd.as_slice()
+            ),
+        )),
+    }
+}
+
+/// The number of control periods of `period` (s) in `duration` (s): refuses a duration that
+/// is not finite and positive, or not a whole number of periods within 1e-9 relative (naming
+/// the nearest valid durations), or more than 1e8 periods.
+pub fn whole_periods(duration: f64, period: f64) -> Result<usize> {
+    if !(duration.is_finite() && duration > 0.0) {
+        return Err(Error::input(
+            "duration",
+            format!("{duration} must be finite and positive (s)"),
+        ));
+    }
+    let n = duration / period;
+    if n > 1e8 {
+        return Err(Error::input(
+            "duration` and `control_rate",
+            format!(
+                "{duration} s at {} Hz is {n:.3e} control periods, more than 1e8",
+                1.0 / period
+            ),
+        ));
+    }
+    let k = n.round();
+    if (n - k).abs() > 1e-9 * n || k < 1.0 {
+        let (lo, hi) = (n.floor(), n.floor() + 1.0);
+        let nearest = if lo >= 1.0 {
+            format!("{} s or {} s", lo * period, hi * period)
+        } else {
+            format!("{} s", hi * period)
+        };
+        return Err(Error::input(
+            "duration",
+            format!(
+                "{duration} s is {n} control periods of {period} s, not a whole number; \
+                 the nearest valid durations are {nearest}"
+            ),
+        ));
+    }
+    Ok(k as usize)
 }
 
 /// [`control_step`] with the joint-space model at the measured pose already built.
@@ -68,13 +131,9 @@ impl Plant {
         reference: &JointReference,
     ) -> Result<(Vector6<f64>, f64)> {
         let model = self.model_for(measurement)?;
-        Ok(control_with(
-            self.platform(),
-            controller,
-            measurement,
-            reference,
-            &model,
-        ))
+        let (u, v) = control_with(self.platform(), controller, measurement, reference, &model);
+        check_command(controller, &u, measurement, reference)?;
+        Ok((u, v))
     }
 }
 
@@ -172,26 +231,15 @@ pub fn simulate(
     interrupt_every: usize,
 ) -> Result<SimResult> {
     let tc = options.plant.control_period;
-    if !(options.duration.is_finite() && options.duration >= 0.0) {
-        return Err(Error::input(
-            "duration",
-            format!("{} must be finite and non-negative (s)", options.duration),
-        ));
-    }
-    let ticks = (options.duration / tc).round() as usize;
-    if ticks > 100_000_000 {
-        return Err(Error::input(
-            "duration",
-            format!("{} s is too many control periods", options.duration),
-        ));
-    }
+    // The plant first: it refuses a bad control period before the duration is divided by it.
+    let mut plant = Plant::new(platform.clone(), options.plant.clone())?;
+    let ticks = whole_periods(options.duration, tc)?;
     if options.continuous_control && platform.actuator != crate::platform::Actuator::Ideal {
         return Err(Error::input(
             "continuous_control",
             "continuous control applies forces directly: it needs ideal actuators",
         ));
     }
-    let mut plant = Plant::new(platform.clone(), options.plant.clone())?;
     let start = trajectory.sample(0.0).to_task();
     let pose0 = options.initial_pose.unwrap_or(start.pose);
     let twist0 = options
@@ -254,6 +302,19 @@ pub fn simulate(
             }
         };
         let (u, lyap) = control_with(platform, controller, &meas, &reference, &model);
+        if let Err(e) = check_command(controller, &u, &meas, &reference) {
+            let leg = u.iter().position(|x| !x.is_finite()).map(|i| i + 1);
+            let reason = match e {
+                Error::InvalidInput { reason, .. } => reason,
+                other => other.to_string(),
+            };
+            status = RunStatus::Stopped {
+                time: t,
+                leg,
+                reason,
+            };
+            break;
+        }
         let state = *plant.state();
         let (q, qd) = plant.true_joint_state()?;
         let (energy, stored) = if estimating {

@@ -107,20 +107,12 @@ impl SampledTrajectory {
     }
 
     fn sample(&self, t: f64) -> PoseSample {
-        let n = self.times.len();
-        let (t0, tn) = (self.times[0], self.times[n - 1]);
-        if t <= t0 || t >= tn {
-            let k = if t <= t0 { 0 } else { n - 1 };
-            return PoseSample {
-                pose: self.values[k],
-                rate: Vector6::zeros(),
-                accel: Vector6::zeros(),
-            };
+        // Outside the span the end poses are held at rest; the end times themselves belong to
+        // the span and take the spline's one-sided derivatives.
+        if let Some(held) = hold_outside(&self.times, &self.values, t) {
+            return held;
         }
-        let k = match self.times.binary_search_by(|x| x.partial_cmp(&t).unwrap()) {
-            Ok(i) => i.min(n - 2),
-            Err(i) => i - 1,
-        };
+        let k = segment(&self.times, t);
         let h = self.times[k + 1] - self.times[k];
         let a = (self.times[k + 1] - t) / h;
         let b = (t - self.times[k]) / h;
@@ -135,6 +127,175 @@ impl SampledTrajectory {
             (y1 - y0) / h + (m1 * (3.0 * b * b - 1.0) - m0 * (3.0 * a * a - 1.0)) * (h / 6.0);
         let accel = m0 * a + m1 * b;
         PoseSample { pose, rate, accel }
+    }
+}
+
+/// Pose held at rest before the first and after the last knot; `None` inside the span,
+/// end times included.
+fn hold_outside(times: &[f64], values: &[Vector6<f64>], t: f64) -> Option<PoseSample> {
+    let k = if t < times[0] {
+        0
+    } else if t > times[times.len() - 1] {
+        values.len() - 1
+    } else {
+        return None;
+    };
+    Some(PoseSample {
+        pose: values[k],
+        rate: Vector6::zeros(),
+        accel: Vector6::zeros(),
+    })
+}
+
+/// The knot interval `k` (`times[k] <= t <= times[k + 1]`, `k <= n - 2`) holding `t`.
+fn segment(times: &[f64], t: f64) -> usize {
+    times
+        .partition_point(|x| *x <= t)
+        .saturating_sub(1)
+        .min(times.len() - 2)
+}
+
+/// Refuses sample times that are too few, not finite or not strictly increasing, and rows
+/// whose count differs from the times'.
+fn check_knots(times: &[f64], rows: &[(&str, usize)]) -> Result<()> {
+    if times.len() < 2 {
+        return Err(Error::input(
+            "times",
+            format!("need at least 2 samples, got {}", times.len()),
+        ));
+    }
+    for (name, n) in rows {
+        if *n != times.len() {
+            return Err(Error::input(
+                *name,
+                format!("has {n} rows for {} times", times.len()),
+            ));
+        }
+    }
+    crate::error::check_finite("times", times)?;
+    if let Some(k) = times.windows(2).position(|w| w[1] <= w[0]) {
+        return Err(Error::input(
+            "times",
+            format!(
+                "must be strictly increasing (times[{}] = {}, times[{}] = {})",
+                k,
+                times[k],
+                k + 1,
+                times[k + 1]
+            ),
+        ));
+    }
+    Ok(())
+}
+
+fn check_rows(name: &str, rows: &[Vector6<f64>]) -> Result<()> {
+    for (k, p) in rows.iter().enumerate() {
+        crate::error::check_finite(&format!("{name}[{k}]"), p.as_slice())?;
+    }
+    Ok(())
+}
+
+/// Polynomial `c0 + c1 s + … + c5 s⁵` and its first two derivatives in `s`.
+fn poly5(c: &[f64; 6], s: f64) -> (f64, f64, f64) {
+    let (mut f, mut d1, mut d2) = (0.0, 0.0, 0.0);
+    for (k, ck) in c.iter().enumerate().rev() {
+        let k = k as f64;
+        f = f * s + ck;
+        if k >= 1.0 {
+            d1 = d1 * s + k * ck;
+        }
+        if k >= 2.0 {
+            d2 = d2 * s + k * (k - 1.0) * ck;
+        }
+    }
+    (f, d1, d2)
+}
+
+/// Hermite interpolation of poses with given rates (cubic) and accelerations (quintic).
+#[derive(Debug, Clone, PartialEq)]
+pub struct HermiteTrajectory {
+    times: Vec<f64>,
+    poses: Vec<Vector6<f64>>,
+    rates: Vec<Vector6<f64>>,
+    accels: Option<Vec<Vector6<f64>>>,
+}
+
+impl HermiteTrajectory {
+    /// Through `(times[k], poses[k])` with rate `rates[k]` and, if given, acceleration
+    /// `accels[k]` at each knot: strictly increasing finite times, at least two samples.
+    pub fn new(
+        times: Vec<f64>,
+        poses: Vec<Vector6<f64>>,
+        rates: Vec<Vector6<f64>>,
+        accels: Option<Vec<Vector6<f64>>>,
+    ) -> Result<Self> {
+        let mut rows = vec![("poses", poses.len()), ("rates", rates.len())];
+        if let Some(a) = &accels {
+            rows.push(("accels", a.len()));
+        }
+        check_knots(&times, &rows)?;
+        check_rows("poses", &poses)?;
+        check_rows("rates", &rates)?;
+        if let Some(a) = &accels {
+            check_rows("accels", a)?;
+        }
+        Ok(HermiteTrajectory {
+            times,
+            poses,
+            rates,
+            accels,
+        })
+    }
+
+    fn sample(&self, t: f64) -> PoseSample {
+        if let Some(held) = hold_outside(&self.times, &self.poses, t) {
+            return held;
+        }
+        let k = segment(&self.times, t);
+        let h = self.times[k + 1] - self.times[k];
+        let s = (t - self.times[k]) / h;
+        // Basis polynomials in s on [0, 1] for, in order, y0, h v0, h² a0, y1, h v1, h² a1;
+        // the cubic (rates only) has no acceleration terms.
+        const CUBIC: [[f64; 6]; 6] = [
+            [1.0, 0.0, -3.0, 2.0, 0.0, 0.0],
+            [0.0, 1.0, -2.0, 1.0, 0.0, 0.0],
+            [0.0; 6],
+            [0.0, 0.0, 3.0, -2.0, 0.0, 0.0],
+            [0.0, 0.0, -1.0, 1.0, 0.0, 0.0],
+            [0.0; 6],
+        ];
+        const QUINTIC: [[f64; 6]; 6] = [
+            [1.0, 0.0, 0.0, -10.0, 15.0, -6.0],
+            [0.0, 1.0, 0.0, -6.0, 8.0, -3.0],
+            [0.0, 0.0, 0.5, -1.5, 1.5, -0.5],
+            [0.0, 0.0, 0.0, 10.0, -15.0, 6.0],
+            [0.0, 0.0, 0.0, -4.0, 7.0, -3.0],
+            [0.0, 0.0, 0.0, 0.5, -1.0, 0.5],
+        ];
+        let (basis, a0, a1) = match &self.accels {
+            None => (&CUBIC, Vector6::zeros(), Vector6::zeros()),
+            Some(a) => (&QUINTIC, a[k], a[k + 1]),
+        };
+        let weights = [
+            self.poses[k],
+            self.rates[k] * h,
+            a0 * (h * h),
+            self.poses[k + 1],
+            self.rates[k + 1] * h,
+            a1 * (h * h),
+        ];
+        let mut out = PoseSample {
+            pose: Vector6::zeros(),
+            rate: Vector6::zeros(),
+            accel: Vector6::zeros(),
+        };
+        for (c, w) in basis.iter().zip(weights) {
+            let (f, d1, d2) = poly5(c, s);
+            out.pose += w * f;
+            out.rate += w * (d1 / h);
+            out.accel += w * (d2 / (h * h));
+        }
+        out
     }
 }
 
@@ -160,6 +321,24 @@ pub enum Trajectory {
     },
     /// Sampled poses, interpolated by a natural cubic spline.
     Sampled(SampledTrajectory),
+    /// Sampled poses with given rates (and optionally accelerations): a cubic (quintic)
+    /// Hermite spline.
+    Hermite(HermiteTrajectory),
+    /// `x(t) = offset + amplitude sin(2π frequency t + phase)`, each per coordinate (Hz, rad).
+    PerAxisSine {
+        offset: Vector6<f64>,
+        amplitude: Vector6<f64>,
+        frequency: Vector6<f64>,
+        phase: Vector6<f64>,
+    },
+    /// The coordinate-wise sum of the terms' poses, rates and accelerations.
+    Sum(Vec<Trajectory>),
+    /// `segments[k]` on `[switch_times[k-1], switch_times[k])` (global time): built only
+    /// when the pose is continuous at every switching time.
+    Sequence {
+        segments: Vec<Trajectory>,
+        switch_times: Vec<f64>,
+    },
 }
 
 /// Case 2's ramp coefficients `A` (m/s, rad/s) as printed in the seed.
@@ -182,6 +361,121 @@ impl Trajectory {
             ));
         }
         Ok(Trajectory::Kane { start, end, t0, tf })
+    }
+
+    /// `x(t) = base + a t − b sin(ω t)`, refusing non-finite values and an `ω` whose
+    /// accelerations `b ω²` overflow.
+    pub fn ramp_sine(
+        base: Vector6<f64>,
+        a: Vector6<f64>,
+        b: Vector6<f64>,
+        omega: f64,
+    ) -> Result<Self> {
+        crate::error::check_finite("base", base.as_slice())?;
+        crate::error::check_finite("a", a.as_slice())?;
+        crate::error::check_finite("b", b.as_slice())?;
+        crate::error::check_finite("omega", &[omega])?;
+        if !(b * (omega * omega)).iter().all(|x| x.is_finite()) {
+            return Err(Error::input(
+                "omega",
+                format!("{omega} rad/s: the accelerations b ω² overflow"),
+            ));
+        }
+        Ok(Trajectory::RampSine { base, a, b, omega })
+    }
+
+    /// `x(t) = offset + amplitude sin(2π frequency t + phase)` per coordinate; frequencies
+    /// (Hz) must be non-negative and the accelerations `amplitude (2π f)²` finite.
+    pub fn per_axis_sine(
+        offset: Vector6<f64>,
+        amplitude: Vector6<f64>,
+        frequency: Vector6<f64>,
+        phase: Vector6<f64>,
+    ) -> Result<Self> {
+        crate::error::check_finite("offset", offset.as_slice())?;
+        crate::error::check_finite("amplitude", amplitude.as_slice())?;
+        crate::error::check_finite("frequency", frequency.as_slice())?;
+        crate::error::check_finite("phase", phase.as_slice())?;
+        if let Some(i) = frequency.iter().position(|f| *f < 0.0) {
+            return Err(Error::input(
+                "frequency",
+                format!("element {i} is {} Hz (must be >= 0)", frequency[i]),
+            ));
+        }
+        for i in 0..6 {
+            let w = 2.0 * PI * frequency[i];
+            if !(amplitude[i] * w * w).is_finite() {
+                return Err(Error::input(
+                    "frequency",
+                    format!(
+                        "element {i} is {} Hz: the acceleration amplitude (2π f)² overflows",
+                        frequency[i]
+                    ),
+                ));
+            }
+        }
+        Ok(Trajectory::PerAxisSine {
+            offset,
+            amplitude,
+            frequency,
+            phase,
+        })
+    }
+
+    /// The sum of at least one trajectory (e.g. a hold plus a sine about it).
+    pub fn sum(terms: Vec<Trajectory>) -> Result<Self> {
+        if terms.is_empty() {
+            return Err(Error::input("terms", "need at least one trajectory"));
+        }
+        Ok(Trajectory::Sum(terms))
+    }
+
+    /// `segments[0]` until `switch_times[0]`, then `segments[1]` until `switch_times[1]`, …;
+    /// every segment runs on the global time. Refuses switching times that are not finite
+    /// and strictly increasing, one count off, or a jump in pose at a switch (more than
+    /// `1e-9 max(1, |pose|)`, m or rad); rates and accelerations may jump.
+    pub fn sequence(segments: Vec<Trajectory>, switch_times: Vec<f64>) -> Result<Self> {
+        if segments.is_empty() || switch_times.len() + 1 != segments.len() {
+            return Err(Error::input(
+                "switch_times",
+                format!(
+                    "need one switching time fewer than segments ({} segments, {} times)",
+                    segments.len(),
+                    switch_times.len()
+                ),
+            ));
+        }
+        crate::error::check_finite("switch_times", &switch_times)?;
+        if let Some(k) = switch_times.windows(2).position(|w| w[1] <= w[0]) {
+            return Err(Error::input(
+                "switch_times",
+                format!(
+                    "must be strictly increasing (switch_times[{k}] = {}, switch_times[{}] = {})",
+                    switch_times[k],
+                    k + 1,
+                    switch_times[k + 1]
+                ),
+            ));
+        }
+        for (k, &ts) in switch_times.iter().enumerate() {
+            let before = segments[k].sample(ts).pose;
+            let after = segments[k + 1].sample(ts).pose;
+            let jump = (after - before).amax();
+            let tol = 1e-9 * before.amax().max(1.0);
+            if !(jump <= tol) {
+                return Err(Error::input(
+                    format!("segments[{}]", k + 1),
+                    format!(
+                        "starts {jump:.3e} away from segments[{k}]'s pose at the switch t = {ts} s \
+                         (the pose must be continuous)"
+                    ),
+                ));
+            }
+        }
+        Ok(Trajectory::Sequence {
+            segments,
+            switch_times,
+        })
     }
 
     /// The seed's Case 2 time law as printed, as offsets from `home`.
@@ -240,6 +534,45 @@ impl Trajectory {
                 }
             }
             Trajectory::Sampled(s) => s.sample(t),
+            Trajectory::Hermite(h) => h.sample(t),
+            Trajectory::PerAxisSine {
+                offset,
+                amplitude,
+                frequency,
+                phase,
+            } => {
+                let mut out = PoseSample {
+                    pose: *offset,
+                    rate: Vector6::zeros(),
+                    accel: Vector6::zeros(),
+                };
+                for i in 0..6 {
+                    let w = 2.0 * PI * frequency[i];
+                    let (s, c) = (w * t + phase[i]).sin_cos();
+                    out.pose[i] += amplitude[i] * s;
+                    out.rate[i] = amplitude[i] * w * c;
+                    out.accel[i] = -amplitude[i] * w * w * s;
+                }
+                out
+            }
+            Trajectory::Sum(terms) => {
+                let mut out = PoseSample {
+                    pose: Vector6::zeros(),
+                    rate: Vector6::zeros(),
+                    accel: Vector6::zeros(),
+                };
+                for term in terms {
+                    let s = term.sample(t);
+                    out.pose += s.pose;
+                    out.rate += s.rate;
+                    out.accel += s.accel;
+                }
+                out
+            }
+            Trajectory::Sequence {
+                segments,
+                switch_times,
+            } => segments[switch_times.partition_point(|s| *s <= t)].sample(t),
         }
     }
 }
@@ -358,6 +691,163 @@ mod tests {
         }
         check_derivatives(&sampled, &[0.105, 0.333, 0.871]);
         assert!(SampledTrajectory::new(vec![0.0, 0.0], poses[..2].to_vec()).is_err());
+    }
+
+    /// One-sided differences at the start of a span: the rate and acceleration reported at
+    /// `t` must be the trajectory's derivatives from the right.
+    fn check_right_derivatives(traj: &Trajectory, t: f64) {
+        let eps = 1e-6;
+        let s = traj.sample(t);
+        let (p1, p2) = (traj.sample(t + eps), traj.sample(t + 2.0 * eps));
+        let rate = (p1.pose * 4.0 - s.pose * 3.0 - p2.pose) / (2.0 * eps);
+        let accel = (p1.rate * 4.0 - s.rate * 3.0 - p2.rate) / (2.0 * eps);
+        assert!((rate - s.rate).amax() < 1e-7, "{rate} vs {}", s.rate);
+        assert!((accel - s.accel).amax() < 1e-5, "{accel} vs {}", s.accel);
+    }
+
+    fn ramp_samples(n: usize, dt: f64) -> (Vec<f64>, Vec<Vector6<f64>>) {
+        let a = Vector6::from_column_slice(&CASE2_A);
+        let home = Platform::default().home_pose;
+        let traj = Trajectory::ramp_sine(home, a, Vector6::zeros(), PI).unwrap();
+        let times: Vec<f64> = (0..n).map(|k| k as f64 * dt).collect();
+        let poses = times.iter().map(|&t| traj.sample(t).pose).collect();
+        (times, poses)
+    }
+
+    #[test]
+    fn sampled_trajectory_starts_with_the_splines_rate_not_at_rest() {
+        let (times, poses) = ramp_samples(101, 0.01);
+        let s = Trajectory::Sampled(SampledTrajectory::new(times, poses).unwrap());
+        // The ramp moves at t = 0; a natural spline reproduces a straight line exactly.
+        let a = Vector6::from_column_slice(&CASE2_A);
+        assert!((s.sample(0.0).rate - a).amax() < 1e-12);
+        assert!((s.sample(1.0).rate - a).amax() < 1e-12);
+        check_right_derivatives(&s, 0.0);
+        // Before the span the start pose is held at rest; after it, the end pose.
+        let before = s.sample(-0.1);
+        assert_eq!(before.pose, s.sample(0.0).pose);
+        assert_eq!(before.rate, Vector6::zeros());
+        assert_eq!(s.sample(1.5).rate, Vector6::zeros());
+    }
+
+    #[test]
+    fn hermite_splines_meet_their_knots_and_are_smooth() {
+        let traj = Trajectory::case2_printed(&Platform::default().home_pose);
+        let times: Vec<f64> = (0..=20).map(|k| k as f64 * 0.05).collect();
+        let at: Vec<_> = times.iter().map(|&t| traj.sample(t)).collect();
+        let poses: Vec<_> = at.iter().map(|x| x.pose).collect();
+        let rates: Vec<_> = at.iter().map(|x| x.rate).collect();
+        let accels: Vec<_> = at.iter().map(|x| x.accel).collect();
+        let cubic = Trajectory::Hermite(
+            HermiteTrajectory::new(times.clone(), poses.clone(), rates.clone(), None).unwrap(),
+        );
+        let quintic = Trajectory::Hermite(
+            HermiteTrajectory::new(times.clone(), poses, rates, Some(accels)).unwrap(),
+        );
+        for (k, &t) in times.iter().enumerate() {
+            for h in [&cubic, &quintic] {
+                let s = h.sample(t);
+                assert!((s.pose - at[k].pose).amax() < 1e-15);
+                assert!((s.rate - at[k].rate).amax() < 1e-13, "{t}");
+            }
+            assert!((quintic.sample(t).accel - at[k].accel).amax() < 1e-11);
+        }
+        let inside = [0.013, 0.26, 0.5001, 0.777, 0.99];
+        check_derivatives(&cubic, &inside);
+        check_derivatives(&quintic, &inside);
+        check_right_derivatives(&quintic, 0.0);
+        // Interpolation errors: O(h⁴) for the cubic, O(h⁶) for the quintic.
+        for &t in &inside {
+            let exact = traj.sample(t).pose;
+            assert!((cubic.sample(t).pose - exact).amax() < 1e-5);
+            assert!((quintic.sample(t).pose - exact).amax() < 1e-8);
+        }
+        let e = HermiteTrajectory::new(
+            times[..3].to_vec(),
+            at.iter().take(3).map(|x| x.pose).collect(),
+            vec![Vector6::zeros(); 2],
+            None,
+        );
+        assert!(matches!(e, Err(Error::InvalidInput { ref name, .. }) if name == "rates"));
+    }
+
+    #[test]
+    fn per_axis_sines_have_their_amplitudes_frequencies_and_phases() {
+        let offset = Platform::default().home_pose;
+        let amp = Vector6::new(0.01, 0.02, 0.005, 0.05, 0.04, 0.1);
+        let freq = Vector6::new(0.5, 1.0, 2.0, 0.25, 3.0, 0.0);
+        let phase = Vector6::new(0.0, 0.3, -1.0, 2.0, 0.1, 0.7);
+        let traj = Trajectory::per_axis_sine(offset, amp, freq, phase).unwrap();
+        check_derivatives(&traj, &[0.0, 0.11, 0.5, 1.37]);
+        // Period 1/f on each axis: a coordinate returns to its value after its own period.
+        for i in 0..5 {
+            let p = 1.0 / freq[i];
+            let d = traj.sample(0.3 + p).pose[i] - traj.sample(0.3).pose[i];
+            assert!(d.abs() < 1e-12, "axis {i}");
+            let peak = traj
+                .sample((PI / 2.0 - phase[i]) / (2.0 * PI * freq[i]))
+                .pose[i];
+            assert!((peak - offset[i] - amp[i]).abs() < 1e-12);
+        }
+        assert!(Trajectory::per_axis_sine(offset, amp, -freq, phase).is_err());
+        let huge = Trajectory::per_axis_sine(offset, amp, Vector6::repeat(1e300), phase);
+        assert!(matches!(huge, Err(Error::InvalidInput { ref name, .. }) if name == "frequency"));
+        let r = Trajectory::ramp_sine(offset, amp, amp, 1e300);
+        assert!(matches!(r, Err(Error::InvalidInput { ref name, .. }) if name == "omega"));
+    }
+
+    #[test]
+    fn sums_add_poses_and_derivatives() {
+        let home = Platform::default().home_pose;
+        let sine = Trajectory::per_axis_sine(
+            Vector6::zeros(),
+            Vector6::repeat(0.01),
+            Vector6::new(1.0, 2.0, 0.5, 1.0, 1.5, 0.7),
+            Vector6::zeros(),
+        )
+        .unwrap();
+        let kane = Trajectory::kane(home, home + Vector6::repeat(0.02), 0.1, 0.9).unwrap();
+        let sum = Trajectory::sum(vec![kane.clone(), sine.clone()]).unwrap();
+        for t in [0.0, 0.3, 0.75, 1.2] {
+            let (a, b, s) = (kane.sample(t), sine.sample(t), sum.sample(t));
+            assert_eq!(s.pose, a.pose + b.pose);
+            assert_eq!(s.rate, a.rate + b.rate);
+            assert_eq!(s.accel, a.accel + b.accel);
+        }
+        check_derivatives(&sum, &[0.3, 0.75, 1.2]);
+        assert!(Trajectory::sum(vec![]).is_err());
+    }
+
+    #[test]
+    fn sequences_switch_at_their_times_and_refuse_jumps() {
+        let home = Platform::default().home_pose;
+        let up = home + Vector6::new(0.0, 0.0, 0.02, 0.0, 0.0, 0.1);
+        let first = Trajectory::kane(home, up, 0.0, 1.0).unwrap();
+        let second = Trajectory::kane(up, home, 1.5, 2.5).unwrap();
+        let seq = Trajectory::sequence(
+            vec![first.clone(), Trajectory::Hold(up), second.clone()],
+            vec![1.0, 1.5],
+        )
+        .unwrap();
+        for t in [0.0, 0.4, 0.999] {
+            assert_eq!(seq.sample(t), first.sample(t));
+        }
+        for t in [1.0, 1.2, 1.4999] {
+            assert_eq!(seq.sample(t), Trajectory::Hold(up).sample(t));
+        }
+        for t in [1.5, 2.0, 3.0] {
+            assert_eq!(seq.sample(t), second.sample(t));
+        }
+        check_derivatives(&seq, &[0.3, 1.2, 2.1]);
+        // A segment that does not start where the previous one is at the switch is refused.
+        let jump = Trajectory::sequence(vec![first.clone(), Trajectory::Hold(home)], vec![1.0]);
+        assert!(matches!(jump, Err(Error::InvalidInput { ref name, .. }) if name == "segments[1]"));
+        let count = Trajectory::sequence(vec![first.clone(), second.clone()], vec![]);
+        assert!(
+            matches!(count, Err(Error::InvalidInput { ref name, .. }) if name == "switch_times")
+        );
+        let order = Trajectory::sequence(vec![first, Trajectory::Hold(up), second], vec![1.5, 1.0]);
+        assert!(order.is_err());
     }
 
     #[test]

@@ -81,6 +81,9 @@ impl PyMeasurement {
         time: f64,
         guess: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
+        if !time.is_finite() {
+            return Err(input_error(py, "time", format!("{time} is not finite (s)")));
+        }
         let qv = vec6(q, "q")?;
         let qd = vec6(qdot, "qdot")?;
         let p = &platform.get().inner;

@@ -3,22 +3,42 @@
 
 use nalgebra::{Matrix6, Vector6};
 use numpy::ndarray::{Array1, Array2};
-use numpy::{
-    AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayDyn, PyArrayLikeDyn, PyArrayMethods,
-};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayDescrMethods, PyArrayDyn, PyArrayMethods};
+use numpy::{PyUntypedArray, PyUntypedArrayMethods};
 use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyBytes, PyFloat, PyInt, PyString};
 
-use crate::errors::raise;
+use crate::errors::{raise, Exc};
 
 /// An `InputError` naming the argument.
 pub fn input_error(py: Python<'_>, name: &str, reason: impl std::fmt::Display) -> PyErr {
-    raise(py, "InputError", format!("invalid `{name}`: {reason}"))
+    raise(py, Exc::Input, format!("invalid `{name}`: {reason}"))
+}
+
+/// A short description of a Python value for error messages.
+fn describe(obj: &Bound<'_, PyAny>) -> String {
+    let type_name = obj
+        .get_type()
+        .name()
+        .map(|n| n.to_string())
+        .unwrap_or_else(|_| "?".into());
+    let mut repr = obj
+        .repr()
+        .map(|r| r.to_string())
+        .unwrap_or_else(|_| "?".into());
+    if repr.chars().count() > 60 {
+        repr = repr.chars().take(57).collect::<String>() + "...";
+    }
+    format!("{type_name} {repr}")
 }
 
 /// The values of an array-like argument, its shape, refusing NaN and inf.
+///
+/// Numbers must be real numbers: Python or NumPy integers and floats. Strings, booleans,
+/// complex numbers, `None` and other objects are refused, naming the argument.
 pub fn floats(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<(Vec<f64>, Vec<usize>)> {
     let py = obj.py();
-    // Fast path: a float64 array needs no conversion and cannot be complex.
+    // Fast path: a float64 array needs no conversion.
     if let Ok(arr) = obj.cast::<PyArrayDyn<f64>>() {
         let ro = arr
             .try_readonly()
@@ -31,24 +51,167 @@ pub fn floats(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<(Vec<f64>, Vec<usi
             view.iter().copied().collect(),
         );
     }
-    // Complex values would lose their imaginary part in the cast: refuse them.
-    let complex = match obj.getattr("dtype").and_then(|d| d.getattr("kind")) {
-        Ok(kind) => kind.extract::<String>().is_ok_and(|k| k == "c"),
-        Err(_) => obj.is_instance_of::<pyo3::types::PyComplex>(),
-    };
-    if complex {
-        return Err(input_error(py, name, "complex values are not accepted"));
+    if obj.is_none() {
+        return Err(input_error(py, name, "expected numbers, got None"));
     }
-    let arr: PyArrayLikeDyn<'_, f64, AllowTypeChange> = obj
-        .extract()
-        .map_err(|e| input_error(py, name, format!("not an array of numbers ({e})")))?;
-    let view = arr.as_array();
+    if obj.is_instance_of::<PyString>() || obj.is_instance_of::<PyBytes>() {
+        return Err(input_error(
+            py,
+            name,
+            format!(
+                "expected numbers, got the string {} (numbers are not parsed from text)",
+                describe(obj)
+            ),
+        ));
+    }
+    // Anything else goes through numpy.asarray, and its kind decides.
+    let arr = if let Ok(a) = obj.cast::<PyUntypedArray>() {
+        a.clone()
+    } else {
+        py.import("numpy")?
+            .call_method1("asarray", (obj,))
+            .and_then(|a| Ok(a.cast_into::<PyUntypedArray>()?))
+            .map_err(|e| input_error(py, name, format!("not an array of numbers ({e})")))?
+    };
+    let kind = arr.dtype().kind();
+    let refused = match kind {
+        b'f' | b'i' | b'u' => None,
+        b'b' => Some("booleans are not numbers"),
+        b'c' => Some("complex values are not accepted"),
+        b'U' | b'S' => Some("strings are not numbers (numbers are not parsed from text)"),
+        b'O' => Some("not all elements are numbers (None, or an object?)"),
+        _ => Some("not an array of real numbers"),
+    };
+    if let Some(why) = refused {
+        return Err(input_error(
+            py,
+            name,
+            format!("{why}: got {}", describe(obj)),
+        ));
+    }
+    let as_f64 = arr
+        .call_method1("astype", ("float64",))
+        .map_err(|e| input_error(py, name, format!("cannot be converted to float ({e})")))?;
+    let arr = as_f64
+        .cast::<PyArrayDyn<f64>>()
+        .map_err(|e| input_error(py, name, format!("cannot be converted to float ({e})")))?;
+    let ro = arr
+        .try_readonly()
+        .map_err(|e| input_error(py, name, format!("cannot be read ({e})")))?;
+    let view = ro.as_array();
     finite_values(
         py,
         name,
         view.shape().to_vec(),
         view.iter().copied().collect(),
     )
+}
+
+/// A real number argument (a Python or NumPy int or float, or a 0-d array): refuses strings,
+/// booleans, complex numbers, `None` and NaN. Infinities pass; see [`finite`].
+pub fn real(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
+    // Fast paths: an exact float or int.
+    if let Ok(f) = obj.cast_exact::<PyFloat>() {
+        let v = f.value();
+        if v.is_nan() {
+            return Err(input_error(obj.py(), name, "is NaN (must be a number)"));
+        }
+        return Ok(v);
+    }
+    if obj.is_instance_of::<PyBool>() {
+        return Err(input_error(
+            obj.py(),
+            name,
+            format!("expected a real number, got {}", describe(obj)),
+        ));
+    }
+    if let Ok(i) = obj.cast_exact::<PyInt>() {
+        return i
+            .extract::<f64>()
+            .map_err(|e| input_error(obj.py(), name, e));
+    }
+    // NumPy scalars and 0-d arrays; strings, None and the rest are refused by `floats`.
+    let (v, shape) = match floats(obj, name) {
+        Ok(x) => x,
+        // `floats` refuses non-finite values; a scalar may be infinite.
+        Err(e) => match obj.extract::<f64>() {
+            Ok(x) if x.is_infinite() && !obj.is_instance_of::<PyString>() => return Ok(x),
+            _ => return Err(e),
+        },
+    };
+    if !shape.is_empty() {
+        return Err(input_error(
+            obj.py(),
+            name,
+            format!("expected a number, got an array of shape {shape:?}"),
+        ));
+    }
+    Ok(v[0])
+}
+
+/// A finite real number argument (see [`real`]).
+pub fn finite(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
+    let v = real(obj, name)?;
+    if !v.is_finite() {
+        return Err(input_error(obj.py(), name, format!("{v} is not finite")));
+    }
+    Ok(v)
+}
+
+/// An optional finite real number (`None` passes through).
+pub fn opt_finite(obj: Option<&Bound<'_, PyAny>>, name: &str) -> PyResult<Option<f64>> {
+    match obj {
+        Some(o) if !o.is_none() => Ok(Some(finite(o, name)?)),
+        _ => Ok(None),
+    }
+}
+
+/// A whole number argument of at least `min`: a Python or NumPy integer (not a bool, not a
+/// float), refused with its name otherwise.
+pub fn count(obj: &Bound<'_, PyAny>, name: &str, min: u64) -> PyResult<u64> {
+    let py = obj.py();
+    let bad = || {
+        input_error(
+            py,
+            name,
+            format!("expected a whole number >= {min}, got {}", describe(obj)),
+        )
+    };
+    if obj.is_instance_of::<PyBool>() || obj.is_instance_of::<PyFloat>() {
+        return Err(bad());
+    }
+    // Python ints and anything with `__index__` (NumPy integers).
+    let index = obj.call_method0("__index__").map_err(|_| bad())?;
+    let v: i128 = index.extract().map_err(|_| bad())?;
+    if v < i128::from(min) || v > i128::from(u64::MAX) {
+        return Err(bad());
+    }
+    Ok(v as u64)
+}
+
+/// An optional whole number (see [`count`]).
+pub fn opt_count(obj: Option<&Bound<'_, PyAny>>, name: &str, min: u64) -> PyResult<Option<u64>> {
+    match obj {
+        Some(o) if !o.is_none() => Ok(Some(count(o, name, min)?)),
+        _ => Ok(None),
+    }
+}
+
+/// Refuses a non-finite result of `function`, naming the function and its inputs: a
+/// finite input can overflow (a 1e200 rate squared).
+pub fn finite_output(py: Python<'_>, function: &str, inputs: &str, values: &[f64]) -> PyResult<()> {
+    match values.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(i) => Err(raise(
+            py,
+            Exc::Input,
+            format!(
+                "`{function}` overflowed: element {i} of its result is {} for {inputs} \
+                 (the inputs are too large for a finite result)",
+                values[i]
+            ),
+        )),
+    }
 }
 
 fn finite_values(

@@ -1,26 +1,93 @@
 //! Raising the exception classes of `stewart.errors` from Rust.
 //!
-//! The tree is defined in Python (so it can be documented, subclassed and
-//! pickled like any Python exception) and looked up here by name.
+//! The tree is defined in Python (so it can be documented, subclassed and pickled like any
+//! Python exception). The classes are looked up once, when the extension module is imported
+//! ([`init`]): a class missing there fails the import instead of turning later errors into
+//! something else, and a binding names a class by the [`Exc`] enum, so a misspelt name does
+//! not compile.
 
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
+use pyo3::sync::PyOnceLock;
+use pyo3::types::{PyDict, PyType};
 
-/// Builds an instance of `stewart.errors.<class_name>(msg)` as a `PyErr`.
-///
-/// If the module cannot be imported or the name is not an exception class
-/// there, the message is kept and raised as a plain `ValueError` instead, so
-/// a binding never loses the core's explanation.
-pub fn raise(py: Python<'_>, class_name: &str, msg: String) -> PyErr {
-    let instance = py
-        .import("stewart.errors")
-        .and_then(|module| module.getattr(class_name))
-        .and_then(|class| class.call1((msg.as_str(),)));
-    match instance {
-        Ok(value) if value.is_instance_of::<pyo3::exceptions::PyBaseException>() => {
-            PyErr::from_value(value)
+/// The exception classes of `stewart.errors`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Exc {
+    Stewart,
+    Input,
+    Parameter,
+    UnreachablePose,
+    Singularity,
+    Convergence,
+    Simulation,
+}
+
+impl Exc {
+    const ALL: [Exc; 7] = [
+        Exc::Stewart,
+        Exc::Input,
+        Exc::Parameter,
+        Exc::UnreachablePose,
+        Exc::Singularity,
+        Exc::Convergence,
+        Exc::Simulation,
+    ];
+
+    /// The class's name in `stewart.errors`.
+    pub fn class_name(self) -> &'static str {
+        match self {
+            Exc::Stewart => "StewartError",
+            Exc::Input => "InputError",
+            Exc::Parameter => "ParameterError",
+            Exc::UnreachablePose => "UnreachablePoseError",
+            Exc::Singularity => "SingularityError",
+            Exc::Convergence => "ConvergenceError",
+            Exc::Simulation => "SimulationError",
         }
-        _ => PyValueError::new_err(msg),
+    }
+}
+
+static CLASSES: PyOnceLock<Vec<Py<PyType>>> = PyOnceLock::new();
+
+/// Imports `stewart.errors` and resolves every class of [`Exc`], checking that each derives
+/// from `StewartError`. Called once from the module's initialisation.
+pub fn init(py: Python<'_>) -> PyResult<()> {
+    CLASSES.get_or_try_init(py, || -> PyResult<Vec<Py<PyType>>> {
+        let module = py.import("stewart.errors")?;
+        let base = module.getattr("StewartError")?.cast_into::<PyType>()?;
+        Exc::ALL
+            .iter()
+            .map(|e| {
+                let class = module.getattr(e.class_name())?.cast_into::<PyType>()?;
+                if !class.is_subclass(&base)? {
+                    return Err(pyo3::exceptions::PyImportError::new_err(format!(
+                        "stewart.errors.{} does not derive from StewartError",
+                        e.class_name()
+                    )));
+                }
+                Ok(class.unbind())
+            })
+            .collect()
+    })?;
+    Ok(())
+}
+
+fn class<'py>(py: Python<'py>, exc: Exc) -> PyResult<Bound<'py, PyType>> {
+    init(py)?;
+    let classes = CLASSES.get(py).expect("initialised above");
+    let i = Exc::ALL
+        .iter()
+        .position(|e| *e == exc)
+        .expect("every Exc is in ALL");
+    Ok(classes[i].bind(py).clone())
+}
+
+/// An instance of `stewart.errors.<exc>(msg)` as a `PyErr`. Should the class fail to build
+/// (it cannot once the module imported), that failure is raised instead.
+pub fn raise(py: Python<'_>, exc: Exc, msg: String) -> PyErr {
+    match class(py, exc).and_then(|c| c.call1((msg,))) {
+        Ok(value) => PyErr::from_value(value),
+        Err(e) => e,
     }
 }
 
@@ -28,15 +95,15 @@ pub fn raise(py: Python<'_>, class_name: &str, msg: String) -> PyErr {
 pub fn to_pyerr(py: Python<'_>, e: &stewart_core::Error) -> PyErr {
     use stewart_core::Error as E;
     let class = match e {
-        E::Parameter { .. } => "ParameterError",
-        E::InvalidInput { .. } => "InputError",
-        E::UnreachablePose { .. } => "UnreachablePoseError",
-        E::Singular { .. } => "SingularityError",
-        E::ForwardKinematics { .. } => "ConvergenceError",
+        E::Parameter { .. } => Exc::Parameter,
+        E::InvalidInput { .. } => Exc::Input,
+        E::UnreachablePose { .. } => Exc::UnreachablePose,
+        E::Singular { .. } => Exc::Singularity,
+        E::ForwardKinematics { .. } => Exc::Convergence,
         E::Simulation { time, leg, reason } => {
             return simulation_error(py, e.to_string(), *time, *leg, reason);
         }
-        _ => "StewartError",
+        _ => Exc::Stewart,
     };
     raise(py, class, e.to_string())
 }
@@ -49,19 +116,16 @@ pub fn simulation_error(
     leg: Option<usize>,
     reason: &str,
 ) -> PyErr {
-    let built = py
-        .import("stewart.errors")
-        .and_then(|m| m.getattr("SimulationError"))
-        .and_then(|cls| {
-            let kwargs = pyo3::types::PyDict::new(py);
-            kwargs.set_item("time", time)?;
-            kwargs.set_item("leg", leg)?;
-            kwargs.set_item("reason", reason)?;
-            cls.call((message.as_str(),), Some(&kwargs))
-        });
+    let built = class(py, Exc::Simulation).and_then(|cls| {
+        let kwargs = PyDict::new(py);
+        kwargs.set_item("time", time)?;
+        kwargs.set_item("leg", leg)?;
+        kwargs.set_item("reason", reason)?;
+        cls.call((message.as_str(),), Some(&kwargs))
+    });
     match built {
         Ok(v) => PyErr::from_value(v),
-        Err(_) => pyo3::exceptions::PyRuntimeError::new_err(message),
+        Err(e) => e,
     }
 }
 

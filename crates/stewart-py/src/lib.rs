@@ -22,6 +22,8 @@ fn ping() -> &'static str {
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    // The exception classes, resolved once: a missing one fails the import.
+    errors::init(m.py())?;
     m.add_function(wrap_pyfunction!(ping, m)?)?;
     m.add_class::<platform::PyPlatform>()?;
     m.add_class::<trajectory::PyTrajectory>()?;

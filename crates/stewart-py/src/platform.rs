@@ -7,7 +7,7 @@ use pyo3::types::PyDict;
 use stewart_core::{FkOptions, FkStatus, Platform, Pose};
 
 use crate::convert::*;
-use crate::errors::{raise, IntoPy};
+use crate::errors::{raise, Exc, IntoPy};
 
 /// A Stewart platform: geometry, bodies, legs, actuators and gravity (SI units).
 ///
@@ -30,6 +30,7 @@ impl PyPlatform {
     fn map_rows<F, const K: usize>(
         &self,
         py: Python<'_>,
+        function: &str,
         args: [(&Bound<'_, PyAny>, &str); K],
         f: F,
     ) -> PyResult<(Vec<Vector6<f64>>, bool)>
@@ -54,12 +55,32 @@ impl PyPlatform {
                 })
                 .collect()
         });
-        Ok((out.py_err(py)?, batched))
+        let out = out.py_err(py)?;
+        // Finite inputs can still overflow: refuse the row, naming the function and inputs.
+        if let Some(k) = out.iter().position(|r| !r.iter().all(|x| x.is_finite())) {
+            let inputs: Vec<String> = batches
+                .iter()
+                .map(|(name, rows)| format!("`{name}` = {:?}", row(rows, k).as_slice()))
+                .collect();
+            let at = if n > 1 {
+                format!(" (row {k})")
+            } else {
+                String::new()
+            };
+            finite_output(
+                py,
+                &format!("Platform.{function}"),
+                &format!("{}{at}", inputs.join(", ")),
+                out[k].as_slice(),
+            )?;
+        }
+        Ok((out, batched))
     }
 
     fn mats<'py, F>(
         &self,
         py: Python<'py>,
+        function: &str,
         arg: &Bound<'py, PyAny>,
         f: F,
     ) -> PyResult<Bound<'py, PyAny>>
@@ -69,7 +90,16 @@ impl PyPlatform {
         let (a, batched) = batch6(arg, "pose")?;
         let out: stewart_core::Result<Vec<_>> =
             a.iter().map(|x| f(&self.inner, &pose_of(x))).collect();
-        Ok(py_mats6(py, &out.py_err(py)?, batched))
+        let out = out.py_err(py)?;
+        for (k, m) in out.iter().enumerate() {
+            finite_output(
+                py,
+                &format!("Platform.{function}"),
+                &format!("`pose` = {:?}", a[k].as_slice()),
+                m.as_slice(),
+            )?;
+        }
+        Ok(py_mats6(py, &out, batched))
     }
 }
 
@@ -90,7 +120,7 @@ impl PyPlatform {
         if !d.is_instance_of::<PyDict>() {
             return Err(raise(
                 py,
-                "ParameterError",
+                Exc::Parameter,
                 format!(
                     "parameter `(root)`: expected a dict, got {}",
                     d.get_type().name()?
@@ -120,13 +150,13 @@ impl PyPlatform {
         let text = std::fs::read_to_string(&path).map_err(|e| {
             raise(
                 py,
-                "ParameterError",
+                Exc::Parameter,
                 format!("cannot read parameter file {}: {e}", path.display()),
             )
         })?;
         Platform::from_toml_str(&text)
             .map(|inner| PyPlatform { inner })
-            .map_err(|e| raise(py, "ParameterError", format!("{}: {e}", path.display())))
+            .map_err(|e| raise(py, Exc::Parameter, format!("{}: {e}", path.display())))
     }
 
     /// Writes the parameter file as TOML (every key written).
@@ -134,7 +164,7 @@ impl PyPlatform {
         std::fs::write(&path, self.inner.to_toml_string()).map_err(|e| {
             raise(
                 py,
-                "StewartError",
+                Exc::Stewart,
                 format!("cannot write {}: {e}", path.display()),
             )
         })
@@ -249,7 +279,9 @@ impl PyPlatform {
         py: Python<'py>,
         pose: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let (out, b) = self.map_rows(py, [(pose, "pose")], |p, x, _| p.leg_lengths(x))?;
+        let (out, b) = self.map_rows(py, "inverse_kinematics", [(pose, "pose")], |p, x, _| {
+            p.leg_lengths(x)
+        })?;
         Ok(py_batch(py, &out, b))
     }
 
@@ -282,7 +314,9 @@ impl PyPlatform {
         py: Python<'py>,
         pose: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        self.mats(py, pose, |p, x| Ok(p.inverse_kinematics(x)?.jacobian))
+        self.mats(py, "jacobian", pose, |p, x| {
+            Ok(p.inverse_kinematics(x)?.jacobian)
+        })
     }
 
     /// Leg rates `dL/dt = J t` (m/s).
@@ -292,9 +326,12 @@ impl PyPlatform {
         pose: &Bound<'py, PyAny>,
         twist: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let (out, b) = self.map_rows(py, [(pose, "pose"), (twist, "twist")], |p, x, [_, t]| {
-            Ok(p.inverse_kinematics(x)?.rates(t))
-        })?;
+        let (out, b) = self.map_rows(
+            py,
+            "leg_rates",
+            [(pose, "pose"), (twist, "twist")],
+            |p, x, [_, t]| Ok(p.inverse_kinematics(x)?.rates(t)),
+        )?;
         Ok(py_batch(py, &out, b))
     }
 
@@ -308,6 +345,7 @@ impl PyPlatform {
     ) -> PyResult<Bound<'py, PyAny>> {
         let (out, b) = self.map_rows(
             py,
+            "leg_accelerations",
             [(pose, "pose"), (twist, "twist"), (accel, "accel")],
             |p, x, [_, t, a]| Ok(p.inverse_kinematics(x)?.accelerations(t, a)),
         )?;
@@ -419,6 +457,7 @@ impl PyPlatform {
         check_kappa_max(py, kappa_max)?;
         let (out, b) = self.map_rows(
             py,
+            "forward_dynamics",
             [(pose, "pose"), (twist, "twist"), (leg_forces, "leg_forces")],
             |p, x, [_, t, u]| {
                 if check {
@@ -445,6 +484,7 @@ impl PyPlatform {
         check_kappa_max(py, kappa_max)?;
         let (out, b) = self.map_rows(
             py,
+            "inverse_dynamics",
             [(pose, "pose"), (twist, "twist"), (accel, "accel")],
             |p, x, [_, t, a]| {
                 if check {
@@ -468,7 +508,19 @@ impl PyPlatform {
         let t = vec6(twist, "twist")?;
         let u = vec6(leg_forces, "leg_forces")?;
         let legs = self.inner.inverse_kinematics(&pose_of(&x)).py_err(py)?;
-        Ok(u.dot(&legs.rates(&t)))
+        let power = u.dot(&legs.rates(&t));
+        finite_output(
+            py,
+            "Platform.actuator_power",
+            &format!(
+                "`pose` = {:?}, `twist` = {:?}, `leg_forces` = {:?}",
+                x.as_slice(),
+                t.as_slice(),
+                u.as_slice()
+            ),
+            &[power],
+        )?;
+        Ok(power)
     }
 
     /// Task-space mass matrix `M_x` (6×6; kg, kg·m, kg·m²).
@@ -477,7 +529,9 @@ impl PyPlatform {
         py: Python<'py>,
         pose: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        self.mats(py, pose, |p, x| Ok(p.pose_dynamics(x)?.mass_matrix))
+        self.mats(py, "mass_matrix", pose, |p, x| {
+            Ok(p.pose_dynamics(x)?.mass_matrix)
+        })
     }
 
     /// Joint-space mass matrix `M_q = J⁻ᵀ M_x J⁻¹` (6×6, kg), without rotor inertia.
@@ -486,7 +540,9 @@ impl PyPlatform {
         py: Python<'py>,
         pose: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        self.mats(py, pose, |p, x| Ok(p.joint_dynamics(x)?.mass_matrix()))
+        self.mats(py, "joint_mass_matrix", pose, |p, x| {
+            Ok(p.joint_dynamics(x)?.mass_matrix())
+        })
     }
 
     /// Task-space gravity wrench `g_x` (N, N·m).
@@ -495,7 +551,7 @@ impl PyPlatform {
         py: Python<'py>,
         pose: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let (out, b) = self.map_rows(py, [(pose, "pose")], |p, x, _| {
+        let (out, b) = self.map_rows(py, "gravity_wrench", [(pose, "pose")], |p, x, _| {
             Ok(p.pose_dynamics(x)?.gravity)
         })?;
         Ok(py_batch(py, &out, b))
@@ -507,7 +563,7 @@ impl PyPlatform {
         py: Python<'py>,
         pose: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let (out, b) = self.map_rows(py, [(pose, "pose")], |p, x, _| {
+        let (out, b) = self.map_rows(py, "gravity_forces", [(pose, "pose")], |p, x, _| {
             Ok(p.joint_dynamics(x)?.gravity)
         })?;
         Ok(py_batch(py, &out, b))
@@ -520,9 +576,12 @@ impl PyPlatform {
         pose: &Bound<'py, PyAny>,
         twist: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let (out, b) = self.map_rows(py, [(pose, "pose"), (twist, "twist")], |p, x, [_, t]| {
-            Ok(p.pose_dynamics(x)?.bias(p, t))
-        })?;
+        let (out, b) = self.map_rows(
+            py,
+            "bias_wrench",
+            [(pose, "pose"), (twist, "twist")],
+            |p, x, [_, t]| Ok(p.pose_dynamics(x)?.bias(p, t)),
+        )?;
         Ok(py_batch(py, &out, b))
     }
 
@@ -535,6 +594,7 @@ impl PyPlatform {
     ) -> PyResult<Bound<'py, PyAny>> {
         let (out, b) = self.map_rows(
             py,
+            "coriolis_forces",
             [(pose, "pose"), (leg_rates, "leg_rates")],
             |p, x, [_, qd]| Ok(p.joint_dynamics(x)?.coriolis(p, qd)),
         )?;
@@ -551,6 +611,7 @@ impl PyPlatform {
     ) -> PyResult<Bound<'py, PyAny>> {
         let (out, b) = self.map_rows(
             py,
+            "christoffel_product",
             [(pose, "pose"), (leg_rates, "leg_rates"), (y, "y")],
             |p, x, [_, qd, y]| Ok(p.joint_dynamics(x)?.christoffel_product(p, qd, y)),
         )?;
@@ -567,7 +628,18 @@ impl PyPlatform {
         let x = vec6(pose, "pose")?;
         let qd = vec6(leg_rates, "leg_rates")?;
         let jd = self.inner.joint_dynamics(&pose_of(&x)).py_err(py)?;
-        Ok(py_mat6(py, &jd.christoffel_matrix(&self.inner, &qd)))
+        let c = jd.christoffel_matrix(&self.inner, &qd);
+        finite_output(
+            py,
+            "Platform.christoffel_matrix",
+            &format!(
+                "`pose` = {:?}, `leg_rates` = {:?}",
+                x.as_slice(),
+                qd.as_slice()
+            ),
+            c.as_slice(),
+        )?;
+        Ok(py_mat6(py, &c))
     }
 
     /// Energy of platform and legs: `{"kinetic", "potential", "total"}` (J).
@@ -580,6 +652,12 @@ impl PyPlatform {
         let x = vec6(pose, "pose")?;
         let t = vec6(twist, "twist")?;
         let e = self.inner.energy(&pose_of(&x), &t).py_err(py)?;
+        finite_output(
+            py,
+            "Platform.energy",
+            &format!("`pose` = {:?}, `twist` = {:?}", x.as_slice(), t.as_slice()),
+            &[e.kinetic, e.potential],
+        )?;
         let d = PyDict::new(py);
         d.set_item("kinetic", e.kinetic)?;
         d.set_item("potential", e.potential)?;
@@ -617,7 +695,7 @@ pub fn euler_angles<'py>(
         ));
     }
     let r = nalgebra::Matrix3::from_row_slice(&v);
-    let e = stewart_core::rotation::euler_zyx(&r);
+    let e = stewart_core::rotation::euler_zyx_checked(&r, "rotation", 1e-9).py_err(py)?;
     Ok(numpy::ndarray::Array1::from_iter(e.iter().copied()).into_pyarray(py))
 }
 
@@ -646,7 +724,7 @@ pub fn angular_velocity_to_euler_rates<'py>(
     let r = stewart_core::rotation::omega_to_euler_rates(&a, &w).ok_or_else(|| {
         raise(
             py,
-            "SingularityError",
+            Exc::Singularity,
             format!("pitch {} rad is ±90°: Euler rates are undefined", a[1]),
         )
     })?;

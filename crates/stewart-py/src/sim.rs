@@ -28,8 +28,13 @@ impl PyDisturbance {
     /// A step `d(t) = amplitude` for `t ≥ time` (N per leg; a number for all legs). The seed's
     /// "unit step" is `step(0.0, 1.0)`. Put `time` on a control tick.
     #[staticmethod]
-    #[pyo3(signature = (time=0.0, amplitude=None))]
-    fn step(py: Python<'_>, time: f64, amplitude: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+    #[pyo3(signature = (time=None, amplitude=None))]
+    fn step(
+        py: Python<'_>,
+        time: Option<&Bound<'_, PyAny>>,
+        amplitude: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let time = opt_finite(time, "time")?.unwrap_or(0.0);
         let a = match amplitude {
             Some(a) => per_leg(a, "amplitude")?,
             None => Vector6::repeat(1.0),
@@ -54,8 +59,13 @@ impl PyDisturbance {
     }
 
     /// The disturbance (N per leg) at time `t`.
-    fn at<'py>(&self, py: Python<'py>, t: f64) -> Bound<'py, PyArray1<f64>> {
-        py6(py, &self.inner.at(t, 0.0))
+    fn at<'py>(
+        &self,
+        py: Python<'py>,
+        t: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let t = finite(t, "t")?;
+        Ok(py6(py, &self.inner.at(t, 0.0)))
     }
 }
 
@@ -70,15 +80,19 @@ pub struct PySensors {
 #[pymethods]
 impl PySensors {
     #[new]
-    #[pyo3(signature = (quantization=0.0, length_noise=0.0, rate_noise=0.0, seed=0, estimate_pose=false))]
+    #[pyo3(signature = (quantization=None, length_noise=None, rate_noise=None, seed=None, estimate_pose=false))]
     fn new(
-        quantization: f64,
-        length_noise: f64,
-        rate_noise: f64,
-        seed: u64,
+        quantization: Option<&Bound<'_, PyAny>>,
+        length_noise: Option<&Bound<'_, PyAny>>,
+        rate_noise: Option<&Bound<'_, PyAny>>,
+        seed: Option<&Bound<'_, PyAny>>,
         estimate_pose: bool,
-    ) -> Self {
-        PySensors {
+    ) -> PyResult<Self> {
+        let quantization = opt_finite(quantization, "quantization")?.unwrap_or(0.0);
+        let length_noise = opt_finite(length_noise, "length_noise")?.unwrap_or(0.0);
+        let rate_noise = opt_finite(rate_noise, "rate_noise")?.unwrap_or(0.0);
+        let seed = opt_count(seed, "seed", 0)?.unwrap_or(0);
+        Ok(PySensors {
             inner: SensorOptions {
                 quantization,
                 length_noise,
@@ -86,7 +100,7 @@ impl PySensors {
                 seed,
                 estimate_pose,
             },
-        }
+        })
     }
     #[getter]
     fn quantization(&self) -> f64 {
@@ -162,20 +176,23 @@ pub struct PyPlant {
 #[pymethods]
 impl PyPlant {
     #[new]
-    #[pyo3(signature = (platform, command="force", control_period=1e-3, substeps=None, disturbance=None, sensors=None, kappa_max=1e3, kappa_check_every=1, current_bandwidth=None))]
+    #[pyo3(signature = (platform, command="force", control_period=1e-3, substeps=None, disturbance=None, sensors=None, kappa_max=1e3, kappa_check_every=None, current_bandwidth=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         platform: Py<PyPlatform>,
         command: &str,
         control_period: f64,
-        substeps: Option<usize>,
+        substeps: Option<&Bound<'_, PyAny>>,
         disturbance: Option<PyRef<'_, PyDisturbance>>,
         sensors: Option<PyRef<'_, PySensors>>,
         kappa_max: f64,
-        kappa_check_every: usize,
+        kappa_check_every: Option<&Bound<'_, PyAny>>,
         current_bandwidth: Option<f64>,
     ) -> PyResult<Self> {
+        let substeps = opt_count(substeps, "substeps", 1)?.map(|n| n as usize);
+        let kappa_check_every =
+            opt_count(kappa_check_every, "kappa_check_every", 0)?.unwrap_or(1) as usize;
         let opts = plant_options(
             py,
             command,
@@ -296,7 +313,7 @@ type RunOutcome = (String, f64, Option<usize>, String);
 /// Runs the closed loop wholly in Rust with the GIL released and returns
 /// `(arrays, status)`: a dict of numpy arrays and `(kind, time, leg, reason)`.
 #[pyfunction]
-#[pyo3(signature = (platform, trajectory, controller, duration, control_period=1e-3, substeps=None, disturbance=None, sensors=None, initial_pose=None, initial_twist=None, kappa_max=1e3, kappa_check_every=1, current_bandwidth=None, continuous_control=false, check_signals=true))]
+#[pyo3(signature = (platform, trajectory, controller, duration, control_period=1e-3, substeps=None, disturbance=None, sensors=None, initial_pose=None, initial_twist=None, kappa_max=1e3, kappa_check_every=None, current_bandwidth=None, continuous_control=false, check_signals=true))]
 #[allow(clippy::too_many_arguments)]
 pub fn simulate<'py>(
     py: Python<'py>,
@@ -305,17 +322,20 @@ pub fn simulate<'py>(
     controller: &mut PyController,
     duration: f64,
     control_period: f64,
-    substeps: Option<usize>,
+    substeps: Option<&Bound<'py, PyAny>>,
     disturbance: Option<PyRef<'py, PyDisturbance>>,
     sensors: Option<PyRef<'py, PySensors>>,
     initial_pose: Option<&Bound<'py, PyAny>>,
     initial_twist: Option<&Bound<'py, PyAny>>,
     kappa_max: f64,
-    kappa_check_every: usize,
+    kappa_check_every: Option<&Bound<'py, PyAny>>,
     current_bandwidth: Option<f64>,
     continuous_control: bool,
     check_signals: bool,
 ) -> PyResult<(Bound<'py, PyDict>, RunOutcome)> {
+    let substeps = opt_count(substeps, "substeps", 1)?.map(|n| n as usize);
+    let kappa_check_every =
+        opt_count(kappa_check_every, "kappa_check_every", 0)?.unwrap_or(1) as usize;
     let plant = plant_options(
         py,
         "force",

@@ -3,7 +3,7 @@
 use nalgebra::Vector6;
 use numpy::PyArray1;
 use pyo3::prelude::*;
-use stewart_core::{JointReference, SampledTrajectory, Trajectory};
+use stewart_core::{HermiteTrajectory, JointReference, SampledTrajectory, Trajectory};
 
 use crate::convert::*;
 use crate::errors::IntoPy;
@@ -12,7 +12,9 @@ use crate::platform::PyPlatform;
 /// A reference trajectory in pose space, exact in its first two derivatives.
 ///
 /// Build one with `Trajectory.kane`, `Trajectory.hold`, `Trajectory.ramp_sine`,
-/// `Trajectory.sampled`, `Trajectory.case2_printed` or `Trajectory.case2_kane`.
+/// `Trajectory.per_axis_sine`, `Trajectory.sampled`, `Trajectory.hermite`,
+/// `Trajectory.from_function`, `Trajectory.case2_printed` or `Trajectory.case2_kane`, and
+/// combine them with `Trajectory.sum` (or `+`) and `Trajectory.sequence`.
 #[pyclass(name = "Trajectory", module = "stewart._core", frozen)]
 #[derive(Clone)]
 pub struct PyTrajectory {
@@ -88,14 +90,16 @@ fn home_or(p: Option<&Bound<'_, PyAny>>) -> PyResult<Vector6<f64>> {
 impl PyTrajectory {
     /// Kane's transition (seed eq. 5, cycloidal) from `start` at `t0` to `end` at `tf`.
     #[staticmethod]
-    #[pyo3(signature = (start, end, t0=0.0, tf=1.0))]
+    #[pyo3(signature = (start, end, t0=None, tf=None))]
     fn kane(
         py: Python<'_>,
         start: &Bound<'_, PyAny>,
         end: &Bound<'_, PyAny>,
-        t0: f64,
-        tf: f64,
+        t0: Option<&Bound<'_, PyAny>>,
+        tf: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
+        let t0 = opt_finite(t0, "t0")?.unwrap_or(0.0);
+        let tf = opt_finite(tf, "tf")?.unwrap_or(1.0);
         let t = Trajectory::kane(vec6(start, "start")?, vec6(end, "end")?, t0, tf).py_err(py)?;
         Ok(PyTrajectory { inner: t })
     }
@@ -108,30 +112,188 @@ impl PyTrajectory {
         })
     }
 
-    /// `x(t) = base + a t − b sin(omega t)` per pose coordinate.
+    /// `x(t) = base + a t − b sin(omega t)` per pose coordinate (omega in rad/s, default π).
     #[staticmethod]
-    #[pyo3(signature = (base, a, b, omega=std::f64::consts::PI))]
+    #[pyo3(signature = (base, a, b, omega=None))]
     fn ramp_sine(
+        py: Python<'_>,
         base: &Bound<'_, PyAny>,
         a: &Bound<'_, PyAny>,
         b: &Bound<'_, PyAny>,
-        omega: f64,
+        omega: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
-        if !omega.is_finite() {
+        let omega = opt_finite(omega, "omega")?.unwrap_or(std::f64::consts::PI);
+        let t = Trajectory::ramp_sine(vec6(base, "base")?, vec6(a, "a")?, vec6(b, "b")?, omega)
+            .py_err(py)?;
+        Ok(PyTrajectory { inner: t })
+    }
+
+    /// `x(t) = offset + amplitude sin(2π frequency t + phase)` per pose coordinate: each of
+    /// `amplitude` (m, rad), `frequency` (Hz, >= 0) and `phase` (rad) a number for all six
+    /// coordinates or six values; `offset` (6,) defaults to the default home pose.
+    #[staticmethod]
+    #[pyo3(signature = (amplitude, frequency, phase=None, offset=None))]
+    fn per_axis_sine(
+        py: Python<'_>,
+        amplitude: &Bound<'_, PyAny>,
+        frequency: &Bound<'_, PyAny>,
+        phase: Option<&Bound<'_, PyAny>>,
+        offset: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let phase = match phase {
+            Some(p) if !p.is_none() => per_leg(p, "phase")?,
+            _ => Vector6::zeros(),
+        };
+        let t = Trajectory::per_axis_sine(
+            opt_vec6(offset, "offset")?.unwrap_or(stewart_core::Platform::default().home_pose),
+            per_leg(amplitude, "amplitude")?,
+            per_leg(frequency, "frequency")?,
+            phase,
+        )
+        .py_err(py)?;
+        Ok(PyTrajectory { inner: t })
+    }
+
+    /// The sum of trajectories: poses, rates and accelerations added coordinate by
+    /// coordinate (e.g. `hold(home) + per_axis_sine(..., offset=zeros)`). Also `a + b`.
+    #[staticmethod]
+    fn sum(py: Python<'_>, terms: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let list = trajectories(terms, "terms")?;
+        Ok(PyTrajectory {
+            inner: Trajectory::sum(list).py_err(py)?,
+        })
+    }
+
+    fn __add__(&self, py: Python<'_>, other: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let o = other.cast::<PyTrajectory>().map_err(|_| {
+            input_error(
+                py,
+                "other",
+                "only a Trajectory can be added to a Trajectory",
+            )
+        })?;
+        Ok(PyTrajectory {
+            inner: Trajectory::sum(vec![self.inner.clone(), o.get().inner.clone()]).py_err(py)?,
+        })
+    }
+
+    /// `segments[0]` until `switch_times[0]`, then `segments[1]`, …: every segment runs on the
+    /// global time and must meet the previous one's pose at its switching time (rates may
+    /// jump); one switching time fewer than segments, strictly increasing.
+    #[staticmethod]
+    fn sequence(
+        py: Python<'_>,
+        segments: &Bound<'_, PyAny>,
+        switch_times: &Bound<'_, PyAny>,
+    ) -> PyResult<Self> {
+        let list = trajectories(segments, "segments")?;
+        let (t, shape) = floats(switch_times, "switch_times")?;
+        if shape.len() != 1 {
             return Err(input_error(
-                base.py(),
-                "omega",
-                format!("{omega} is not finite"),
+                py,
+                "switch_times",
+                format!("expected a 1-D array, got shape {shape:?}"),
             ));
         }
         Ok(PyTrajectory {
-            inner: Trajectory::RampSine {
-                base: vec6(base, "base")?,
-                a: vec6(a, "a")?,
-                b: vec6(b, "b")?,
-                omega,
-            },
+            inner: Trajectory::sequence(list, t).py_err(py)?,
         })
+    }
+
+    /// Poses `(N, 6)` at strictly increasing `times` `(N,)` with their rates `(N, 6)` and,
+    /// optionally, accelerations `(N, 6)`: a cubic Hermite spline through poses and rates, or a
+    /// quintic one through all three. The end poses are held at rest outside the span.
+    #[staticmethod]
+    #[pyo3(signature = (times, poses, rates, accels=None))]
+    fn hermite(
+        py: Python<'_>,
+        times: &Bound<'_, PyAny>,
+        poses: &Bound<'_, PyAny>,
+        rates: &Bound<'_, PyAny>,
+        accels: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let (t, batched) = crate::convert::times(times, "times")?;
+        if !batched {
+            return Err(input_error(py, "times", "expected a 1-D array"));
+        }
+        let accels = match accels {
+            Some(a) if !a.is_none() => Some(batch6(a, "accels")?.0),
+            _ => None,
+        };
+        let h = HermiteTrajectory::new(
+            t,
+            batch6(poses, "poses")?.0,
+            batch6(rates, "rates")?.0,
+            accels,
+        )
+        .py_err(py)?;
+        Ok(PyTrajectory {
+            inner: Trajectory::Hermite(h),
+        })
+    }
+
+    /// A trajectory from a Python function, called once per control tick before the run:
+    /// `f(t)` at `t = k / rate` for `k = 0 … duration · rate` (a whole number of ticks) returns
+    /// a pose (6,) — interpolated by a natural cubic spline — or `(pose, rate)` or
+    /// `(pose, rate, accel)` — interpolated by a cubic or quintic Hermite spline. Between the
+    /// ticks and for the derivatives the spline is used; `f` is never called during a run.
+    #[staticmethod]
+    #[pyo3(signature = (f, duration, rate=None))]
+    fn from_function(
+        py: Python<'_>,
+        f: &Bound<'_, PyAny>,
+        duration: &Bound<'_, PyAny>,
+        rate: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        if !f.is_callable() {
+            return Err(input_error(py, "f", "must be callable as f(t)"));
+        }
+        let duration = finite(duration, "duration")?;
+        let rate = opt_finite(rate, "rate")?.unwrap_or(1000.0);
+        if rate <= 0.0 {
+            return Err(input_error(
+                py,
+                "rate",
+                format!("{rate} Hz must be positive"),
+            ));
+        }
+        let ticks = stewart_core::simulator::whole_periods(duration, 1.0 / rate).py_err(py)?;
+        let times: Vec<f64> = (0..=ticks).map(|k| k as f64 / rate).collect();
+        let (mut poses, mut rates, mut accels) = (Vec::new(), Vec::new(), Vec::new());
+        let mut arity = None;
+        for &t in &times {
+            let out = f.call1((t,))?;
+            let name = format!("f({t})");
+            let parts: Vec<Bound<'_, PyAny>> = match out.cast::<pyo3::types::PyTuple>() {
+                Ok(tuple) => tuple.iter().collect(),
+                Err(_) => vec![out.clone()],
+            };
+            if !(1..=3).contains(&parts.len()) || *arity.get_or_insert(parts.len()) != parts.len() {
+                return Err(input_error(
+                    py,
+                    &name,
+                    "must return a pose (6,), or (pose, rate) or (pose, rate, accel), the same \
+                     at every time",
+                ));
+            }
+            poses.push(vec6(&parts[0], &format!("{name} pose"))?);
+            if parts.len() > 1 {
+                rates.push(vec6(&parts[1], &format!("{name} rate"))?);
+            }
+            if parts.len() > 2 {
+                accels.push(vec6(&parts[2], &format!("{name} accel"))?);
+            }
+        }
+        let inner = match arity {
+            Some(1) => Trajectory::Sampled(SampledTrajectory::new(times, poses).py_err(py)?),
+            Some(2) => {
+                Trajectory::Hermite(HermiteTrajectory::new(times, poses, rates, None).py_err(py)?)
+            }
+            _ => Trajectory::Hermite(
+                HermiteTrajectory::new(times, poses, rates, Some(accels)).py_err(py)?,
+            ),
+        };
+        Ok(PyTrajectory { inner })
     }
 
     /// Poses sampled at strictly increasing `times` `(N,)`, `poses` `(N, 6)`, interpolated by a
@@ -179,7 +341,7 @@ impl PyTrajectory {
         t: &Bound<'py, PyAny>,
     ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>, Bound<'py, PyAny>)> {
         let (ts, batched) = times(t, "t")?;
-        let s: Vec<_> = ts.iter().map(|&t| self.inner.sample(t)).collect();
+        let s = self.samples(py, &ts)?;
         let f = |g: fn(&stewart_core::PoseSample) -> Vector6<f64>| {
             let rows: Vec<_> = s.iter().map(g).collect();
             py_batch(py, &rows, batched)
@@ -194,7 +356,7 @@ impl PyTrajectory {
         t: &Bound<'py, PyAny>,
     ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>, Bound<'py, PyAny>)> {
         let (ts, batched) = times(t, "t")?;
-        let s: Vec<_> = ts.iter().map(|&t| self.inner.sample(t)).collect();
+        let s = self.samples(py, &ts)?;
         let pose: Vec<_> = s.iter().map(|x| x.pose).collect();
         let task: Vec<_> = s.iter().map(|x| x.to_task()).collect();
         let tw: Vec<_> = task.iter().map(|x| x.twist).collect();
@@ -211,15 +373,17 @@ impl PyTrajectory {
         &self,
         py: Python<'_>,
         platform: &PyPlatform,
-        t: f64,
+        t: &Bound<'_, PyAny>,
     ) -> PyResult<PyJointReference> {
-        if !t.is_finite() {
-            return Err(input_error(py, "t", format!("{t} is not a finite time")));
-        }
-        let r = platform
-            .inner
-            .joint_reference(&self.inner.sample(t))
-            .py_err(py)?;
+        let t = finite(t, "t")?;
+        let s = self.samples(py, &[t])?;
+        let r = platform.inner.joint_reference(&s[0]).py_err(py)?;
+        finite_output(
+            py,
+            "Trajectory.joint_reference",
+            &format!("`t` = {t}"),
+            &[r.q.as_slice(), r.qd.as_slice(), r.qdd.as_slice()].concat(),
+        )?;
         Ok(PyJointReference { inner: r })
     }
 
@@ -252,6 +416,46 @@ impl PyTrajectory {
                 format!("Trajectory.ramp_sine(..., omega={omega})")
             }
             Trajectory::Sampled(_) => "Trajectory.sampled(...)".into(),
+            Trajectory::Hermite(_) => "Trajectory.hermite(...)".into(),
+            Trajectory::PerAxisSine { .. } => "Trajectory.per_axis_sine(...)".into(),
+            Trajectory::Sum(t) => format!("Trajectory.sum(<{} terms>)", t.len()),
+            Trajectory::Sequence { switch_times, .. } => {
+                format!("Trajectory.sequence(..., switch_times={switch_times:?})")
+            }
         }
     }
+}
+
+impl PyTrajectory {
+    /// Samples at the times, refusing a non-finite result (finite inputs that overflow).
+    fn samples(&self, py: Python<'_>, ts: &[f64]) -> PyResult<Vec<stewart_core::PoseSample>> {
+        let s: Vec<_> = ts.iter().map(|&t| self.inner.sample(t)).collect();
+        for (x, t) in s.iter().zip(ts) {
+            finite_output(
+                py,
+                "Trajectory.sample",
+                &format!("`t` = {t}"),
+                &[x.pose.as_slice(), x.rate.as_slice(), x.accel.as_slice()].concat(),
+            )?;
+        }
+        Ok(s)
+    }
+}
+
+/// A list of trajectories.
+fn trajectories(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<Trajectory>> {
+    let py = obj.py();
+    let items: Vec<Bound<'_, PyAny>> = obj
+        .try_iter()
+        .map_err(|_| input_error(py, name, "expected a list of Trajectory"))?
+        .collect::<PyResult<_>>()?;
+    items
+        .iter()
+        .enumerate()
+        .map(|(k, t)| {
+            t.cast::<PyTrajectory>()
+                .map(|t| t.get().inner.clone())
+                .map_err(|_| input_error(py, &format!("{name}[{k}]"), "is not a Trajectory"))
+        })
+        .collect()
 }
