@@ -97,3 +97,17 @@ pub(crate) fn check_finite(name: &str, values: &[f64]) -> Result<()> {
         )),
     }
 }
+
+/// A number for a message: 12 significant digits, without the noise of binary fractions
+/// (`1.0010000000000001` reads `1.001`), in exponent form when very large or small.
+pub fn num(x: f64) -> String {
+    if !x.is_finite() || x == 0.0 {
+        return format!("{x}");
+    }
+    let rounded: f64 = format!("{x:.11e}").parse().unwrap_or(x);
+    if rounded.abs() >= 1e7 || rounded.abs() < 1e-5 {
+        format!("{rounded:e}")
+    } else {
+        format!("{rounded}")
+    }
+}

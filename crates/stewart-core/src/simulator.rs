@@ -4,7 +4,7 @@ use nalgebra::Vector6;
 
 use crate::controller::{ControlInput, Controller};
 use crate::dynamics::JointDynamics;
-use crate::error::{Error, Result};
+use crate::error::{num, Error, Result};
 use crate::kinematics::Pose;
 use crate::plant::{Measurement, Plant, PlantOptions};
 use crate::platform::Platform;
@@ -66,8 +66,10 @@ pub fn whole_periods(duration: f64, period: f64) -> Result<usize> {
         return Err(Error::input(
             "duration` and `control_rate",
             format!(
-                "{duration} s at {} Hz is {n:.3e} control periods, more than 1e8",
-                1.0 / period
+                "{} s at {} Hz is {} control periods, more than 1e8",
+                num(duration),
+                num(1.0 / period),
+                num(n)
             ),
         ));
     }
@@ -75,15 +77,18 @@ pub fn whole_periods(duration: f64, period: f64) -> Result<usize> {
     if (n - k).abs() > 1e-9 * n || k < 1.0 {
         let (lo, hi) = (n.floor(), n.floor() + 1.0);
         let nearest = if lo >= 1.0 {
-            format!("{} s or {} s", lo * period, hi * period)
+            format!("{} s or {} s", num(lo * period), num(hi * period))
         } else {
-            format!("{} s", hi * period)
+            format!("{} s", num(hi * period))
         };
         return Err(Error::input(
             "duration",
             format!(
-                "{duration} s is {n} control periods of {period} s, not a whole number; \
-                 the nearest valid durations are {nearest}"
+                "{} s is {} control periods of {} s, not a whole number; the nearest valid \
+                 durations are {nearest}",
+                num(duration),
+                num(n),
+                num(period)
             ),
         ));
     }
@@ -284,6 +289,28 @@ pub fn simulate(
     for k in 0..n {
         let t = k as f64 * tc;
         let reference = platform.joint_reference(&trajectory.sample(t))?;
+        if let Some(what) = [
+            ("q", &reference.q),
+            ("qd", &reference.qd),
+            ("qdd", &reference.qdd),
+        ]
+        .iter()
+        .find(|(_, v)| !v.iter().all(|x| x.is_finite()))
+        {
+            let reason = format!(
+                "the trajectory's joint reference `{}` is not finite at t = {} s ({:?}): \
+                 its pose, rate or acceleration overflows",
+                what.0,
+                num(t),
+                what.1.as_slice()
+            );
+            status = RunStatus::Stopped {
+                time: t,
+                leg: None,
+                reason,
+            };
+            break;
+        }
         let stop = |e: Error| match e {
             Error::Simulation { time, leg, reason } => RunStatus::Stopped { time, leg, reason },
             other => RunStatus::Stopped {

@@ -375,10 +375,13 @@ impl Trajectory {
         crate::error::check_finite("a", a.as_slice())?;
         crate::error::check_finite("b", b.as_slice())?;
         crate::error::check_finite("omega", &[omega])?;
-        if !(b * (omega * omega)).iter().all(|x| x.is_finite()) {
+        if !((b * omega) * omega).iter().all(|x| x.is_finite()) {
             return Err(Error::input(
                 "omega",
-                format!("{omega} rad/s: the accelerations b ω² overflow"),
+                format!(
+                    "{} rad/s: the accelerations b ω² overflow",
+                    crate::error::num(omega)
+                ),
             ));
         }
         Ok(Trajectory::RampSine { base, a, b, omega })
@@ -409,7 +412,7 @@ impl Trajectory {
                     "frequency",
                     format!(
                         "element {i} is {} Hz: the acceleration amplitude (2π f)² overflows",
-                        frequency[i]
+                        crate::error::num(frequency[i])
                     ),
                 ));
             }
@@ -462,7 +465,7 @@ impl Trajectory {
             let after = segments[k + 1].sample(ts).pose;
             let jump = (after - before).amax();
             let tol = 1e-9 * before.amax().max(1.0);
-            if !(jump <= tol) {
+            if jump.is_nan() || jump > tol {
                 return Err(Error::input(
                     format!("segments[{}]", k + 1),
                     format!(
