@@ -73,7 +73,9 @@ def test_a_non_finite_command_inside_simulate_is_blamed_on_the_controller():
     # Gains near the largest float times a fast start: the command overflows at t = 0.
     c = stewart.Controller.pd_plus(1e308, 1e308)
     twist = np.array([0.0, 0.0, 5.0, 0.0, 0.0, 0.0])
-    r = stewart.simulate(IDEAL, stewart.Trajectory.hold(HOME), c, 0.01, initial_twist=twist, on_event="return")
+    r = stewart.simulate(
+        IDEAL, stewart.Trajectory.hold(HOME), c, 0.01, initial_twist=twist, on_event="return"
+    )
     assert r.status == "stopped" and r.stop_time == 0.0
     assert "`pd_plus` gave a non-finite command" in r.stop_reason
     assert "invalid `command`" not in r.stop_reason
@@ -82,7 +84,9 @@ def test_a_non_finite_command_inside_simulate_is_blamed_on_the_controller():
 def test_an_overflowing_reference_inside_simulate_is_blamed_on_the_trajectory():
     # Accelerations b ω² = 1e308 are finite; the rate 1e154 squared in J̇ t is not.
     traj = stewart.Trajectory.ramp_sine(HOME, np.zeros(6), np.ones(6), omega=1e154)
-    r = stewart.simulate(IDEAL, traj, stewart.Controller.pd_plus(4000.0, 150.0), 0.01, on_event="return")
+    r = stewart.simulate(
+        IDEAL, traj, stewart.Controller.pd_plus(4000.0, 150.0), 0.01, on_event="return"
+    )
     assert r.status == "stopped"
     assert "trajectory's joint reference" in r.stop_reason, r.stop_reason
 
@@ -181,7 +185,10 @@ def test_the_extension_raises_the_classes_of_stewart_errors():
         ("duration", lambda: stewart.simulate(P, *_run(), "1.0")),
         ("duration", lambda: stewart.simulate(P, *_run(), True)),
         ("control_rate", lambda: stewart.simulate(P, *_run(), 1.0, control_rate="1000")),
-        ("time", lambda: stewart.Measurement(P, P.inverse_kinematics(HOME), np.zeros(6), time=math.nan)),
+        (
+            "time",
+            lambda: stewart.Measurement(P, P.inverse_kinematics(HOME), np.zeros(6), time=math.nan),
+        ),
         ("t", lambda: stewart.Disturbance.step().at(math.nan)),
         ("time", lambda: stewart.Disturbance.step(time="0.5")),
         ("amplitude", lambda: stewart.Disturbance.step(0.5, "1")),
@@ -198,7 +205,9 @@ def test_numbers_must_be_real_numbers(name, call):
 def test_integers_and_numpy_scalars_are_numbers():
     c = stewart.Controller.pd_plus(np.int64(4000), np.float32(150.0))
     np.testing.assert_array_equal(c.gains["kp"], 4000.0)
-    np.testing.assert_array_equal(P.inverse_kinematics(np.array([0, 0, 0, 0, 0, 0]) + HOME), P.inverse_kinematics(HOME))
+    np.testing.assert_array_equal(
+        P.inverse_kinematics(np.array([0, 0, 0, 0, 0, 0]) + HOME), P.inverse_kinematics(HOME)
+    )
     assert stewart.Plant(P, substeps=np.int32(3)).substeps == 3
     assert stewart.Sensors(seed=np.uint64(2**63)).seed == 2**63
     r = stewart.simulate(IDEAL, *_run(), np.float64(0.01), control_rate=np.int64(1000))
@@ -213,14 +222,22 @@ def test_a_duration_must_be_positive_and_finite(duration):
 
 @pytest.mark.parametrize(
     "duration, rate, nearest",
-    [(1.0005, 1000.0, "1 s or 1.001 s"), (0.01, 1.0, "are 1 s"), (0.25, 3.0, "are 0.333333333333 s")],
+    [
+        (1.0005, 1000.0, "1 s or 1.001 s"),
+        (0.01, 1.0, "are 1 s"),
+        (0.25, 3.0, "are 0.333333333333 s"),
+    ],
 )
-def test_a_duration_off_the_tick_grid_is_refused_with_the_nearest_valid_ones(duration, rate, nearest):
+def test_a_duration_off_the_tick_grid_is_refused_with_the_nearest_valid_ones(
+    duration, rate, nearest
+):
     with refused(rf"`duration`.*not a whole number.*{nearest}"):
         stewart.simulate(IDEAL, *_run(), duration, control_rate=rate)
 
 
-@pytest.mark.parametrize("duration, rate, ticks", [(0.3, 1000.0, 300), (1.0, 300.0, 300), (0.1 + 0.2, 1000.0, 300)])
+@pytest.mark.parametrize(
+    "duration, rate, ticks", [(0.3, 1000.0, 300), (1.0, 300.0, 300), (0.1 + 0.2, 1000.0, 300)]
+)
 def test_durations_on_the_grid_within_rounding_are_accepted(duration, rate, ticks):
     r = stewart.simulate(IDEAL, *_run(), duration, control_rate=rate)
     assert len(r) == ticks + 1

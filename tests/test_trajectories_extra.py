@@ -79,12 +79,14 @@ def test_per_axis_sine_matches_its_formula_and_derivatives():
 
 def test_sums_add_poses_rates_and_accelerations():
     kane = stewart.Trajectory.kane(HOME, HOME + 0.02, 0.1, 0.9)
-    sine = stewart.Trajectory.per_axis_sine(0.005, [1.0, 2.0, 0.5, 1.0, 1.5, 0.7], offset=np.zeros(6))
+    sine = stewart.Trajectory.per_axis_sine(
+        0.005, [1.0, 2.0, 0.5, 1.0, 1.5, 0.7], offset=np.zeros(6)
+    )
     total = stewart.Trajectory.sum([kane, sine])
     ts = np.linspace(0.0, 1.2, 25)
-    for a, b, s in zip(kane.sample(ts), sine.sample(ts), total.sample(ts)):
+    for a, b, s in zip(kane.sample(ts), sine.sample(ts), total.sample(ts), strict=True):
         np.testing.assert_array_equal(s, a + b)
-    for a, b in zip((kane + sine).sample(ts), total.sample(ts)):
+    for a, b in zip((kane + sine).sample(ts), total.sample(ts), strict=True):
         np.testing.assert_array_equal(a, b)
     assert_derivatives(total, np.array([0.3, 0.75, 1.1]))
     with pytest.raises(stewart.InputError, match="terms"):
@@ -100,7 +102,7 @@ def test_sequences_switch_on_time_and_refuse_a_jump_in_pose():
     back = stewart.Trajectory.kane(up, HOME, 1.5, 2.5)
     seq = stewart.Trajectory.sequence([first, hold, back], [1.0, 1.5])
     for seg, ts in ((first, [0.0, 0.4, 0.999]), (hold, [1.0, 1.3]), (back, [1.5, 2.0, 3.0])):
-        for a, b in zip(seq.sample(np.array(ts)), seg.sample(np.array(ts))):
+        for a, b in zip(seq.sample(np.array(ts)), seg.sample(np.array(ts)), strict=True):
             np.testing.assert_array_equal(a, b)
     # The pose is continuous across the switches.
     for ts in (1.0, 1.5):
@@ -180,7 +182,7 @@ def test_from_function_with_rates_and_accelerations_is_a_hermite_spline():
     assert np.abs(traj.sample(inside)[0] - exact.sample(inside)[0]).max() < 1e-8
     # Rates and accelerations are the function's at the ticks, exactly.
     ticks = np.arange(51) / 50.0
-    for got, want in zip(traj.sample(ticks)[1:], exact.sample(ticks)[1:]):
+    for got, want in zip(traj.sample(ticks)[1:], exact.sample(ticks)[1:], strict=True):
         np.testing.assert_allclose(got, want, atol=1e-11)
 
 
