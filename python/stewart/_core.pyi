@@ -7,6 +7,7 @@ origin and the angular velocity, both in the base frame. Methods taking a pose a
 """
 
 import os
+from collections.abc import Callable, Sequence
 from typing import Any, ClassVar, final
 
 import numpy as np
@@ -214,6 +215,32 @@ class Trajectory:
     @staticmethod
     def sampled(times: ArrayLike, poses: ArrayLike) -> Trajectory:
         """Poses at strictly increasing ``times``, interpolated by a natural cubic spline."""
+    @staticmethod
+    def hermite(
+        times: ArrayLike, poses: ArrayLike, rates: ArrayLike, accels: ArrayLike | None = None
+    ) -> Trajectory:
+        """Poses with their rates (and accelerations): a cubic (quintic) Hermite spline."""
+    @staticmethod
+    def per_axis_sine(
+        amplitude: ArrayLike,
+        frequency: ArrayLike,
+        phase: ArrayLike | None = None,
+        offset: ArrayLike | None = None,
+    ) -> Trajectory:
+        """``offset + amplitude sin(2π frequency t + phase)`` per coordinate (Hz, rad)."""
+    @staticmethod
+    def sum(terms: Sequence[Trajectory]) -> Trajectory:
+        """The coordinate-wise sum of the terms' poses, rates and accelerations."""
+    def __add__(self, other: Trajectory) -> Trajectory: ...
+    @staticmethod
+    def sequence(segments: Sequence[Trajectory], switch_times: ArrayLike) -> Trajectory:
+        """``segments[k]`` from ``switch_times[k-1]`` on; the pose must be continuous."""
+    @staticmethod
+    def from_function(
+        f: Callable[[float], Any], duration: float, rate: float = 1000.0
+    ) -> Trajectory:
+        """``f(t)`` sampled once on the tick grid: a pose, ``(pose, rate)`` or
+        ``(pose, rate, accel)``, interpolated by a natural, cubic or quintic spline."""
     @staticmethod
     def case2_printed(home: ArrayLike | None = None) -> Trajectory:
         """The seed's Case 2 time law as printed, as offsets from ``home``."""
