@@ -162,9 +162,14 @@ impl PyController {
         py: Python<'_>,
         kp: &Bound<'_, PyAny>,
         kd: &Bound<'_, PyAny>,
-        force_limit: Option<f64>,
+        force_limit: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
-        let c = PdGravity::new(per_leg(kp, "kp")?, per_leg(kd, "kd")?, force_limit).py_err(py)?;
+        let c = PdGravity::new(
+            per_leg(kp, "kp")?,
+            per_leg(kd, "kd")?,
+            opt_real(force_limit, "force_limit")?,
+        )
+        .py_err(py)?;
         Ok(PyController {
             law: Law::PdGravity(c),
         })
@@ -178,9 +183,14 @@ impl PyController {
         py: Python<'_>,
         kp: &Bound<'_, PyAny>,
         kd: &Bound<'_, PyAny>,
-        force_limit: Option<f64>,
+        force_limit: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
-        let c = PdPlus::new(per_leg(kp, "kp")?, per_leg(kd, "kd")?, force_limit).py_err(py)?;
+        let c = PdPlus::new(
+            per_leg(kp, "kp")?,
+            per_leg(kd, "kd")?,
+            opt_real(force_limit, "force_limit")?,
+        )
+        .py_err(py)?;
         Ok(PyController {
             law: Law::PdPlus(c),
         })
@@ -194,10 +204,14 @@ impl PyController {
         py: Python<'_>,
         lambda_: &Bound<'_, PyAny>,
         kd: &Bound<'_, PyAny>,
-        force_limit: Option<f64>,
+        force_limit: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
-        let c = SlotineLi::new(per_leg(lambda_, "lambda")?, per_leg(kd, "kd")?, force_limit)
-            .py_err(py)?;
+        let c = SlotineLi::new(
+            per_leg(lambda_, "lambda")?,
+            per_leg(kd, "kd")?,
+            opt_real(force_limit, "force_limit")?,
+        )
+        .py_err(py)?;
         Ok(PyController {
             law: Law::SlotineLi(c),
         })
@@ -210,10 +224,14 @@ impl PyController {
         py: Python<'_>,
         kp: &Bound<'_, PyAny>,
         kd: &Bound<'_, PyAny>,
-        force_limit: Option<f64>,
+        force_limit: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
-        let c =
-            ComputedTorque::new(per_leg(kp, "kp")?, per_leg(kd, "kd")?, force_limit).py_err(py)?;
+        let c = ComputedTorque::new(
+            per_leg(kp, "kp")?,
+            per_leg(kd, "kd")?,
+            opt_real(force_limit, "force_limit")?,
+        )
+        .py_err(py)?;
         Ok(PyController {
             law: Law::ComputedTorque(c),
         })

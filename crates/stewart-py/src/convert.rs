@@ -158,6 +158,14 @@ pub fn finite(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
     Ok(v)
 }
 
+/// An optional real number (`None` passes through; see [`real`]).
+pub fn opt_real(obj: Option<&Bound<'_, PyAny>>, name: &str) -> PyResult<Option<f64>> {
+    match obj {
+        Some(o) if !o.is_none() => Ok(Some(real(o, name)?)),
+        _ => Ok(None),
+    }
+}
+
 /// An optional finite real number (`None` passes through).
 pub fn opt_finite(obj: Option<&Bound<'_, PyAny>>, name: &str) -> PyResult<Option<f64>> {
     match obj {

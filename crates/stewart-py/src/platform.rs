@@ -356,18 +356,20 @@ impl PyPlatform {
     ///
     /// Returns `(pose, converged, iterations, residual)`; with `raise_on_failure` (default)
     /// a failure raises `ConvergenceError` instead. `guess` defaults to the home pose.
-    #[pyo3(signature = (lengths, guess=None, tolerance=1e-12, max_iterations=20, kappa_max=1e3, raise_on_failure=true))]
+    #[pyo3(signature = (lengths, guess=None, tolerance=None, max_iterations=None, kappa_max=None, raise_on_failure=true))]
     #[allow(clippy::too_many_arguments)]
     fn forward_kinematics<'py>(
         &self,
         py: Python<'py>,
         lengths: &Bound<'py, PyAny>,
         guess: Option<&Bound<'py, PyAny>>,
-        tolerance: f64,
-        max_iterations: i64,
-        kappa_max: f64,
+        tolerance: Option<&Bound<'py, PyAny>>,
+        max_iterations: Option<&Bound<'py, PyAny>>,
+        kappa_max: Option<&Bound<'py, PyAny>>,
         raise_on_failure: bool,
     ) -> PyResult<(Bound<'py, PyArray1<f64>>, bool, usize, f64)> {
+        let tolerance = opt_real(tolerance, "tolerance")?.unwrap_or(1e-12);
+        let max_iterations = opt_count(max_iterations, "max_iterations", 0)?.unwrap_or(20);
         if !(tolerance.is_finite() && tolerance > 0.0) {
             return Err(input_error(
                 py,
@@ -375,14 +377,9 @@ impl PyPlatform {
                 format!("{tolerance} must be positive"),
             ));
         }
+        let kappa_max = kappa_of(kappa_max)?;
         check_kappa_max(py, kappa_max)?;
-        let max_iterations = usize::try_from(max_iterations).map_err(|_| {
-            input_error(
-                py,
-                "max_iterations",
-                format!("{max_iterations} must be >= 0"),
-            )
-        })?;
+        let max_iterations = max_iterations as usize;
         let q = vec6(lengths, "lengths")?;
         let g = opt_vec6(guess, "guess")?.unwrap_or(self.inner.home_pose);
         let opts = FkOptions {
@@ -423,13 +420,14 @@ impl PyPlatform {
 
     /// Refuses a pose outside the stroke (`UnreachablePoseError`) or beyond `kappa_max`
     /// (`SingularityError`); returns the leg lengths otherwise.
-    #[pyo3(signature = (pose, kappa_max=1e3))]
+    #[pyo3(signature = (pose, kappa_max=None))]
     fn check_pose<'py>(
         &self,
         py: Python<'py>,
         pose: &Bound<'py, PyAny>,
-        kappa_max: f64,
+        kappa_max: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let kappa_max = kappa_of(kappa_max)?;
         check_kappa_max(py, kappa_max)?;
         let x = vec6(pose, "pose")?;
         let legs = self
@@ -444,7 +442,7 @@ impl PyPlatform {
     ///
     /// With `check` (default) a pose outside the stroke raises `UnreachablePoseError` and one
     /// whose scaled condition number exceeds `kappa_max` raises `SingularityError`.
-    #[pyo3(signature = (pose, twist, leg_forces, check=true, kappa_max=1e3))]
+    #[pyo3(signature = (pose, twist, leg_forces, check=true, kappa_max=None))]
     fn forward_dynamics<'py>(
         &self,
         py: Python<'py>,
@@ -452,8 +450,9 @@ impl PyPlatform {
         twist: &Bound<'py, PyAny>,
         leg_forces: &Bound<'py, PyAny>,
         check: bool,
-        kappa_max: f64,
+        kappa_max: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
+        let kappa_max = kappa_of(kappa_max)?;
         check_kappa_max(py, kappa_max)?;
         let (out, b) = self.map_rows(
             py,
@@ -471,7 +470,7 @@ impl PyPlatform {
 
     /// Leg forces (N) that give the acceleration `[v̇; ẇ]` at this pose and twist; `check` and
     /// `kappa_max` as in `forward_dynamics`.
-    #[pyo3(signature = (pose, twist, accel, check=true, kappa_max=1e3))]
+    #[pyo3(signature = (pose, twist, accel, check=true, kappa_max=None))]
     fn inverse_dynamics<'py>(
         &self,
         py: Python<'py>,
@@ -479,8 +478,9 @@ impl PyPlatform {
         twist: &Bound<'py, PyAny>,
         accel: &Bound<'py, PyAny>,
         check: bool,
-        kappa_max: f64,
+        kappa_max: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
+        let kappa_max = kappa_of(kappa_max)?;
         check_kappa_max(py, kappa_max)?;
         let (out, b) = self.map_rows(
             py,
@@ -729,6 +729,11 @@ pub fn angular_velocity_to_euler_rates<'py>(
         )
     })?;
     Ok(numpy::ndarray::Array1::from_iter(r.iter().copied()).into_pyarray(py))
+}
+
+/// The `kappa_max` argument, 1e3 by default.
+fn kappa_of(obj: Option<&Bound<'_, PyAny>>) -> PyResult<f64> {
+    Ok(opt_real(obj, "kappa_max")?.unwrap_or(1e3))
 }
 
 /// `kappa_max` must be a number above 1 (the smallest condition number); NaN would switch the

@@ -242,21 +242,24 @@ impl PyPlantState {
 #[pymethods]
 impl PyPlant {
     #[new]
-    #[pyo3(signature = (platform, command="force", control_rate=1e3, substeps=None, disturbance=None, sensors=None, kappa_max=1e3, kappa_check_every=None, current_bandwidth=None))]
+    #[pyo3(signature = (platform, command="force", control_rate=None, substeps=None, disturbance=None, sensors=None, kappa_max=None, kappa_check_every=None, current_bandwidth=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         platform: Py<PyPlatform>,
         command: &str,
-        control_rate: f64,
+        control_rate: Option<&Bound<'_, PyAny>>,
         substeps: Option<&Bound<'_, PyAny>>,
         disturbance: Option<PyRef<'_, PyDisturbance>>,
         sensors: Option<PyRef<'_, PySensors>>,
-        kappa_max: f64,
+        kappa_max: Option<&Bound<'_, PyAny>>,
         kappa_check_every: Option<&Bound<'_, PyAny>>,
-        current_bandwidth: Option<f64>,
+        current_bandwidth: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let substeps = opt_count(substeps, "substeps", 1)?.map(|n| n as usize);
+        let control_rate = opt_real(control_rate, "control_rate")?.unwrap_or(1e3);
+        let kappa_max = opt_real(kappa_max, "kappa_max")?.unwrap_or(1e3);
+        let current_bandwidth = opt_real(current_bandwidth, "current_bandwidth")?;
         let kappa_check_every =
             opt_count(kappa_check_every, "kappa_check_every", 0)?.unwrap_or(1) as usize;
         let opts = plant_options(
@@ -391,27 +394,31 @@ type RunOutcome = (String, f64, Option<usize>, String);
 /// Runs the closed loop wholly in Rust with the GIL released and returns
 /// `(arrays, status)`: a dict of numpy arrays and `(kind, time, leg, reason)`.
 #[pyfunction]
-#[pyo3(signature = (platform, trajectory, controller, duration, control_rate=1e3, substeps=None, disturbance=None, sensors=None, initial_pose=None, initial_twist=None, kappa_max=1e3, kappa_check_every=None, current_bandwidth=None, continuous_control=false, check_signals=true))]
+#[pyo3(signature = (platform, trajectory, controller, duration, control_rate=None, substeps=None, disturbance=None, sensors=None, initial_pose=None, initial_twist=None, kappa_max=None, kappa_check_every=None, current_bandwidth=None, continuous_control=false, check_signals=true))]
 #[allow(clippy::too_many_arguments)]
 pub fn simulate<'py>(
     py: Python<'py>,
     platform: &PyPlatform,
     trajectory: &PyTrajectory,
     controller: &mut PyController,
-    duration: f64,
-    control_rate: f64,
+    duration: &Bound<'py, PyAny>,
+    control_rate: Option<&Bound<'py, PyAny>>,
     substeps: Option<&Bound<'py, PyAny>>,
     disturbance: Option<PyRef<'py, PyDisturbance>>,
     sensors: Option<PyRef<'py, PySensors>>,
     initial_pose: Option<&Bound<'py, PyAny>>,
     initial_twist: Option<&Bound<'py, PyAny>>,
-    kappa_max: f64,
+    kappa_max: Option<&Bound<'py, PyAny>>,
     kappa_check_every: Option<&Bound<'py, PyAny>>,
-    current_bandwidth: Option<f64>,
+    current_bandwidth: Option<&Bound<'py, PyAny>>,
     continuous_control: bool,
     check_signals: bool,
 ) -> PyResult<(Bound<'py, PyDict>, RunOutcome)> {
     let substeps = opt_count(substeps, "substeps", 1)?.map(|n| n as usize);
+    let duration = real(duration, "duration")?;
+    let control_rate = opt_real(control_rate, "control_rate")?.unwrap_or(1e3);
+    let kappa_max = opt_real(kappa_max, "kappa_max")?.unwrap_or(1e3);
+    let current_bandwidth = opt_real(current_bandwidth, "current_bandwidth")?;
     let kappa_check_every =
         opt_count(kappa_check_every, "kappa_check_every", 0)?.unwrap_or(1) as usize;
     let plant = plant_options(
