@@ -6,7 +6,7 @@ use numpy::ndarray::{Array1, Array2};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayDescrMethods, PyArrayDyn, PyArrayMethods};
 use numpy::{PyUntypedArray, PyUntypedArrayMethods};
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyBytes, PyFloat, PyInt, PyString};
+use pyo3::types::{PyBool, PyBytes, PyFloat, PyInt, PyList, PyString, PyTuple};
 
 use crate::errors::{raise, Exc};
 
@@ -50,6 +50,11 @@ pub fn floats(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<(Vec<f64>, Vec<usi
             view.shape().to_vec(),
             view.iter().copied().collect(),
         );
+    }
+    // Fast path: a flat list or tuple of Python floats and ints (not bools).
+    if let Some(v) = flat_numbers(obj) {
+        let n = v.len();
+        return finite_values(py, name, vec![n], v);
     }
     if obj.is_none() {
         return Err(input_error(py, name, "expected numbers, got None"));
@@ -105,6 +110,30 @@ pub fn floats(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<(Vec<f64>, Vec<usi
         view.shape().to_vec(),
         view.iter().copied().collect(),
     )
+}
+
+/// The values of a list or tuple whose items are all exact Python floats or ints, else `None`
+/// (the general path then decides).
+fn flat_numbers(obj: &Bound<'_, PyAny>) -> Option<Vec<f64>> {
+    let items: Vec<Bound<'_, PyAny>> = if let Ok(l) = obj.cast::<PyList>() {
+        l.iter().collect()
+    } else if let Ok(t) = obj.cast::<PyTuple>() {
+        t.iter().collect()
+    } else {
+        return None;
+    };
+    items
+        .iter()
+        .map(|x| {
+            if let Ok(f) = x.cast_exact::<PyFloat>() {
+                Some(f.value())
+            } else if let Ok(i) = x.cast_exact::<PyInt>() {
+                i.extract::<f64>().ok()
+            } else {
+                None
+            }
+        })
+        .collect()
 }
 
 /// A real number argument (a Python or NumPy int or float, or a 0-d array): refuses strings,
@@ -205,20 +234,27 @@ pub fn opt_count(obj: Option<&Bound<'_, PyAny>>, name: &str, min: u64) -> PyResu
     }
 }
 
-/// Refuses a non-finite result of `function`, naming the function and its inputs: a
-/// finite input can overflow (a 1e200 rate squared).
-pub fn finite_output(py: Python<'_>, function: &str, inputs: &str, values: &[f64]) -> PyResult<()> {
+/// Refuses a non-finite result, naming the function and its inputs as `describe` gives them
+/// (called on failure only): a finite input can overflow (a 1e200 rate squared).
+pub fn finite_output(
+    py: Python<'_>,
+    values: &[f64],
+    describe: impl FnOnce() -> (String, String),
+) -> PyResult<()> {
     match values.iter().position(|v| !v.is_finite()) {
         None => Ok(()),
-        Some(i) => Err(raise(
-            py,
-            Exc::Input,
-            format!(
-                "`{function}` overflowed: element {i} of its result is {} for {inputs} \
-                 (the inputs are too large for a finite result)",
-                values[i]
-            ),
-        )),
+        Some(i) => {
+            let (function, inputs) = describe();
+            Err(raise(
+                py,
+                Exc::Input,
+                format!(
+                    "`{function}` overflowed: element {i} of its result is {} for {inputs} \
+                     (the inputs are too large for a finite result)",
+                    values[i]
+                ),
+            ))
+        }
     }
 }
 

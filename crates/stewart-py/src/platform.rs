@@ -67,12 +67,12 @@ impl PyPlatform {
             } else {
                 String::new()
             };
-            finite_output(
-                py,
-                &format!("Platform.{function}"),
-                &format!("{}{at}", inputs.join(", ")),
-                out[k].as_slice(),
-            )?;
+            finite_output(py, out[k].as_slice(), || {
+                (
+                    format!("Platform.{function}"),
+                    format!("{}{at}", inputs.join(", ")),
+                )
+            })?;
         }
         Ok((out, batched))
     }
@@ -92,12 +92,12 @@ impl PyPlatform {
             a.iter().map(|x| f(&self.inner, &pose_of(x))).collect();
         let out = out.py_err(py)?;
         for (k, m) in out.iter().enumerate() {
-            finite_output(
-                py,
-                &format!("Platform.{function}"),
-                &format!("`pose` = {:?}", a[k].as_slice()),
-                m.as_slice(),
-            )?;
+            finite_output(py, m.as_slice(), || {
+                (
+                    format!("Platform.{function}"),
+                    format!("`pose` = {:?}", a[k].as_slice()),
+                )
+            })?;
         }
         Ok(py_mats6(py, &out, batched))
     }
@@ -509,17 +509,17 @@ impl PyPlatform {
         let u = vec6(leg_forces, "leg_forces")?;
         let legs = self.inner.inverse_kinematics(&pose_of(&x)).py_err(py)?;
         let power = u.dot(&legs.rates(&t));
-        finite_output(
-            py,
-            "Platform.actuator_power",
-            &format!(
-                "`pose` = {:?}, `twist` = {:?}, `leg_forces` = {:?}",
-                x.as_slice(),
-                t.as_slice(),
-                u.as_slice()
-            ),
-            &[power],
-        )?;
+        finite_output(py, &[power], || {
+            (
+                "Platform.actuator_power".to_string(),
+                format!(
+                    "`pose` = {:?}, `twist` = {:?}, `leg_forces` = {:?}",
+                    x.as_slice(),
+                    t.as_slice(),
+                    u.as_slice()
+                ),
+            )
+        })?;
         Ok(power)
     }
 
@@ -629,16 +629,16 @@ impl PyPlatform {
         let qd = vec6(leg_rates, "leg_rates")?;
         let jd = self.inner.joint_dynamics(&pose_of(&x)).py_err(py)?;
         let c = jd.christoffel_matrix(&self.inner, &qd);
-        finite_output(
-            py,
-            "Platform.christoffel_matrix",
-            &format!(
-                "`pose` = {:?}, `leg_rates` = {:?}",
-                x.as_slice(),
-                qd.as_slice()
-            ),
-            c.as_slice(),
-        )?;
+        finite_output(py, c.as_slice(), || {
+            (
+                "Platform.christoffel_matrix".to_string(),
+                format!(
+                    "`pose` = {:?}, `leg_rates` = {:?}",
+                    x.as_slice(),
+                    qd.as_slice()
+                ),
+            )
+        })?;
         Ok(py_mat6(py, &c))
     }
 
@@ -652,12 +652,12 @@ impl PyPlatform {
         let x = vec6(pose, "pose")?;
         let t = vec6(twist, "twist")?;
         let e = self.inner.energy(&pose_of(&x), &t).py_err(py)?;
-        finite_output(
-            py,
-            "Platform.energy",
-            &format!("`pose` = {:?}, `twist` = {:?}", x.as_slice(), t.as_slice()),
-            &[e.kinetic, e.potential],
-        )?;
+        finite_output(py, &[e.kinetic, e.potential], || {
+            (
+                "Platform.energy".to_string(),
+                format!("`pose` = {:?}, `twist` = {:?}", x.as_slice(), t.as_slice()),
+            )
+        })?;
         let d = PyDict::new(py);
         d.set_item("kinetic", e.kinetic)?;
         d.set_item("potential", e.potential)?;

@@ -378,12 +378,15 @@ impl PyTrajectory {
         let t = finite(t, "t")?;
         let s = self.samples(py, &[t])?;
         let r = platform.inner.joint_reference(&s[0]).py_err(py)?;
-        finite_output(
-            py,
-            "Trajectory.joint_reference",
-            &format!("`t` = {t}"),
-            &[r.q.as_slice(), r.qd.as_slice(), r.qdd.as_slice()].concat(),
-        )?;
+        let parts = [r.q.as_slice(), r.qd.as_slice(), r.qdd.as_slice()];
+        if !parts.iter().all(|v| v.iter().all(|x| x.is_finite())) {
+            finite_output(py, &parts.concat(), || {
+                (
+                    "Trajectory.joint_reference".to_string(),
+                    format!("`t` = {t}"),
+                )
+            })?;
+        }
         Ok(PyJointReference { inner: r })
     }
 
@@ -401,6 +404,17 @@ impl PyTrajectory {
                 .collect()
         });
         let refs = refs.py_err(py)?;
+        for (r, t) in refs.iter().zip(&ts) {
+            let parts = [r.q.as_slice(), r.qd.as_slice(), r.qdd.as_slice()];
+            if !parts.iter().all(|v| v.iter().all(|x| x.is_finite())) {
+                finite_output(py, &parts.concat(), || {
+                    (
+                        "Trajectory.joint_references".to_string(),
+                        format!("`times` entry {t}"),
+                    )
+                })?;
+            }
+        }
         let pick = |g: fn(&JointReference) -> Vector6<f64>| {
             let rows: Vec<_> = refs.iter().map(g).collect();
             py_rows(py, &rows).into_any()
@@ -431,12 +445,12 @@ impl PyTrajectory {
     fn samples(&self, py: Python<'_>, ts: &[f64]) -> PyResult<Vec<stewart_core::PoseSample>> {
         let s: Vec<_> = ts.iter().map(|&t| self.inner.sample(t)).collect();
         for (x, t) in s.iter().zip(ts) {
-            finite_output(
-                py,
-                "Trajectory.sample",
-                &format!("`t` = {t}"),
-                &[x.pose.as_slice(), x.rate.as_slice(), x.accel.as_slice()].concat(),
-            )?;
+            let parts = [x.pose.as_slice(), x.rate.as_slice(), x.accel.as_slice()];
+            if !parts.iter().all(|v| v.iter().all(|x| x.is_finite())) {
+                finite_output(py, &parts.concat(), || {
+                    ("Trajectory.sample".to_string(), format!("`t` = {t}"))
+                })?;
+            }
         }
         Ok(s)
     }
