@@ -189,6 +189,10 @@ def test_the_extension_raises_the_classes_of_stewart_errors():
             "time",
             lambda: stewart.Measurement(P, P.inverse_kinematics(HOME), np.zeros(6), time=math.nan),
         ),
+        (
+            "time",
+            lambda: stewart.Measurement(P, P.inverse_kinematics(HOME), np.zeros(6), time="0"),
+        ),
         ("t", lambda: stewart.Disturbance.step().at(math.nan)),
         ("time", lambda: stewart.Disturbance.step(time="0.5")),
         ("amplitude", lambda: stewart.Disturbance.step(0.5, "1")),

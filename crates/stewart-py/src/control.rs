@@ -71,19 +71,17 @@ impl PyMeasurement {
     /// (6,) if known; without it the pose comes from forward kinematics of `q`, started from
     /// `guess` (default home).
     #[new]
-    #[pyo3(signature = (platform, q, qd, pose=None, time=0.0, guess=None))]
+    #[pyo3(signature = (platform, q, qd, pose=None, time=None, guess=None))]
     fn new(
         py: Python<'_>,
         platform: Py<PyPlatform>,
         q: &Bound<'_, PyAny>,
         qd: &Bound<'_, PyAny>,
         pose: Option<&Bound<'_, PyAny>>,
-        time: f64,
+        time: Option<&Bound<'_, PyAny>>,
         guess: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
-        if !time.is_finite() {
-            return Err(input_error(py, "time", format!("{time} is not finite (s)")));
-        }
+        let time = opt_finite(time, "time")?.unwrap_or(0.0);
         let qv = vec6(q, "q")?;
         let qd = vec6(qd, "qd")?;
         let p = &platform.get().inner;
