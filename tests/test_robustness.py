@@ -139,6 +139,13 @@ def test_bad_arguments_raise_stewart_errors_naming_them(name, call):
         call()
 
 
+def test_none_is_not_nan():
+    with refused("`pose`: expected numbers, got None"):
+        P.inverse_kinematics(None)
+    with refused("`pose`: not all elements are numbers"):
+        P.inverse_kinematics([0, 0, None, 0, 0, 0])
+
+
 def _run():
     return stewart.Trajectory.hold(HOME), stewart.Controller.pd_plus(4000.0, 150.0)
 
