@@ -203,6 +203,22 @@ pub fn opt_finite(obj: Option<&Bound<'_, PyAny>>, name: &str) -> PyResult<Option
     }
 }
 
+/// An optional flag: `True` or `False` (Python or NumPy booleans), `default` for `None`;
+/// numbers and strings are refused by name (`1` is not `True`, `"no"` would be).
+pub fn opt_flag(obj: Option<&Bound<'_, PyAny>>, name: &str, default: bool) -> PyResult<bool> {
+    match obj {
+        None => Ok(default),
+        Some(o) if o.is_none() => Ok(default),
+        Some(o) => o.extract::<bool>().map_err(|_| {
+            input_error(
+                o.py(),
+                name,
+                format!("expected True or False, got {}", describe(o)),
+            )
+        }),
+    }
+}
+
 /// A whole number argument of at least `min`: a Python or NumPy integer (not a bool, not a
 /// float), refused with its name otherwise.
 pub fn count(obj: &Bound<'_, PyAny>, name: &str, min: u64) -> PyResult<u64> {

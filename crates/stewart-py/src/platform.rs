@@ -356,7 +356,7 @@ impl PyPlatform {
     ///
     /// Returns `(pose, converged, iterations, residual)`; with `raise_on_failure` (default)
     /// a failure raises `ConvergenceError` instead. `guess` defaults to the home pose.
-    #[pyo3(signature = (lengths, guess=None, tolerance=None, max_iterations=None, kappa_max=None, raise_on_failure=true))]
+    #[pyo3(signature = (lengths, guess=None, tolerance=None, max_iterations=None, kappa_max=None, raise_on_failure=None))]
     #[allow(clippy::too_many_arguments)]
     fn forward_kinematics<'py>(
         &self,
@@ -366,8 +366,9 @@ impl PyPlatform {
         tolerance: Option<&Bound<'py, PyAny>>,
         max_iterations: Option<&Bound<'py, PyAny>>,
         kappa_max: Option<&Bound<'py, PyAny>>,
-        raise_on_failure: bool,
+        raise_on_failure: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<(Bound<'py, PyArray1<f64>>, bool, usize, f64)> {
+        let raise_on_failure = opt_flag(raise_on_failure, "raise_on_failure", true)?;
         let tolerance = opt_real(tolerance, "tolerance")?.unwrap_or(1e-12);
         let max_iterations = opt_count(max_iterations, "max_iterations", 0)?.unwrap_or(20);
         if !(tolerance.is_finite() && tolerance > 0.0) {
@@ -442,16 +443,17 @@ impl PyPlatform {
     ///
     /// With `check` (default) a pose outside the stroke raises `UnreachablePoseError` and one
     /// whose scaled condition number exceeds `kappa_max` raises `SingularityError`.
-    #[pyo3(signature = (pose, twist, leg_forces, check=true, kappa_max=None))]
+    #[pyo3(signature = (pose, twist, leg_forces, check=None, kappa_max=None))]
     fn forward_dynamics<'py>(
         &self,
         py: Python<'py>,
         pose: &Bound<'py, PyAny>,
         twist: &Bound<'py, PyAny>,
         leg_forces: &Bound<'py, PyAny>,
-        check: bool,
+        check: Option<&Bound<'py, PyAny>>,
         kappa_max: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
+        let check = opt_flag(check, "check", true)?;
         let kappa_max = kappa_of(kappa_max)?;
         check_kappa_max(py, kappa_max)?;
         let (out, b) = self.map_rows(
@@ -470,16 +472,17 @@ impl PyPlatform {
 
     /// Leg forces (N) that give the acceleration `[v̇; ẇ]` at this pose and twist; `check` and
     /// `kappa_max` as in `forward_dynamics`.
-    #[pyo3(signature = (pose, twist, accel, check=true, kappa_max=None))]
+    #[pyo3(signature = (pose, twist, accel, check=None, kappa_max=None))]
     fn inverse_dynamics<'py>(
         &self,
         py: Python<'py>,
         pose: &Bound<'py, PyAny>,
         twist: &Bound<'py, PyAny>,
         accel: &Bound<'py, PyAny>,
-        check: bool,
+        check: Option<&Bound<'py, PyAny>>,
         kappa_max: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
+        let check = opt_flag(check, "check", true)?;
         let kappa_max = kappa_of(kappa_max)?;
         check_kappa_max(py, kappa_max)?;
         let (out, b) = self.map_rows(

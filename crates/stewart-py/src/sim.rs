@@ -80,14 +80,15 @@ pub struct PySensors {
 #[pymethods]
 impl PySensors {
     #[new]
-    #[pyo3(signature = (quantization=None, length_noise=None, rate_noise=None, seed=None, estimate_pose=false))]
+    #[pyo3(signature = (quantization=None, length_noise=None, rate_noise=None, seed=None, estimate_pose=None))]
     fn new(
         quantization: Option<&Bound<'_, PyAny>>,
         length_noise: Option<&Bound<'_, PyAny>>,
         rate_noise: Option<&Bound<'_, PyAny>>,
         seed: Option<&Bound<'_, PyAny>>,
-        estimate_pose: bool,
+        estimate_pose: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
+        let estimate_pose = opt_flag(estimate_pose, "estimate_pose", false)?;
         let quantization = opt_finite(quantization, "quantization")?.unwrap_or(0.0);
         let length_noise = opt_finite(length_noise, "length_noise")?.unwrap_or(0.0);
         let rate_noise = opt_finite(rate_noise, "rate_noise")?.unwrap_or(0.0);
@@ -242,12 +243,12 @@ impl PyPlantState {
 #[pymethods]
 impl PyPlant {
     #[new]
-    #[pyo3(signature = (platform, command="force", control_rate=None, substeps=None, disturbance=None, sensors=None, kappa_max=None, kappa_check_every=None, current_bandwidth=None))]
+    #[pyo3(signature = (platform, command=None, control_rate=None, substeps=None, disturbance=None, sensors=None, kappa_max=None, kappa_check_every=None, current_bandwidth=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         platform: Py<PyPlatform>,
-        command: &str,
+        command: Option<&Bound<'_, PyAny>>,
         control_rate: Option<&Bound<'_, PyAny>>,
         substeps: Option<&Bound<'_, PyAny>>,
         disturbance: Option<PyRef<'_, PyDisturbance>>,
@@ -256,6 +257,17 @@ impl PyPlant {
         kappa_check_every: Option<&Bound<'_, PyAny>>,
         current_bandwidth: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
+        let command = match command {
+            Some(c) if !c.is_none() => c.extract::<String>().map_err(|_| {
+                input_error(
+                    py,
+                    "command",
+                    "expected \"force\", \"current\" or \"voltage\"",
+                )
+            })?,
+            _ => "force".to_string(),
+        };
+        let command = command.as_str();
         let substeps = opt_count(substeps, "substeps", 1)?.map(|n| n as usize);
         let control_rate = opt_real(control_rate, "control_rate")?.unwrap_or(1e3);
         let kappa_max = opt_real(kappa_max, "kappa_max")?.unwrap_or(1e3);
@@ -394,7 +406,7 @@ type RunOutcome = (String, f64, Option<usize>, String);
 /// Runs the closed loop wholly in Rust with the GIL released and returns
 /// `(arrays, status)`: a dict of numpy arrays and `(kind, time, leg, reason)`.
 #[pyfunction]
-#[pyo3(signature = (platform, trajectory, controller, duration, control_rate=None, substeps=None, disturbance=None, sensors=None, initial_pose=None, initial_twist=None, kappa_max=None, kappa_check_every=None, current_bandwidth=None, continuous_control=false, check_signals=true))]
+#[pyo3(signature = (platform, trajectory, controller, duration, control_rate=None, substeps=None, disturbance=None, sensors=None, initial_pose=None, initial_twist=None, kappa_max=None, kappa_check_every=None, current_bandwidth=None, continuous_control=None, check_signals=true))]
 #[allow(clippy::too_many_arguments)]
 pub fn simulate<'py>(
     py: Python<'py>,
@@ -411,9 +423,10 @@ pub fn simulate<'py>(
     kappa_max: Option<&Bound<'py, PyAny>>,
     kappa_check_every: Option<&Bound<'py, PyAny>>,
     current_bandwidth: Option<&Bound<'py, PyAny>>,
-    continuous_control: bool,
+    continuous_control: Option<&Bound<'py, PyAny>>,
     check_signals: bool,
 ) -> PyResult<(Bound<'py, PyDict>, RunOutcome)> {
+    let continuous_control = opt_flag(continuous_control, "continuous_control", false)?;
     let substeps = opt_count(substeps, "substeps", 1)?.map(|n| n as usize);
     let duration = real(duration, "duration")?;
     let control_rate = opt_real(control_rate, "control_rate")?.unwrap_or(1e3);
