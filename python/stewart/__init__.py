@@ -26,9 +26,11 @@ from stewart.errors import (
     ConvergenceError,
     InputError,
     ParameterError,
+    ParameterWarning,
     SimulationError,
     SingularityError,
     StewartError,
+    StewartWarning,
     UnreachablePoseError,
 )
 from stewart.results import SimulationResult, load
@@ -42,6 +44,7 @@ __all__ = [
     "JointReference",
     "Measurement",
     "ParameterError",
+    "ParameterWarning",
     "Plant",
     "PlantState",
     "Platform",
@@ -50,6 +53,7 @@ __all__ = [
     "SimulationResult",
     "SingularityError",
     "StewartError",
+    "StewartWarning",
     "Trajectory",
     "UnreachablePoseError",
     "__version__",
