@@ -88,7 +88,7 @@ def test_an_overflowing_reference_inside_simulate_is_blamed_on_the_trajectory():
         IDEAL, traj, stewart.Controller.pd_plus(4000.0, 150.0), 0.01, on_event="return"
     )
     assert r.status == "stopped"
-    assert "trajectory's joint reference" in r.stop_reason, r.stop_reason
+    assert "the trajectory failed: its joint reference" in r.stop_reason, r.stop_reason
 
 
 # ---- euler_angles takes rotations only ----------------------------------------------------

@@ -73,8 +73,13 @@ fn overflow_inside_a_run_stops_it_naming_the_source() {
     };
     let r = simulate(&p, &traj, &mut law, &opts, &mut |_| false, 0).unwrap();
     match r.status {
-        Some(RunStatus::Stopped { reason, .. }) => {
-            assert!(reason.contains("trajectory's joint reference"), "{reason}")
+        Some(RunStatus::Stopped { event, .. }) => {
+            assert_eq!(event.kind(), "non_finite_signal");
+            let reason = event.to_string();
+            assert!(
+                reason.contains("the trajectory failed: its joint reference"),
+                "{reason}"
+            )
         }
         other => panic!("{other:?}"),
     }

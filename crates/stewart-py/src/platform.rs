@@ -190,10 +190,7 @@ impl PyPlatform {
     }
 
     fn __repr__(&self) -> String {
-        let kind = match self.inner.actuator {
-            stewart_core::Actuator::Ideal => "ideal",
-            stewart_core::Actuator::DcMotor(_) => "dc_motor_ball_screw",
-        };
+        let kind = stewart_core::ActuatorModel::name(&self.inner.actuator);
         format!(
             "Platform(mass={} kg, legs {}+{} kg, stroke [{}, {}] m, actuator={kind})",
             self.inner.mass,
@@ -481,10 +478,7 @@ impl PyPlatform {
     /// `"ideal"` or `"dc_motor_ball_screw"`.
     #[getter]
     fn actuator_kind(&self) -> &'static str {
-        match self.inner.actuator {
-            stewart_core::Actuator::Ideal => "ideal",
-            stewart_core::Actuator::DcMotor(_) => "dc_motor_ball_screw",
-        }
+        stewart_core::ActuatorModel::name(&self.inner.actuator)
     }
 
     /// Rotor inertia reflected to each leg `J_r = J_m (2π/p_s)²` (kg); 0 for ideal actuators.
@@ -589,8 +583,10 @@ impl PyPlatform {
         raise_on_failure: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<(Bound<'py, PyArray1<f64>>, bool, usize, f64)> {
         let raise_on_failure = opt_flag(raise_on_failure, "raise_on_failure", true)?;
-        let tolerance = opt_real(tolerance, "tolerance")?.unwrap_or(1e-12);
-        let max_iterations = opt_count(max_iterations, "max_iterations", 0)?.unwrap_or(20);
+        let tolerance =
+            opt_real(tolerance, "tolerance")?.unwrap_or(stewart_core::defaults::FK_TOLERANCE);
+        let max_iterations = opt_count(max_iterations, "max_iterations", 0)?
+            .unwrap_or(stewart_core::defaults::FK_MAX_ITERATIONS as u64);
         if !(tolerance.is_finite() && tolerance > 0.0) {
             return Err(input_error(
                 py,
@@ -965,7 +961,7 @@ pub fn angular_velocity_to_euler_rates<'py>(
 
 /// The `kappa_max` argument, 1e3 by default.
 fn kappa_of(obj: Option<&Bound<'_, PyAny>>) -> PyResult<f64> {
-    Ok(opt_real(obj, "kappa_max")?.unwrap_or(1e3))
+    Ok(opt_real(obj, "kappa_max")?.unwrap_or(stewart_core::defaults::KAPPA_MAX))
 }
 
 /// `kappa_max` must be a number above 1 (the smallest condition number); NaN would switch the

@@ -269,11 +269,14 @@ impl PyPlant {
         };
         let command = command.as_str();
         let substeps = opt_count(substeps, "substeps", 1)?.map(|n| n as usize);
-        let control_rate = opt_real(control_rate, "control_rate")?.unwrap_or(1e3);
-        let kappa_max = opt_real(kappa_max, "kappa_max")?.unwrap_or(1e3);
+        let control_rate =
+            opt_real(control_rate, "control_rate")?.unwrap_or(stewart_core::defaults::CONTROL_RATE);
+        let kappa_max =
+            opt_real(kappa_max, "kappa_max")?.unwrap_or(stewart_core::defaults::KAPPA_MAX);
         let current_bandwidth = opt_real(current_bandwidth, "current_bandwidth")?;
-        let kappa_check_every =
-            opt_count(kappa_check_every, "kappa_check_every", 0)?.unwrap_or(1) as usize;
+        let kappa_check_every = opt_count(kappa_check_every, "kappa_check_every", 0)?
+            .unwrap_or(stewart_core::defaults::KAPPA_CHECK_EVERY as u64)
+            as usize;
         let opts = plant_options(
             py,
             command,
@@ -400,11 +403,13 @@ impl PyPlant {
     }
 }
 
-/// How a run ended: `(kind, time, leg, reason)`, kind `completed`, `stopped` or `interrupted`.
-type RunOutcome = (String, f64, Option<usize>, String);
+/// How a run ended: `(kind, time, event, message)`, kind `completed`, `stopped` or
+/// `interrupted`; `event` a `stewart.events.Event` (None unless stopped) and `message` the
+/// error's text (empty unless stopped).
+type RunOutcome<'py> = (String, f64, Option<Bound<'py, PyAny>>, String);
 
 /// Runs the closed loop wholly in Rust with the GIL released and returns
-/// `(arrays, status)`: a dict of numpy arrays and `(kind, time, leg, reason)`.
+/// `(arrays, status)`: a dict of numpy arrays and `(kind, time, event, message)`.
 #[pyfunction]
 #[pyo3(signature = (platform, trajectory, controller, duration, control_rate=None, substeps=None, disturbance=None, sensors=None, initial_pose=None, initial_twist=None, kappa_max=None, kappa_check_every=None, current_bandwidth=None, continuous_control=None, check_signals=true))]
 #[allow(clippy::too_many_arguments)]
@@ -425,15 +430,17 @@ pub fn simulate<'py>(
     current_bandwidth: Option<&Bound<'py, PyAny>>,
     continuous_control: Option<&Bound<'py, PyAny>>,
     check_signals: bool,
-) -> PyResult<(Bound<'py, PyDict>, RunOutcome)> {
+) -> PyResult<(Bound<'py, PyDict>, RunOutcome<'py>)> {
     let continuous_control = opt_flag(continuous_control, "continuous_control", false)?;
     let substeps = opt_count(substeps, "substeps", 1)?.map(|n| n as usize);
     let duration = real(duration, "duration")?;
-    let control_rate = opt_real(control_rate, "control_rate")?.unwrap_or(1e3);
-    let kappa_max = opt_real(kappa_max, "kappa_max")?.unwrap_or(1e3);
+    let control_rate =
+        opt_real(control_rate, "control_rate")?.unwrap_or(stewart_core::defaults::CONTROL_RATE);
+    let kappa_max = opt_real(kappa_max, "kappa_max")?.unwrap_or(stewart_core::defaults::KAPPA_MAX);
     let current_bandwidth = opt_real(current_bandwidth, "current_bandwidth")?;
-    let kappa_check_every =
-        opt_count(kappa_check_every, "kappa_check_every", 0)?.unwrap_or(1) as usize;
+    let kappa_check_every = opt_count(kappa_check_every, "kappa_check_every", 0)?
+        .unwrap_or(stewart_core::defaults::KAPPA_CHECK_EVERY as u64)
+        as usize;
     let plant = plant_options(
         py,
         "force",
@@ -506,13 +513,16 @@ pub fn simulate<'py>(
     d.set_item("lyapunov", Array1::from_vec(r.lyapunov).into_pyarray(py))?;
     let status = match r.status.unwrap_or(RunStatus::Completed) {
         RunStatus::Completed => ("completed".to_string(), duration, None, String::new()),
-        RunStatus::Stopped { time, leg, reason } => ("stopped".to_string(), time, leg, reason),
-        RunStatus::Interrupted { time } => (
-            "interrupted".to_string(),
-            time,
-            None,
-            "interrupted".to_string(),
-        ),
+        RunStatus::Stopped { time, event } => {
+            let message = stewart_core::Error::Simulation {
+                time,
+                event: event.clone(),
+            }
+            .to_string();
+            let object = crate::errors::event_object(py, time, &event)?;
+            ("stopped".to_string(), time, Some(object), message)
+        }
+        RunStatus::Interrupted { time } => ("interrupted".to_string(), time, None, String::new()),
     };
     Ok((d, status))
 }
