@@ -288,13 +288,15 @@ impl Plant {
         reference: &JointReference,
     ) -> Result<(Vector6<f64>, f64)> {
         let model = self.model_for(measurement)?;
-        Ok(crate::simulator::control_with(
+        let (u, v) = crate::simulator::control_with(
             self.platform(),
             controller,
             measurement,
             reference,
             &model,
-        ))
+        );
+        crate::simulator::check_command(controller, &u, measurement, reference)?;
+        Ok((u, v))
     }
 
     /// Mechanical energy of platform and legs, plus the rotor's kinetic energy
