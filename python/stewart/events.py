@@ -23,6 +23,10 @@ EVENT_KINDS: dict[str, str] = {
     ),
     "end_stop_contact": "a leg pressed into an end stop: leg, depth (m)",
     "model_failed": "the controller's model could not be built at the measured pose: cause",
+    "non_finite_signal": (
+        "the controller's command or the trajectory's joint reference was not finite (inputs "
+        "that overflow): cause, and the first non-finite leg for a command"
+    ),
 }
 
 
@@ -43,7 +47,8 @@ class Event:
         iterations: forward-kinematics iterations, for ``estimate_failed``.
         residual: the last residual ``max |q − L(pose)|`` (m), for ``estimate_failed``.
         depth: how far the leg is into its end stop (m), for ``end_stop_contact``.
-        cause: the underlying error's message, for ``non_finite`` and ``model_failed``.
+        cause: the underlying error's message, for ``non_finite``, ``model_failed`` and
+            ``non_finite_signal``.
     """
 
     kind: str
