@@ -391,3 +391,25 @@ def test_drive_current_reference_against_the_plant():
         q.append(plant.step(i0 + di[k]).q)
     y, _ = model.response(np.arange(ticks + 1) * 1e-3, np.vstack([di, di[-1:]]).T)
     _agree(y[:6].T, np.array(q) - model.operating_point["q"])
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "name"),
+    [
+        ({"control_rate": True}, "control_rate"),
+        ({"control_rate": "1000"}, "control_rate"),
+        ({"control_rate": 1000.0, "command_delay": 1.0}, "command_delay"),
+        ({"control_rate": 1000.0, "command_delay": -1}, "command_delay"),
+        ({"control_rate": 1000.0, "substeps": 0}, "substeps"),
+        ({"twist": [0, 0, 0, 0, 0, 1j]}, "twist"),
+        ({"forces": [1.0] * 5}, "forces"),
+        ({"motion": 1}, "motion"),
+        ({"kappa_max": True}, "kappa_max"),
+        ({"current_bandwidth": "fast"}, "current_bandwidth"),
+    ],
+)
+def test_bad_arguments_are_named(kwargs, name):
+    with pytest.raises(InputError, match=name):
+        st.linearize(st.Platform.default(), TILTED, **kwargs)
+    with pytest.raises(InputError, match="pose"):
+        st.linearize(st.Platform.default(), ["0.0"] * 6)

@@ -543,7 +543,7 @@ def _linearize(
     forces: ArrayLike | None = None,
     voltage: bool = False,
     current_bandwidth: float | None = None,
-    kappa_max: float = 1000.0,
+    kappa_max: float | None = None,
 ) -> dict[str, Any]:
     """The plant's exact linearization at a pose as a dict of arrays."""
 

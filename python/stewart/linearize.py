@@ -226,6 +226,26 @@ def _indices(names: Sequence[str], wanted: Sequence[str] | None, what: str) -> l
     return [list(names).index(w) for w in wanted]
 
 
+def _real(name: str, value: Any, *, positive: bool = True) -> float:
+    """A real, finite (and positive) number, refusing booleans, strings and complex values."""
+    ok = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(
+        value, (bool, np.bool_)
+    )
+    if not ok or not np.isfinite(value) or (positive and value <= 0):
+        need = "a finite positive number" if positive else "a finite number"
+        raise InputError(f"invalid `{name}`: {value!r} must be {need}")
+    return float(value)
+
+
+def _whole(name: str, value: Any, low: int) -> int:
+    """A Python or NumPy integer of at least ``low`` (booleans refused)."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise InputError(f"invalid `{name}`: {value!r} must be a whole number >= {low}")
+    if value < low:
+        raise InputError(f"invalid `{name}`: {value!r} must be a whole number >= {low}")
+    return int(value)
+
+
 def _names(arg: Iterable[str] | str, table: dict[str, list[str]], what: str) -> list[str]:
     items = [arg] if isinstance(arg, str) else list(arg)
     unknown = [x for x in items if x not in table]
@@ -285,9 +305,14 @@ def linearize(
     motors = platform.actuator_kind != "ideal"
     if actuators == "dc_motor" and not motors:
         raise InputError("invalid `actuators`: 'dc_motor' but this platform has ideal actuators")
-    delay = int(command_delay)
-    if delay != command_delay or delay < 0:
-        raise InputError(f"invalid `command_delay`: {command_delay!r} must be a whole number >= 0")
+    delay = _whole("command_delay", command_delay, 0)
+    if substeps is not None:
+        _whole("substeps", substeps, 1)
+    if current_bandwidth is not None:
+        _real("current_bandwidth", current_bandwidth)
+    _real("tolerance", tolerance)
+    if not isinstance(motion, (bool, np.bool_)):
+        raise InputError(f"invalid `motion`: {motion!r} must be True or False")
     if delay and control_rate is None:
         raise InputError("invalid `command_delay`: a delay needs a `control_rate`")
     voltage = "voltage" in in_names
@@ -303,14 +328,15 @@ def linearize(
         raise InputError("invalid `inputs`: 'reference' needs a `controller`")
     if controller is not None and "current" in in_names:
         raise InputError("invalid `inputs`: 'current' is the open-loop drive reference")
-    pose = np.asarray(pose, dtype=float)
-    moving = twist is not None and np.any(np.asarray(twist, dtype=float) != 0)
-    if controller is not None and moving:
-        raise InputError("invalid `twist`: the closed loop is linearized at rest (held reference)")
+    # The extension validates pose, twist and forces (real, finite, six values) first.
     lin = _core._linearize(
         platform, pose, twist=twist, forces=forces, voltage=voltage,
         current_bandwidth=current_bandwidth, kappa_max=kappa_max,
     )  # fmt: skip
+    pose = np.asarray(pose, dtype=float)
+    moving = twist is not None and np.any(np.asarray(twist, dtype=float) != 0)
+    if controller is not None and moving:
+        raise InputError("invalid `twist`: the closed loop is linearized at rest (held reference)")
     accel = lin["accel"]
     scale = tolerance * (1.0 + float(np.max(np.abs(lin["forces"]))))
     if forces is not None and not motion and np.max(np.abs(accel)) > scale:
@@ -372,9 +398,7 @@ def linearize(
             tuple(out_labels), op,
         )  # fmt: skip
 
-    rate = float(control_rate)
-    if not np.isfinite(rate) or rate <= 0:
-        raise InputError(f"invalid `control_rate`: {control_rate} must be a positive rate in Hz")
+    rate = _real("control_rate", control_rate)
     period = 1.0 / rate
     op["control_rate"] = rate
     op["command_delay"] = delay
@@ -468,8 +492,6 @@ def _drive_period(
     ``x_I ← x_I + h K_ii (i* − i)``. Returns ``(F, G_iref, G_dist, G_wrench)`` on the
     24 states ``[mechanics, i, x_I]``."""
     ns = 10 if substeps is None else int(substeps)
-    if (substeps is not None and ns != substeps) or ns < 1:
-        raise InputError(f"invalid `substeps`: {substeps!r} must be a whole number >= 1")
     h = period / ns
     volt = _core._linearize(
         platform, pose, twist=twist, forces=forces, voltage=True, kappa_max=kappa_max

@@ -32,7 +32,7 @@ fn from_py(a: &PyReadonlyArray2<'_, f64>) -> DMatrix<f64> {
 /// `voltage` selects armature-voltage inputs for DC motors (18 states) instead of the drive's
 /// current loop (24 states); ideal actuators give 12 states.
 #[pyfunction]
-#[pyo3(name = "_linearize", signature = (platform, pose, twist=None, forces=None, voltage=false, current_bandwidth=None, kappa_max=1e3))]
+#[pyo3(name = "_linearize", signature = (platform, pose, twist=None, forces=None, voltage=false, current_bandwidth=None, kappa_max=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn linearize_plant<'py>(
     py: Python<'py>,
@@ -41,10 +41,12 @@ pub fn linearize_plant<'py>(
     twist: Option<&Bound<'py, PyAny>>,
     forces: Option<&Bound<'py, PyAny>>,
     voltage: bool,
-    current_bandwidth: Option<f64>,
-    kappa_max: f64,
+    current_bandwidth: Option<&Bound<'py, PyAny>>,
+    kappa_max: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let x = vec6(pose, "pose")?;
+    let current_bandwidth = opt_finite(current_bandwidth, "current_bandwidth")?;
+    let kappa_max = opt_real(kappa_max, "kappa_max")?.unwrap_or(1e3);
     let t = opt_vec6(twist, "twist")?.unwrap_or_else(Vector6::zeros);
     let f = opt_vec6(forces, "forces")?;
     if kappa_max.is_nan() || kappa_max <= 1.0 {
@@ -132,8 +134,9 @@ pub fn zoh<'py>(
     py: Python<'py>,
     a: PyReadonlyArray2<'py, f64>,
     b: PyReadonlyArray2<'py, f64>,
-    period: f64,
+    period: &Bound<'py, PyAny>,
 ) -> PyResult<Pair<'py>> {
+    let period = real(period, "period")?;
     let (a, b) = (from_py(&a), from_py(&b));
     if a.iter().chain(b.iter()).any(|x| !x.is_finite()) {
         return Err(input_error(py, "a", "A and B must be finite"));
