@@ -17,6 +17,7 @@ pub mod simulator;
 #[cfg(test)]
 mod test_states;
 pub mod trajectory;
+pub mod workspace;
 
 pub use actuator::CurrentLoop;
 pub use controller::{ComputedTorque, ControlInput, Controller, PdGravity, PdPlus, SlotineLi};
@@ -29,3 +30,4 @@ pub use plant::{
 pub use platform::{Actuator, DcMotorParams, LegParams, Platform};
 pub use simulator::{control_step, control_with, simulate, RunStatus, SimOptions, SimResult};
 pub use trajectory::{JointReference, PoseSample, SampledTrajectory, TaskReference, Trajectory};
+pub use workspace::{Checker, Limit, Limits, PoseCheck, Summary};

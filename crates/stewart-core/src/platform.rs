@@ -115,6 +115,9 @@ pub struct Platform {
     pub legs: LegParams,
     /// Actuators.
     pub actuator: Actuator,
+    // Workspace limits: joint bending and leg radius (`[joints]`, `legs.leg_radius`).
+    /// Optional limits beyond the stroke (workspace module); `Limits::default()` has none.
+    pub limits: crate::workspace::Limits,
 }
 
 /// Angle `a_p` (rad) of the default geometry that makes every leg `leg` long at height `z`.
@@ -170,6 +173,7 @@ impl Default for Platform {
                 screw_lead: 0.004,
                 max_voltage: 24.0,
             }),
+            limits: crate::workspace::Limits::default(),
         }
     }
 }
@@ -191,6 +195,9 @@ struct FileRoot {
     legs: Option<FileLegs>,
     #[serde(skip_serializing_if = "Option::is_none")]
     actuator: Option<FileActuator>,
+    // Workspace limits.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    joints: Option<crate::workspace::FileJoints>,
 }
 
 #[derive(Debug, Default, Serialize, Deserialize)]
@@ -220,6 +227,9 @@ struct FileLegs {
     upper_inertia: Option<f64>,
     viscous_friction: Option<f64>,
     stroke: Option<Vec<f64>>,
+    // Workspace limits.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    leg_radius: Option<f64>,
 }
 
 #[derive(Debug, Default, Serialize, Deserialize)]
@@ -383,6 +393,8 @@ impl Platform {
                 upper_inertia: Some(l.upper_inertia),
                 viscous_friction: Some(l.viscous_friction),
                 stroke: Some(vec![l.stroke_min, l.stroke_max]),
+                // Workspace limits.
+                leg_radius: self.limits.leg_radius,
             }),
             actuator: match &self.actuator {
                 Actuator::Ideal => None,
@@ -398,6 +410,8 @@ impl Platform {
                     max_voltage: Some(m.max_voltage),
                 }),
             },
+            // Workspace limits.
+            joints: self.limits.to_file(),
         }
     }
 
@@ -518,6 +532,11 @@ impl Platform {
                 }
             }
         };
+        // Workspace limits.
+        p.limits = crate::workspace::Limits::from_file(
+            f.joints.as_ref(),
+            f.legs.as_ref().and_then(|l| l.leg_radius),
+        )?;
         p.validate()?;
         Ok(p)
     }
@@ -622,6 +641,8 @@ impl Platform {
                 format!("the home pose is singular (scaled condition number {kappa:.3e})"),
             ));
         }
+        // Workspace limits: their values, and that the home pose satisfies them.
+        self.limits.validate(self)?;
         Ok(())
     }
 

@@ -1,0 +1,870 @@
+//! Workspace: every limit of a pose (stroke, joint bending, leg interference, conditioning),
+//! checked for batches of poses in parallel, and the workspaces built from those checks
+//! (constant-orientation, orientation, dexterous; volumes, boundaries, travel ranges).
+//!
+//! Each limit gives a signed margin, positive inside, in its own unit (m, rad, κ). To say
+//! which limit binds, margins are compared as *relative* margins: stroke and leg clearance
+//! divided by half the stroke `(L_max - L_min)/2`, joint angles by their limit, and the
+//! conditioning as `ln(κ_max/κ) / ln κ_max`. All are 0 on their limit, positive inside.
+
+mod maps;
+pub mod segment;
+
+pub use maps::{
+    check_memory, Grid, GridAxis, RayHit, TrajectoryCheck, TravelRange, VolumeEstimate,
+    WorkspaceKind,
+};
+
+use nalgebra::{Matrix6, Vector3, Vector6};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::kinematics::Pose;
+use crate::platform::Platform;
+use segment::segment_distance;
+
+/// The optional limits of the parameter file beyond the stroke: joint bending and leg radius.
+/// `None` means no limit.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Limits {
+    /// Largest angle between a leg and its base joint's neutral axis, rad.
+    pub base_max_angle: Option<f64>,
+    /// Largest angle between a leg and its platform joint's neutral axis, rad.
+    pub platform_max_angle: Option<f64>,
+    /// Neutral axes `a_i` of the base joints, in B (default: the legs at the home pose).
+    pub base_axes: Option<[Vector3<f64>; 6]>,
+    /// Neutral axes `s_i` of the platform joints, in T (default: `R_homeᵀ n_i(home)`).
+    pub platform_axes: Option<[Vector3<f64>; 6]>,
+    /// Radius of each leg's capsule for leg–leg interference, m.
+    pub leg_radius: Option<f64>,
+}
+
+/// The `[joints]` table of the parameter file.
+#[derive(Debug, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct FileJoints {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    base_max_angle: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    platform_max_angle: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    base_axes: Option<Vec<Vec<f64>>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    platform_axes: Option<Vec<Vec<f64>>>,
+}
+
+fn unit_rows(key: &str, rows: &[Vec<f64>]) -> Result<[Vector3<f64>; 6]> {
+    if rows.len() != 6 || rows.iter().any(|r| r.len() != 3) {
+        return Err(Error::parameter(
+            key,
+            "expected 6 rows of [x, y, z] (one unit vector per joint)",
+        ));
+    }
+    let mut out = [Vector3::zeros(); 6];
+    for (i, r) in rows.iter().enumerate() {
+        out[i] = Vector3::new(r[0], r[1], r[2]);
+    }
+    Ok(out)
+}
+
+impl Limits {
+    pub(crate) fn from_file(joints: Option<&FileJoints>, leg_radius: Option<f64>) -> Result<Self> {
+        let mut l = Limits {
+            leg_radius,
+            ..Limits::default()
+        };
+        if let Some(j) = joints {
+            l.base_max_angle = j.base_max_angle;
+            l.platform_max_angle = j.platform_max_angle;
+            if let Some(a) = &j.base_axes {
+                l.base_axes = Some(unit_rows("joints.base_axes", a)?);
+            }
+            if let Some(a) = &j.platform_axes {
+                l.platform_axes = Some(unit_rows("joints.platform_axes", a)?);
+            }
+        }
+        Ok(l)
+    }
+
+    pub(crate) fn to_file(&self) -> Option<FileJoints> {
+        let rows = |a: &[Vector3<f64>; 6]| a.iter().map(|v| vec![v[0], v[1], v[2]]).collect();
+        let j = FileJoints {
+            base_max_angle: self.base_max_angle,
+            platform_max_angle: self.platform_max_angle,
+            base_axes: self.base_axes.as_ref().map(rows),
+            platform_axes: self.platform_axes.as_ref().map(rows),
+        };
+        let any = j.base_max_angle.is_some()
+            || j.platform_max_angle.is_some()
+            || j.base_axes.is_some()
+            || j.platform_axes.is_some();
+        any.then_some(j)
+    }
+
+    /// Checks the values and that the home pose satisfies every limit; errors name the key.
+    pub(crate) fn validate(&self, p: &Platform) -> Result<()> {
+        for (key, v) in [
+            ("joints.base_max_angle", self.base_max_angle),
+            ("joints.platform_max_angle", self.platform_max_angle),
+        ] {
+            if let Some(a) = v {
+                if !(a.is_finite() && a > 0.0 && a <= std::f64::consts::PI) {
+                    return Err(Error::parameter(
+                        key,
+                        format!("{a} must be an angle in (0, π] rad"),
+                    ));
+                }
+            }
+        }
+        for (key, axes) in [
+            ("joints.base_axes", &self.base_axes),
+            ("joints.platform_axes", &self.platform_axes),
+        ] {
+            if let Some(a) = axes {
+                for (i, v) in a.iter().enumerate() {
+                    let n = v.norm();
+                    if !(n.is_finite() && (n - 1.0).abs() <= 1e-9) {
+                        return Err(Error::parameter(
+                            format!("{key}[{i}]"),
+                            format!("norm {n} (axes must be unit vectors)"),
+                        ));
+                    }
+                }
+            }
+        }
+        if let Some(r) = self.leg_radius {
+            if !(r.is_finite() && r >= 0.0) {
+                return Err(Error::parameter(
+                    "legs.leg_radius",
+                    format!("{r} must be finite and >= 0"),
+                ));
+            }
+        }
+        // The home pose must satisfy every limit.
+        let c = Checker::with_limits(p, *self, f64::INFINITY);
+        let home = c.check(&p.home_pose);
+        for i in 0..6 {
+            if home.base_margin[i] < 0.0 {
+                return Err(Error::parameter(
+                    "joints.base_max_angle",
+                    format!(
+                        "the home pose bends base joint {} by {:.6} rad from its axis, beyond {} rad",
+                        i + 1,
+                        home.base_angle[i],
+                        self.base_max_angle.unwrap_or(f64::NAN)
+                    ),
+                ));
+            }
+            if home.platform_margin[i] < 0.0 {
+                return Err(Error::parameter(
+                    "joints.platform_max_angle",
+                    format!(
+                        "the home pose bends platform joint {} by {:.6} rad from its axis, beyond {} rad",
+                        i + 1,
+                        home.platform_angle[i],
+                        self.platform_max_angle.unwrap_or(f64::NAN)
+                    ),
+                ));
+            }
+        }
+        if home.clearance < 0.0 {
+            let (a, b) = home.pair;
+            return Err(Error::parameter(
+                "legs.leg_radius",
+                format!(
+                    "legs {a} and {b} are {:.6} m apart at the home pose: a radius of {} m makes them interfere",
+                    home.clearance + 2.0 * self.leg_radius.unwrap_or(0.0),
+                    self.leg_radius.unwrap_or(0.0)
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The limits a pose is checked against, in the order of their codes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[repr(u8)]
+pub enum Limit {
+    /// `L_min ≤ L_i ≤ L_max`.
+    Stroke = 0,
+    /// Base joint bending.
+    BaseAngle = 1,
+    /// Platform joint bending.
+    PlatformAngle = 2,
+    /// Leg–leg interference.
+    Interference = 3,
+    /// κ of the scaled Jacobian.
+    Conditioning = 4,
+}
+
+impl Limit {
+    /// Every limit, by code.
+    pub const ALL: [Limit; 5] = [
+        Limit::Stroke,
+        Limit::BaseAngle,
+        Limit::PlatformAngle,
+        Limit::Interference,
+        Limit::Conditioning,
+    ];
+
+    /// The limit's name as the Python API and the figures spell it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Limit::Stroke => "stroke",
+            Limit::BaseAngle => "base_angle",
+            Limit::PlatformAngle => "platform_angle",
+            Limit::Interference => "interference",
+            Limit::Conditioning => "kappa",
+        }
+    }
+
+    /// The limit of a code (0 to 4).
+    pub fn from_code(code: u8) -> Option<Limit> {
+        Limit::ALL.get(code as usize).copied()
+    }
+}
+
+/// Every margin of one pose.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PoseCheck {
+    /// Leg lengths `L_i`, m.
+    pub lengths: [f64; 6],
+    /// `min(L_i - L_min, L_max - L_i)`, m.
+    pub stroke_margin: [f64; 6],
+    /// Angle between `n_i` and the base joint's neutral axis, rad.
+    pub base_angle: [f64; 6],
+    /// `base_max_angle - base_angle`, rad (`+∞` without a limit).
+    pub base_margin: [f64; 6],
+    /// Angle between `Rᵀ n_i` and the platform joint's neutral axis, rad.
+    pub platform_angle: [f64; 6],
+    /// `platform_max_angle - platform_angle`, rad (`+∞` without a limit).
+    pub platform_margin: [f64; 6],
+    /// Smallest leg–leg clearance, segment distance minus `2 leg_radius`, m (`+∞` without
+    /// a leg radius).
+    pub clearance: f64,
+    /// The pair of legs (1 to 6) of the smallest clearance (`(0, 0)` without a leg radius).
+    pub pair: (usize, usize),
+    /// Scaled condition number κ.
+    pub kappa: f64,
+    /// `kappa_max - κ`.
+    pub kappa_margin: f64,
+    /// The limit with the smallest relative margin.
+    pub binding: Limit,
+    /// Its leg (1 to 6; the first of the pair for interference; 0 for κ).
+    pub binding_leg: usize,
+    /// The second leg of the pair for interference, else 0.
+    pub binding_leg2: usize,
+    /// The binding limit's relative margin (module docs).
+    pub relative_margin: f64,
+}
+
+impl PoseCheck {
+    /// Every limit holds.
+    pub fn reachable(&self) -> bool {
+        self.stroke_margin.iter().all(|m| *m >= 0.0)
+            && self.base_margin.iter().all(|m| *m >= 0.0)
+            && self.platform_margin.iter().all(|m| *m >= 0.0)
+            && self.clearance >= 0.0
+            && self.kappa_margin >= 0.0
+    }
+
+    /// The binding limit's margin in its own unit (m, rad or κ).
+    pub fn binding_margin(&self) -> f64 {
+        let i = self.binding_leg.saturating_sub(1);
+        match self.binding {
+            Limit::Stroke => self.stroke_margin[i],
+            Limit::BaseAngle => self.base_margin[i],
+            Limit::PlatformAngle => self.platform_margin[i],
+            Limit::Interference => self.clearance,
+            Limit::Conditioning => self.kappa_margin,
+        }
+    }
+}
+
+/// Whether a pose is reachable and which limit binds, without the individual margins.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Summary {
+    /// Every limit holds.
+    pub reachable: bool,
+    /// The limit with the smallest relative margin.
+    pub binding: Limit,
+    /// Its leg (1 to 6; the first of the pair for interference; 0 for κ).
+    pub leg: usize,
+    /// The second leg of the pair for interference, else 0.
+    pub leg2: usize,
+    /// The relative margin of the binding limit (negative when unreachable).
+    pub relative_margin: f64,
+}
+
+/// Columns of one row of [`Checker::check_into`]'s output.
+pub const CHECK_COLUMNS: usize = 46;
+/// Columns of one row of [`Checker::summary_into`]'s output.
+pub const SUMMARY_COLUMNS: usize = 5;
+
+/// The limits of a platform resolved for fast checking (default axes computed once).
+#[derive(Debug, Clone)]
+pub struct Checker<'a> {
+    platform: &'a Platform,
+    kappa_max: f64,
+    base_axes: [Vector3<f64>; 6],
+    platform_axes: [Vector3<f64>; 6],
+    base_max: Option<f64>,
+    platform_max: Option<f64>,
+    leg_radius: Option<f64>,
+    half_stroke: f64,
+    ln_kappa_max: f64,
+    inv_radius: f64,
+}
+
+const PAIRS: [(usize, usize); 15] = [
+    (0, 1),
+    (0, 2),
+    (0, 3),
+    (0, 4),
+    (0, 5),
+    (1, 2),
+    (1, 3),
+    (1, 4),
+    (1, 5),
+    (2, 3),
+    (2, 4),
+    (2, 5),
+    (3, 4),
+    (3, 5),
+    (4, 5),
+];
+
+/// Keeps the smallest relative margin with its limit and legs.
+#[inline]
+fn offer(best: &mut (f64, Limit, usize, usize), rel: f64, limit: Limit, leg: usize, leg2: usize) {
+    if rel < best.0 {
+        *best = (rel, limit, leg, leg2);
+    }
+}
+
+#[inline]
+fn angle_between(a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
+    a.cross(b).norm().atan2(a.dot(b))
+}
+
+/// The scaled condition number from the singular values of `J D`.
+fn kappa_of(jd: &Matrix6<f64>) -> f64 {
+    let sv = jd.singular_values();
+    let (max, min) = (sv.max(), sv.min());
+    if min > 0.0 {
+        max / min
+    } else {
+        f64::INFINITY
+    }
+}
+
+impl<'a> Checker<'a> {
+    /// A checker of every limit of `platform`, with conditioning bounded by `kappa_max`.
+    pub fn new(platform: &'a Platform, kappa_max: f64) -> Result<Self> {
+        if kappa_max.is_nan() || kappa_max <= 1.0 {
+            return Err(Error::input(
+                "kappa_max",
+                format!("{kappa_max} must exceed 1"),
+            ));
+        }
+        Ok(Self::with_limits(platform, platform.limits, kappa_max))
+    }
+
+    fn with_limits(platform: &'a Platform, limits: Limits, kappa_max: f64) -> Self {
+        let home = platform.home();
+        let mut base_axes = [Vector3::zeros(); 6];
+        let mut platform_axes = [Vector3::zeros(); 6];
+        for i in 0..6 {
+            let l = home.position + home.rotation * platform.platform_joints[i]
+                - platform.base_joints[i];
+            let n = l / l.norm();
+            base_axes[i] = limits.base_axes.map_or(n, |a| a[i]);
+            platform_axes[i] = limits
+                .platform_axes
+                .map_or(home.rotation.transpose() * n, |a| a[i]);
+        }
+        let legs = &platform.legs;
+        Checker {
+            platform,
+            kappa_max,
+            base_axes,
+            platform_axes,
+            base_max: limits.base_max_angle,
+            platform_max: limits.platform_max_angle,
+            leg_radius: limits.leg_radius,
+            half_stroke: 0.5 * (legs.stroke_max - legs.stroke_min),
+            ln_kappa_max: kappa_max.ln(),
+            inv_radius: 1.0 / platform.platform_radius(),
+        }
+    }
+
+    /// The platform checked.
+    pub fn platform(&self) -> &Platform {
+        self.platform
+    }
+
+    /// The conditioning limit.
+    pub fn kappa_max(&self) -> f64 {
+        self.kappa_max
+    }
+
+    /// The leg vectors and unit vectors at a pose and the scaled Jacobian `J D`.
+    #[inline]
+    fn legs(&self, x: &Vector6<f64>) -> ([Vector3<f64>; 6], [Vector3<f64>; 6], [f64; 6], Pose) {
+        let pose = Pose::from_vector(x);
+        let p = self.platform;
+        let mut l = [Vector3::zeros(); 6];
+        let mut n = [Vector3::zeros(); 6];
+        let mut len = [0.0; 6];
+        for i in 0..6 {
+            l[i] = pose.position + pose.rotation * p.platform_joints[i] - p.base_joints[i];
+            len[i] = l[i].norm();
+            n[i] = if len[i] > 0.0 {
+                l[i] / len[i]
+            } else {
+                Vector3::zeros()
+            };
+        }
+        (l, n, len, pose)
+    }
+
+    fn scaled_jacobian(&self, pose: &Pose, n: &[Vector3<f64>; 6]) -> Matrix6<f64> {
+        let mut jd = Matrix6::zeros();
+        for i in 0..6 {
+            let m =
+                (pose.rotation * self.platform.platform_joints[i]).cross(&n[i]) * self.inv_radius;
+            for k in 0..3 {
+                jd[(i, k)] = n[i][k];
+                jd[(i, 3 + k)] = m[k];
+            }
+        }
+        jd
+    }
+
+    fn kappa_relative(&self, kappa: f64) -> f64 {
+        (self.ln_kappa_max - kappa.ln()) / self.ln_kappa_max
+    }
+
+    /// Every margin of the pose `x = [px, py, pz, roll, pitch, yaw]`.
+    pub fn check(&self, x: &Vector6<f64>) -> PoseCheck {
+        let (l, n, len, pose) = self.legs(x);
+        let p = self.platform;
+        let (lo, hi) = (p.legs.stroke_min, p.legs.stroke_max);
+        let mut c = PoseCheck {
+            lengths: len,
+            stroke_margin: [0.0; 6],
+            base_angle: [0.0; 6],
+            base_margin: [f64::INFINITY; 6],
+            platform_angle: [0.0; 6],
+            platform_margin: [f64::INFINITY; 6],
+            clearance: f64::INFINITY,
+            pair: (0, 0),
+            kappa: 0.0,
+            kappa_margin: 0.0,
+            binding: Limit::Stroke,
+            binding_leg: 1,
+            binding_leg2: 0,
+            relative_margin: f64::INFINITY,
+        };
+        let mut best = (f64::INFINITY, Limit::Stroke, 1, 0);
+        for i in 0..6 {
+            c.stroke_margin[i] = (len[i] - lo).min(hi - len[i]);
+            offer(
+                &mut best,
+                c.stroke_margin[i] / self.half_stroke,
+                Limit::Stroke,
+                i + 1,
+                0,
+            );
+            c.base_angle[i] = angle_between(&n[i], &self.base_axes[i]);
+            if let Some(m) = self.base_max {
+                c.base_margin[i] = m - c.base_angle[i];
+                offer(&mut best, c.base_margin[i] / m, Limit::BaseAngle, i + 1, 0);
+            }
+            let s = pose.rotation * self.platform_axes[i];
+            c.platform_angle[i] = angle_between(&n[i], &s);
+            if let Some(m) = self.platform_max {
+                c.platform_margin[i] = m - c.platform_angle[i];
+                offer(
+                    &mut best,
+                    c.platform_margin[i] / m,
+                    Limit::PlatformAngle,
+                    i + 1,
+                    0,
+                );
+            }
+        }
+        if let Some(r) = self.leg_radius {
+            let b = &p.base_joints;
+            for &(i, j) in PAIRS.iter() {
+                let (d, _, _) = segment_distance(&b[i], &(b[i] + l[i]), &b[j], &(b[j] + l[j]));
+                let clear = d - 2.0 * r;
+                if clear < c.clearance {
+                    c.clearance = clear;
+                    c.pair = (i + 1, j + 1);
+                }
+            }
+            offer(
+                &mut best,
+                c.clearance / self.half_stroke,
+                Limit::Interference,
+                c.pair.0,
+                c.pair.1,
+            );
+        }
+        c.kappa = kappa_of(&self.scaled_jacobian(&pose, &n));
+        c.kappa_margin = self.kappa_max - c.kappa;
+        offer(
+            &mut best,
+            self.kappa_relative(c.kappa),
+            Limit::Conditioning,
+            0,
+            0,
+        );
+        (c.relative_margin, c.binding, c.binding_leg, c.binding_leg2) = best;
+        c
+    }
+
+    /// Whether the pose is reachable and which limit binds. κ is computed exactly only when
+    /// it could bind: its Frobenius bound `κ ≤ ‖JD‖_F ‖(JD)⁻¹‖_F` settles the rest.
+    pub fn summary(&self, x: &Vector6<f64>) -> Summary {
+        let (l, n, len, pose) = self.legs(x);
+        let p = self.platform;
+        let (lo, hi) = (p.legs.stroke_min, p.legs.stroke_max);
+        let mut best = (f64::INFINITY, Limit::Stroke, 1, 0);
+        for i in 0..6 {
+            let m = (len[i] - lo).min(hi - len[i]);
+            offer(&mut best, m / self.half_stroke, Limit::Stroke, i + 1, 0);
+            if let Some(m) = self.base_max {
+                let a = angle_between(&n[i], &self.base_axes[i]);
+                offer(&mut best, (m - a) / m, Limit::BaseAngle, i + 1, 0);
+            }
+            if let Some(m) = self.platform_max {
+                let a = angle_between(&n[i], &(pose.rotation * self.platform_axes[i]));
+                offer(&mut best, (m - a) / m, Limit::PlatformAngle, i + 1, 0);
+            }
+        }
+        if let Some(r) = self.leg_radius {
+            let b = &p.base_joints;
+            let mut clear = (f64::INFINITY, 0, 0);
+            for &(i, j) in PAIRS.iter() {
+                let (d, _, _) = segment_distance(&b[i], &(b[i] + l[i]), &b[j], &(b[j] + l[j]));
+                if d - 2.0 * r < clear.0 {
+                    clear = (d - 2.0 * r, i + 1, j + 1);
+                }
+            }
+            offer(
+                &mut best,
+                clear.0 / self.half_stroke,
+                Limit::Interference,
+                clear.1,
+                clear.2,
+            );
+        }
+        let jd = self.scaled_jacobian(&pose, &n);
+        let bound = crate::lu6::Lu6::new(&jd).map(|lu| jd.norm() * lu.inverse().norm());
+        let settled = matches!(bound, Some(kf) if kf.is_finite()
+            && kf <= self.kappa_max
+            && self.kappa_relative(kf) >= best.0);
+        if !settled {
+            offer(
+                &mut best,
+                self.kappa_relative(kappa_of(&jd)),
+                Limit::Conditioning,
+                0,
+                0,
+            );
+        }
+        Summary {
+            reachable: best.0 >= 0.0,
+            binding: best.1,
+            leg: best.2,
+            leg2: best.3,
+            relative_margin: best.0,
+        }
+    }
+
+    /// Writes [`CHECK_COLUMNS`] numbers per pose: lengths (6), stroke margins (6), base angles
+    /// (6), base margins (6), platform angles (6), platform margins (6), clearance, pair
+    /// (2), κ, κ margin, binding code, binding leg, second leg, relative margin, reachable
+    /// (0/1). `poses` holds N rows of six, `out` N rows of [`CHECK_COLUMNS`]; parallel.
+    pub fn check_into(&self, poses: &[f64], out: &mut [f64]) -> Result<()> {
+        self.batch(poses, out, CHECK_COLUMNS, |x, row| {
+            let c = self.check(x);
+            let put = |row: &mut [f64], at: usize, v: &[f64; 6]| row[at..at + 6].copy_from_slice(v);
+            put(row, 0, &c.lengths);
+            put(row, 6, &c.stroke_margin);
+            put(row, 12, &c.base_angle);
+            put(row, 18, &c.base_margin);
+            put(row, 24, &c.platform_angle);
+            put(row, 30, &c.platform_margin);
+            row[36] = c.clearance;
+            row[37] = c.pair.0 as f64;
+            row[38] = c.pair.1 as f64;
+            row[39] = c.kappa;
+            row[40] = c.kappa_margin;
+            row[41] = c.binding as u8 as f64;
+            row[42] = c.binding_leg as f64;
+            row[43] = c.binding_leg2 as f64;
+            row[44] = c.relative_margin;
+            row[45] = f64::from(u8::from(c.reachable()));
+        })
+    }
+
+    /// Writes [`SUMMARY_COLUMNS`] numbers per pose: reachable (0/1), binding code, binding
+    /// leg, second leg, relative margin. Parallel.
+    pub fn summary_into(&self, poses: &[f64], out: &mut [f64]) -> Result<()> {
+        self.batch(poses, out, SUMMARY_COLUMNS, |x, row| {
+            maps::write_summary(&self.summary(x), row);
+        })
+    }
+
+    fn batch<F>(&self, poses: &[f64], out: &mut [f64], width: usize, f: F) -> Result<()>
+    where
+        F: Fn(&Vector6<f64>, &mut [f64]) + Sync,
+    {
+        if poses.len() % 6 != 0 || out.len() != poses.len() / 6 * width {
+            return Err(Error::input(
+                "poses",
+                format!("{} numbers are not rows of six", poses.len()),
+            ));
+        }
+        if let Some(i) = poses.iter().position(|v| !v.is_finite()) {
+            return Err(Error::input(
+                "poses",
+                format!(
+                    "row {} column {} is {} (must be finite)",
+                    i / 6,
+                    i % 6,
+                    poses[i]
+                ),
+            ));
+        }
+        const CHUNK: usize = 256;
+        out.par_chunks_mut(width * CHUNK)
+            .zip(poses.par_chunks(6 * CHUNK))
+            .for_each(|(o, p)| {
+                for (row, x) in o.chunks_exact_mut(width).zip(p.chunks_exact(6)) {
+                    f(&Vector6::from_column_slice(x), row);
+                }
+            });
+        Ok(())
+    }
+}
+
+/// Runs `f` on a rayon pool of `threads` threads (`None`: the global pool).
+pub fn with_threads<T: Send>(threads: Option<usize>, f: impl FnOnce() -> T + Send) -> Result<T> {
+    match threads {
+        None => Ok(f()),
+        Some(0) => Err(Error::input("threads", "0 must be at least 1")),
+        Some(n) => {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(n)
+                .build()
+                .map_err(|e| Error::input("threads", e.to_string()))?;
+            Ok(pool.install(f))
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn limited() -> Platform {
+        Platform::from_toml_str(
+            "[joints]\nbase_max_angle = 0.5\nplatform_max_angle = 0.7\n[legs]\nleg_radius = 0.006\n",
+        )
+        .unwrap()
+    }
+
+    fn key_of(text: &str) -> String {
+        match Platform::from_toml_str(text) {
+            Err(Error::Parameter { key, .. }) => key,
+            other => panic!("expected a parameter error, got {other:?}"),
+        }
+    }
+
+    /// Poses about home from a fixed sequence.
+    fn poses(n: usize, spread: f64) -> Vec<Vector6<f64>> {
+        let mut state = 7u64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let home = Platform::default().home_pose;
+        (0..n)
+            .map(|_| {
+                Vector6::from_fn(|d, _| home[d] + spread * if d < 3 { 0.05 } else { 0.4 } * next())
+            })
+            .collect()
+    }
+
+    #[test]
+    fn limits_round_trip_and_absent_limits_are_not_written() {
+        let p = limited();
+        assert_eq!(p.limits.leg_radius, Some(0.006));
+        assert_eq!(Platform::from_toml_str(&p.to_toml_string()).unwrap(), p);
+        assert_eq!(Platform::from_json_str(&p.to_json_string()).unwrap(), p);
+        let d = Platform::default().to_toml_string();
+        assert!(!d.contains("[joints]") && !d.contains("leg_radius"), "{d}");
+    }
+
+    #[test]
+    fn bad_limits_are_refused_naming_the_key() {
+        assert_eq!(
+            key_of("[joints]\nbase_max_angle = -0.1"),
+            "joints.base_max_angle"
+        );
+        assert_eq!(
+            key_of("[joints]\nplatform_max_angle = 4.0"),
+            "joints.platform_max_angle"
+        );
+        assert_eq!(key_of("[legs]\nleg_radius = -0.01"), "legs.leg_radius");
+        assert_eq!(
+            key_of("[joints]\nbase_axes = [[0.0, 0.0, 1.0]]"),
+            "joints.base_axes"
+        );
+        let rows = "[[0,0,1.0],[0,0,1.0],[0,0,1.0],[0,0,1.0],[0,0,1.0],[0,0,2.0]]";
+        assert_eq!(
+            key_of(&format!("[joints]\nplatform_axes = {rows}")),
+            "joints.platform_axes[5]"
+        );
+        assert!(key_of("[joints]\nbogus = 1").starts_with("joints"));
+        // Limits that exclude the home pose.
+        let up = "[[0,0,1.0],[0,0,1.0],[0,0,1.0],[0,0,1.0],[0,0,1.0],[0,0,1.0]]";
+        assert_eq!(
+            key_of(&format!("[joints]\nbase_max_angle = 0.1\nbase_axes = {up}")),
+            "joints.base_max_angle"
+        );
+        assert_eq!(key_of("[legs]\nleg_radius = 0.05"), "legs.leg_radius");
+    }
+
+    #[test]
+    fn home_is_reachable_with_zero_bending_on_the_default_axes() {
+        let p = limited();
+        let c = Checker::new(&p, 1e3).unwrap().check(&p.home_pose);
+        assert!(c.reachable());
+        for i in 0..6 {
+            assert!(c.base_angle[i].abs() < 1e-15 && c.platform_angle[i].abs() < 1e-15);
+            assert!((c.lengths[i] - 0.22).abs() < 1e-12);
+        }
+        assert!((c.kappa - p.condition_number(&p.home()).unwrap()).abs() < 1e-12);
+        assert!(Checker::new(&p, 1.0).is_err() && Checker::new(&p, f64::NAN).is_err());
+    }
+
+    #[test]
+    fn summary_agrees_with_the_full_check() {
+        let p = limited();
+        let ch = Checker::new(&p, 8.0).unwrap();
+        let mut seen = [false; 5];
+        for x in poses(4000, 1.0) {
+            let c = ch.check(&x);
+            let s = ch.summary(&x);
+            assert_eq!(s.reachable, c.reachable(), "{x}");
+            assert_eq!(s.binding, c.binding, "{x}");
+            assert_eq!((s.leg, s.leg2), (c.binding_leg, c.binding_leg2));
+            assert!((s.relative_margin - c.relative_margin).abs() < 1e-12);
+            assert_eq!(c.binding_margin() >= 0.0, c.reachable());
+            seen[c.binding as usize] = true;
+        }
+        // Every limit binds somewhere in this sample.
+        assert!(seen.iter().all(|s| *s), "{seen:?}");
+    }
+
+    #[test]
+    fn batches_match_single_checks_and_refuse_bad_input() {
+        let p = limited();
+        let ch = Checker::new(&p, 1e3).unwrap();
+        let xs = poses(700, 0.7);
+        let flat: Vec<f64> = xs.iter().flat_map(|x| x.iter().copied()).collect();
+        let mut out = vec![0.0; xs.len() * CHECK_COLUMNS];
+        ch.check_into(&flat, &mut out).unwrap();
+        for (x, row) in xs.iter().zip(out.chunks_exact(CHECK_COLUMNS)) {
+            let c = ch.check(x);
+            assert_eq!(row[39], c.kappa);
+            assert_eq!(row[45] == 1.0, c.reachable());
+        }
+        let mut bad = flat.clone();
+        bad[13] = f64::NAN;
+        let err = ch.check_into(&bad, &mut out).unwrap_err().to_string();
+        assert!(err.contains("row 2 column 1"), "{err}");
+        assert!(ch.check_into(&flat[..7], &mut out).is_err());
+        assert!(with_threads(Some(0), || ()).is_err());
+    }
+
+    #[test]
+    fn ray_boundaries_end_on_one_limit() {
+        let p = limited();
+        let ch = Checker::new(&p, 1e3).unwrap();
+        let tol = 1e-10;
+        for (k, d) in poses(40, 1.0).iter().enumerate() {
+            let dir = d - p.home_pose;
+            let hit = ch.boundary(&p.home_pose, &dir, 5.0, 0.05, tol).unwrap();
+            assert!(hit.t_out - hit.t <= tol, "{k}");
+            let inner = ch.check(&hit.pose);
+            let outer = ch.check(&(p.home_pose + dir * hit.t_out));
+            assert!(inner.reachable() && !outer.reachable(), "{k}");
+            assert_eq!(outer.binding, hit.binding);
+        }
+        let bad = Vector6::new(0.0, 0.0, 0.05, 0.0, 0.0, 0.0);
+        assert!(ch.boundary(&bad, &Vector6::x(), 1.0, 0.01, 1e-9).is_err());
+    }
+
+    #[test]
+    fn grids_refuse_negative_extents_and_oversized_results() {
+        let a = GridAxis {
+            lo: 0.0,
+            hi: 1.0,
+            n: 10,
+        };
+        let neg = GridAxis {
+            lo: 1.0,
+            hi: 0.0,
+            n: 10,
+        };
+        let err = Grid::new([a, neg, a, a, a, a], 1 << 30)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("`y`") && err.contains("negative extent"),
+            "{err}"
+        );
+        let big = GridAxis {
+            lo: 0.0,
+            hi: 1.0,
+            n: 10_000,
+        };
+        let err = Grid::new([big, big, big, a, a, a], 1 << 30)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("GB"), "{err}");
+        let g = Grid::new([a, a, a, GridAxis::fixed(0.1), a, a], 1 << 30).unwrap();
+        assert_eq!(g.pose(1)[5], 1.0 / 9.0);
+        assert_eq!(g.pose(10)[4], 1.0 / 9.0);
+        assert_eq!(g.pose(0)[3], 0.1);
+    }
+
+    #[test]
+    fn case1_reference_is_inside_and_a_low_target_is_not() {
+        let p = limited();
+        let ch = Checker::new(&p, 1e3).unwrap();
+        let target = Vector6::new(0.07, 0.06, 0.26, 0.0, 0.0, 0.0);
+        let t = crate::Trajectory::kane(p.home_pose, target, 0.0, 1.0).unwrap();
+        let ok = ch.check_trajectory(&t, 1.5, 1000.0).unwrap();
+        assert_eq!(ok.ticks, 1501);
+        assert!(ok.time.is_none() && ok.min_relative_margin > 0.0);
+        let low = Vector6::new(0.0, 0.0, 0.14, 0.0, 0.0, 0.0);
+        let t = crate::Trajectory::kane(p.home_pose, low, 0.0, 1.0).unwrap();
+        let bad = ch.check_trajectory(&t, 1.0, 1000.0).unwrap();
+        let time = bad.time.unwrap();
+        assert!(!bad.check.reachable() && bad.check.binding == Limit::Stroke);
+        assert!(time <= bad.tick_time.unwrap() && bad.tick_time.unwrap() - time < 1e-3);
+        let before = ch.check(&t.sample(time - 2e-9).pose);
+        assert!(before.reachable());
+    }
+}
