@@ -64,6 +64,22 @@ def _parser() -> argparse.ArgumentParser:
     report.add_argument("--no-figures", action="store_true", help="write no figures")
     report.add_argument("--no-animation", action="store_true", help="write no animation")
     report.add_argument("--no-progress", action="store_true", help="draw no progress bar")
+
+    # Workspace maps and travel ranges.
+    work = sub.add_parser(
+        "workspace", help="map a platform's workspace: slices, orientations, boundary, travel"
+    )
+    work.add_argument(
+        "target",
+        metavar="PLATFORM|SCENARIO",
+        help="'default', a parameter file (.toml), or a scenario name or file",
+    )
+    work.add_argument(
+        "--out", type=Path, default=None, help="output directory (default: out/workspace_<name>)"
+    )
+    work.add_argument("--resolution", type=int, default=121, help="grid points per slice axis")
+    work.add_argument("--kappa-max", type=float, default=None, help="conditioning limit")
+    work.add_argument("--no-figures", action="store_true", help="write the travel table only")
     return parser
 
 
@@ -98,6 +114,8 @@ def main(argv: list[str] | None = None) -> int:
             return _run(args)
         if args.command == "report":
             return _report(args)
+        if args.command == "workspace":
+            return _workspace(args)
     except SimulationError as exc:
         _error(_stopped(exc))
         return EXIT_STOPPED
@@ -227,6 +245,60 @@ def _report(args: argparse.Namespace) -> int:
     for name, check in failed:
         _error(f"{name}: expectation not met: {check}")
     return EXIT_FAILED if failed else EXIT_OK
+
+
+def _workspace(args: argparse.Namespace) -> int:
+    import tomllib
+
+    from stewart import Platform
+    from stewart.scenarios import load_scenario
+    from stewart.workspace import write_workspace
+
+    target = str(args.target)
+    scenario = None
+    path = Path(target)
+    if target == "default":
+        platform, name = Platform.default(), "default"
+    elif path.suffix == ".toml" and path.is_file():
+        with path.open("rb") as f:
+            data = tomllib.load(f)
+        if "scenario" in data:
+            scenario = load_scenario(path)
+            platform, name = scenario.platform, scenario.name
+        else:
+            platform, name = Platform.from_toml(path), path.stem
+    else:
+        scenario = load_scenario(target)
+        platform, name = scenario.platform, scenario.name
+    kappa_max = args.kappa_max
+    if kappa_max is None:
+        kappa_max = scenario.kappa_max if scenario is not None else 1e3
+    if args.resolution < 5:
+        _error(f"--resolution {args.resolution} must be at least 5")
+        return EXIT_USAGE
+    out: Path = args.out if args.out is not None else Path("out") / f"workspace_{name}"
+    t0 = time.perf_counter()
+    summary = write_workspace(
+        platform,
+        out,
+        kappa_max=kappa_max,
+        resolution=args.resolution,
+        figures=not args.no_figures,
+    )
+    tr = summary["travel"]
+    vol = summary["volume"]
+    print(
+        f"{name}: travel x {tr.negative[0] * 1e3:.1f}/+{tr.positive[0] * 1e3:.1f} mm, "
+        f"z {tr.negative[2] * 1e3:.1f}/+{tr.positive[2] * 1e3:.1f} mm; volume "
+        f"{vol.volume * 1e6:.1f} ± {vol.std_error * 1e6:.1f} cm³; wrote "
+        f"{len(summary['files'])} files to {out} in {time.perf_counter() - t0:.1f} s"
+    )
+    if scenario is not None:
+        check = platform.check_trajectory(
+            scenario.trajectory, scenario.duration, rate=scenario.control_rate, kappa_max=kappa_max
+        )
+        print(f"{name}: reference: {check.describe(platform)}")
+    return EXIT_OK
 
 
 if __name__ == "__main__":

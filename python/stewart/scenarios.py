@@ -45,7 +45,7 @@ from typing import Any
 import numpy as np
 
 from stewart import _core
-from stewart.errors import ParameterError, StewartError, UnreachablePoseError
+from stewart.errors import ParameterError, StewartError
 from stewart.results import SimulationResult
 from stewart.simulation import simulate
 
@@ -174,24 +174,21 @@ class Scenario:
         return np.arange(n + 1) / self.control_rate
 
     def check_reachable(self) -> None:
-        """Refuses a reference that needs a leg outside the stroke, or a pose beyond
-        ``kappa_max``, at any control tick: raises :class:`~stewart.UnreachablePoseError` (or
-        :class:`~stewart.SingularityError`) naming the time and the leg."""
-        t = self.times()
-        q, _, _ = self.trajectory.joint_references(self.platform, t)
-        lo, hi = self.platform.stroke
-        bad = (q < lo) | (q > hi)
-        if bad.any():
-            k, leg = np.argwhere(bad)[0]
-            raise UnreachablePoseError(
-                f"scenario {self.name!r}: the reference needs leg {leg + 1} = {q[k, leg]:.6f} m "
-                f"at t = {t[k]:.3f} s, outside the stroke [{lo}, {hi}] m"
-            )
-        poses, _, _ = self.trajectory.sample(t)
-        for k in np.linspace(0, len(t) - 1, min(len(t), 101)).astype(int):
-            self.platform.check_pose(poses[k], kappa_max=self.kappa_max)
-        if self.initial_pose is not None:
-            self.platform.check_pose(self.initial_pose, kappa_max=self.kappa_max)
+        """Refuses a reference that crosses any limit (stroke, joint bending, leg interference,
+        ``kappa_max``) at a control tick, or an unreachable initial pose: raises
+        :class:`~stewart.UnreachablePoseError` (or :class:`~stewart.SingularityError`) naming
+        the time and the leg. The same check as ``simulate(..., check_reference=True)``."""
+        from stewart.workspace import check_reference
+
+        check_reference(
+            self.platform,
+            self.trajectory,
+            self.duration,
+            control_rate=self.control_rate,
+            kappa_max=self.kappa_max,
+            initial_pose=self.initial_pose,
+            prefix=f"scenario {self.name!r}: ",
+        )
 
     def run(self, *, on_event: str = "raise", check_reference: bool = True) -> SimulationResult:
         """Runs the scenario. With ``check_reference`` an unreachable reference is refused

@@ -29,6 +29,7 @@ def simulate(
     current_bandwidth: float | None = None,
     continuous_control: bool = False,
     on_event: Literal["raise", "return"] = "raise",
+    check_reference: bool = False,
 ) -> SimulationResult:
     """Runs ``controller`` against the plant along ``trajectory`` for ``duration`` seconds.
 
@@ -46,12 +47,28 @@ def simulate(
     kinematics failing) stops the run: with ``on_event="raise"`` (default) a
     :class:`~stewart.SimulationError` carries ``time``, ``leg`` and the partial ``result``;
     with ``"return"`` the result says so in ``status``. Ctrl-C raises ``KeyboardInterrupt``.
+
+    With ``check_reference`` the reference is first checked against every limit at each
+    control tick (:meth:`~stewart.Platform.check_trajectory`) and, like ``initial_pose``,
+    refused with :class:`~stewart.UnreachablePoseError` (κ: :class:`~stewart.SingularityError`)
+    naming the first time and the leg.
     """
     if on_event not in ("raise", "return"):
         raise ValueError(f"on_event must be 'raise' or 'return', got {on_event!r}")
     rate = float(control_rate)
     if not np.isfinite(rate) or rate <= 0:
         raise _input_error("control_rate", f"{control_rate} must be a positive rate in Hz")
+    if check_reference:
+        from stewart.workspace import check_reference as _check_reference
+
+        _check_reference(
+            platform,
+            trajectory,
+            float(duration),
+            control_rate=rate,
+            kappa_max=kappa_max,
+            initial_pose=initial_pose,
+        )
     arrays, (status, time, leg, reason) = _core.simulate(
         platform,
         trajectory,

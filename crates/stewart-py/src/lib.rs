@@ -9,6 +9,8 @@ pub mod errors;
 mod platform;
 mod sim;
 mod trajectory;
+// Workspace: pose and trajectory checks, maps.
+mod workspace;
 
 use pyo3::prelude::*;
 
@@ -42,5 +44,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         platform::angular_velocity_to_euler_rates,
         m
     )?)?;
+    // Workspace: pose and trajectory checks, maps.
+    workspace::register(m)?;
     Ok(())
 }

@@ -401,6 +401,56 @@ impl PyPlatform {
         Ok(py6(py, &legs.length))
     }
 
+    // Workspace checks (bindings in workspace.rs).
+    /// Every limit at one pose `(6,)` or N poses `(N, 6)`, in parallel with the GIL released:
+    /// a `stewart.workspace.PoseChecks` of named arrays (margins per leg, clearance and its
+    /// pair, κ, the binding limit, reachable). `threads` bounds the worker threads (default:
+    /// all cores); a result above `max_memory` bytes is refused with the size it needs.
+    #[pyo3(signature = (poses, kappa_max=1e3, threads=None, max_memory=1usize << 31))]
+    fn check_poses<'py>(
+        &self,
+        py: Python<'py>,
+        poses: &Bound<'py, PyAny>,
+        kappa_max: f64,
+        threads: Option<usize>,
+        max_memory: usize,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        crate::workspace::check_poses(py, self, poses, kappa_max, threads, max_memory)
+    }
+
+    /// Checks every limit along `trajectory` at `rate` Hz over `[0, duration]` and refines the
+    /// first crossing by bisection: a `stewart.workspace.TrajectoryCheck` (`ok`, `time`, `limit`,
+    /// `leg`, `pair`, margin and pose).
+    #[pyo3(signature = (trajectory, duration, rate=1000.0, kappa_max=1e3))]
+    fn check_trajectory<'py>(
+        &self,
+        py: Python<'py>,
+        trajectory: &crate::trajectory::PyTrajectory,
+        duration: f64,
+        rate: f64,
+        kappa_max: f64,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        crate::workspace::check_trajectory(py, self, trajectory, duration, rate, kappa_max)
+    }
+
+    /// The optional workspace limits of the parameter file: a dict with `base_max_angle`,
+    /// `platform_max_angle`, `base_axes`, `platform_axes` (6×3) and `leg_radius`, `None` when
+    /// absent.
+    #[getter]
+    fn limits<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let l = &self.inner.limits;
+        let d = PyDict::new(py);
+        d.set_item("base_max_angle", l.base_max_angle)?;
+        d.set_item("platform_max_angle", l.platform_max_angle)?;
+        d.set_item("base_axes", l.base_axes.as_ref().map(|a| joints(py, a)))?;
+        d.set_item(
+            "platform_axes",
+            l.platform_axes.as_ref().map(|a| joints(py, a)),
+        )?;
+        d.set_item("leg_radius", l.leg_radius)?;
+        Ok(d)
+    }
+
     /// Platform acceleration `[v̇; ẇ]` (base frame) under axial leg forces `u` (N) delivered to
     /// the legs, with viscous friction; no rotor inertia (the actuator model adds it).
     ///

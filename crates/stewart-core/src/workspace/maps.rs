@@ -462,12 +462,13 @@ impl Checker<'_> {
     }
 
     /// The single-axis travel ranges about `centre`, each coordinate alone: positions up to
-    /// `reach` m in steps of `step_position`, angles up to 1.5 rad in steps of `step_angle`,
-    /// each bisected to `tol`.
+    /// `reach` m in steps of `step_position`, angles up to `reach_angle` rad in steps of
+    /// `step_angle`, each bisected to `tol`.
     pub fn travel_ranges(
         &self,
         centre: &Vector6<f64>,
         reach: f64,
+        reach_angle: f64,
         step_position: f64,
         step_angle: f64,
         tol: f64,
@@ -488,7 +489,7 @@ impl Checker<'_> {
                 let (t_max, step) = if k < 6 {
                     (reach, step_position)
                 } else {
-                    (1.5, step_angle)
+                    (reach_angle, step_angle)
                 };
                 self.boundary(centre, e, t_max, step, tol)
             })

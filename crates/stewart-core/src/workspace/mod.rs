@@ -349,12 +349,64 @@ fn angle_between(a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
     a.cross(b).norm().atan2(a.dot(b))
 }
 
-/// The scaled condition number from the singular values of `J D`.
+/// The scaled condition number `σ_max / σ_min` of `J D` by one-sided (Hestenes) Jacobi on its
+/// columns: rotations orthogonalise the columns pairwise until every pair is orthogonal to
+/// rounding, and the singular values are then the column norms. Working on `J D` itself (not
+/// on `(J D)ᵀ J D`) keeps the small singular value accurate to rounding relative to itself.
 fn kappa_of(jd: &Matrix6<f64>) -> f64 {
-    let sv = jd.singular_values();
-    let (max, min) = (sv.max(), sv.min());
-    if min > 0.0 {
-        max / min
+    let mut c = [[0.0f64; 6]; 6]; // c[k] = column k
+    for (k, col) in c.iter_mut().enumerate() {
+        for (i, v) in col.iter_mut().enumerate() {
+            *v = jd[(i, k)];
+        }
+    }
+    let dot = |a: &[f64; 6], b: &[f64; 6]| -> f64 { a.iter().zip(b).map(|(x, y)| x * y).sum() };
+    let mut norm2 = [0.0f64; 6];
+    for _sweep in 0..40 {
+        for k in 0..6 {
+            norm2[k] = dot(&c[k], &c[k]);
+        }
+        let mut rotated = false;
+        for p in 0..5 {
+            for q in (p + 1)..6 {
+                let (a, b) = (norm2[p], norm2[q]);
+                let g = dot(&c[p], &c[q]);
+                if g.abs() <= f64::EPSILON * (a * b).sqrt() || g == 0.0 {
+                    continue;
+                }
+                rotated = true;
+                let zeta = (b - a) / (2.0 * g);
+                let t = zeta.signum() / (zeta.abs() + (1.0 + zeta * zeta).sqrt());
+                let cs = 1.0 / (1.0 + t * t).sqrt();
+                let sn = cs * t;
+                let (cp, cq) = if p < q {
+                    let (lo, hi) = c.split_at_mut(q);
+                    (&mut lo[p], &mut hi[0])
+                } else {
+                    unreachable!()
+                };
+                for i in 0..6 {
+                    let (x, y) = (cp[i], cq[i]);
+                    cp[i] = cs * x - sn * y;
+                    cq[i] = sn * x + cs * y;
+                }
+                norm2[p] = a - t * g;
+                norm2[q] = b + t * g;
+            }
+        }
+        if !rotated {
+            break;
+        }
+    }
+    let mut max = 0.0f64;
+    let mut min = f64::INFINITY;
+    for col in &c {
+        let n2 = dot(col, col);
+        max = max.max(n2);
+        min = min.min(n2);
+    }
+    if min > 0.0 && min.is_finite() {
+        (max / min).sqrt()
     } else {
         f64::INFINITY
     }
@@ -702,6 +754,36 @@ mod tests {
                 Vector6::from_fn(|d, _| home[d] + spread * if d < 3 { 0.05 } else { 0.4 } * next())
             })
             .collect()
+    }
+
+    #[test]
+    fn jacobi_condition_number_matches_the_svd() {
+        let mut state = 11u64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        for k in 0..500 {
+            let mut m = Matrix6::from_fn(|_, _| next());
+            // Spread the singular values over up to eight decades.
+            let scale = 10f64.powf(-((k % 9) as f64));
+            m.column_mut(k % 6).scale_mut(scale);
+            let sv = m.singular_values();
+            let svd = sv.max() / sv.min();
+            let jac = kappa_of(&m);
+            // Both agree to rounding relative to σ_max: a relative difference of order ε κ.
+            assert!(
+                (jac - svd).abs() <= 1e-14 * svd * svd.max(100.0),
+                "{k}: {jac} vs {svd}"
+            );
+        }
+        assert_eq!(kappa_of(&Matrix6::identity()), 1.0);
+        assert!(kappa_of(&Matrix6::zeros()).is_infinite());
+        let mut rank5 = Matrix6::identity();
+        rank5[(5, 5)] = 0.0;
+        assert!(kappa_of(&rank5).is_infinite());
     }
 
     #[test]

@@ -1,0 +1,846 @@
+"""Workspace: where a platform can go.
+
+Every limit of a pose — the stroke, the bending of the base and platform joints, leg–leg
+interference and the conditioning κ — is checked in Rust, in parallel with the GIL released
+(:meth:`stewart.Platform.check_poses`, :meth:`stewart.Platform.check_trajectory`). This module
+wraps the results into named arrays and builds the workspaces from them: constant-orientation
+maps, orientation workspaces, dexterous workspaces, Monte-Carlo volumes, boundaries by ray
+bisection, the inscribed ball, the travel ranges of a data sheet and the figures of
+``stewart workspace``. ``docs/workspace.md`` defines every margin.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from stewart import _core
+from stewart.errors import InputError, SingularityError, UnreachablePoseError
+
+#: The limits by code, as ``binding`` numbers them.
+LIMITS: tuple[str, ...] = ("stroke", "base_angle", "platform_angle", "interference", "kappa")
+#: The pose coordinates.
+AXES: tuple[str, ...] = ("x", "y", "z", "roll", "pitch", "yaw")
+#: Default refusal size of a result (bytes).
+MAX_MEMORY = 1 << 31
+
+
+@dataclass(frozen=True)
+class PoseChecks:
+    """Every margin of N poses (arrays of N rows; one pose gives rows of one less dimension).
+
+    Margins are positive inside their limit: ``stroke_margin = min(L - L_min, L_max - L)`` (m),
+    ``base_margin``/``platform_margin`` = limit − angle (rad, ``inf`` without a limit),
+    ``clearance`` = smallest segment distance between two legs − 2 ``leg_radius`` (m, ``inf``
+    without a leg radius) with its ``pair`` of legs (1–6), ``kappa_margin = kappa_max − κ``.
+    ``binding`` is the code (index into :data:`LIMITS`) of the limit with the smallest relative
+    margin, ``binding_leg`` its leg (0 for κ; the pair for interference in ``binding_pair``).
+    """
+
+    lengths: np.ndarray
+    stroke_margin: np.ndarray
+    base_angle: np.ndarray
+    base_margin: np.ndarray
+    platform_angle: np.ndarray
+    platform_margin: np.ndarray
+    clearance: np.ndarray
+    pair: np.ndarray
+    kappa: np.ndarray
+    kappa_margin: np.ndarray
+    binding: np.ndarray
+    binding_leg: np.ndarray
+    binding_pair: np.ndarray
+    relative_margin: np.ndarray
+    reachable: np.ndarray
+
+    @property
+    def binding_name(self) -> np.ndarray:
+        """The binding limit's name per pose."""
+        return np.asarray(LIMITS, dtype=object)[self.binding]
+
+    def __len__(self) -> int:
+        return 1 if self.reachable.ndim == 0 else len(self.reachable)
+
+
+def _pose_checks(table: np.ndarray, batched: bool) -> PoseChecks:
+    """Named views of the core's (N, 46) table."""
+    t = table
+
+    def legs(k: int) -> np.ndarray:
+        return t[:, k : k + 6]
+
+    checks = PoseChecks(
+        lengths=legs(0),
+        stroke_margin=legs(6),
+        base_angle=legs(12),
+        base_margin=legs(18),
+        platform_angle=legs(24),
+        platform_margin=legs(30),
+        clearance=t[:, 36],
+        pair=t[:, 37:39].astype(np.int64),
+        kappa=t[:, 39],
+        kappa_margin=t[:, 40],
+        binding=t[:, 41].astype(np.int64),
+        binding_leg=t[:, 42].astype(np.int64),
+        binding_pair=t[:, 42:44].astype(np.int64),
+        relative_margin=t[:, 44],
+        reachable=t[:, 45] == 1.0,
+    )
+    if batched:
+        return checks
+    return PoseChecks(**{k: v[0] for k, v in checks.__dict__.items()})
+
+
+@dataclass(frozen=True)
+class TrajectoryCheck:
+    """The first crossing of a limit along a trajectory (``ok`` when there is none).
+
+    ``time`` is the first unreachable time to 1e-9 s (between the last reachable tick and the
+    first unreachable one, ``tick_time``); ``limit``, ``leg`` (or ``pair``), ``margin`` (in the
+    limit's unit, negative) and ``value`` (the length, angle, clearance or κ) describe it at
+    ``pose``. When ``ok``, they describe the tightest tick instead.
+    """
+
+    ok: bool
+    ticks: int
+    time: float | None
+    tick_time: float | None
+    limit: str
+    leg: int | None
+    pair: tuple[int, int] | None
+    margin: float
+    value: float
+    pose: np.ndarray
+    min_relative_margin: float
+    duration: float
+    rate: float
+    kappa_max: float
+
+    def describe(self, platform: Any = None) -> str:
+        """One sentence: where the reference first leaves the workspace (or that it stays)."""
+        if self.ok:
+            return (
+                f"every one of the {self.ticks} ticks is reachable; tightest limit {self.limit} "
+                f"(margin {self.margin:.4g})"
+            )
+        t = f"at t = {self.time:.6f} s"
+        if self.limit == "stroke":
+            span = ""
+            if platform is not None:
+                lo, hi = platform.stroke
+                span = f", outside the stroke [{lo}, {hi}] m"
+            return f"the reference needs leg {self.leg} = {self.value:.6f} m {t}{span}"
+        if self.limit in ("base_angle", "platform_angle"):
+            joint = self.limit.split("_")[0]
+            key = f"joints.{joint}_max_angle"
+            return (
+                f"the reference bends {joint} joint {self.leg} by {self.value:.6f} rad {t}, "
+                f"{-self.margin:.3g} rad beyond {key}"
+            )
+        if self.limit == "interference":
+            assert self.pair is not None
+            return (
+                f"the reference makes legs {self.pair[0]} and {self.pair[1]} interfere {t} "
+                f"(clearance {self.value:.3e} m)"
+            )
+        return (
+            f"the reference reaches κ = {self.value:.4g} {t}, above kappa_max = {self.kappa_max:g}"
+        )
+
+    def raise_if_failed(self, platform: Any = None, prefix: str = "") -> None:
+        """Raises :class:`~stewart.UnreachablePoseError` (κ: :class:`~stewart.SingularityError`)
+        naming the time and the leg or pair when a limit is crossed."""
+        if self.ok:
+            return
+        cls = SingularityError if self.limit == "kappa" else UnreachablePoseError
+        raise cls(prefix + self.describe(platform))
+
+
+def _trajectory_check(d: dict[str, Any]) -> TrajectoryCheck:
+    leg, leg2 = d["leg"], d["leg2"]
+    return TrajectoryCheck(
+        ok=d["time"] is None,
+        ticks=d["ticks"],
+        time=d["time"],
+        tick_time=d["tick_time"],
+        limit=d["limit"],
+        leg=leg,
+        pair=(leg, leg2) if leg2 is not None else None,
+        margin=d["margin"],
+        value=d["value"],
+        pose=d["pose"],
+        min_relative_margin=d["min_relative_margin"],
+        duration=d["duration"],
+        rate=d["rate"],
+        kappa_max=d["kappa_max"],
+    )
+
+
+def check_reference(
+    platform: _core.Platform,
+    trajectory: _core.Trajectory,
+    duration: float,
+    *,
+    control_rate: float = 1000.0,
+    kappa_max: float = 1e3,
+    initial_pose: Any = None,
+    prefix: str = "",
+) -> TrajectoryCheck:
+    """Refuses a reference (and an initial pose) that crosses any limit at a control tick;
+    used by :func:`stewart.simulate` with ``check_reference=True`` and by ``stewart run``."""
+    result = platform.check_trajectory(trajectory, duration, rate=control_rate, kappa_max=kappa_max)
+    result.raise_if_failed(platform, prefix)
+    if initial_pose is not None:
+        c = platform.check_poses(np.asarray(initial_pose, dtype=float), kappa_max=kappa_max)
+        if not c.reachable:
+            name = LIMITS[int(c.binding)]
+            cls = SingularityError if name == "kappa" else UnreachablePoseError
+            raise cls(
+                f"{prefix}the initial pose is not reachable: {name} (leg {int(c.binding_leg)}), "
+                f"relative margin {float(c.relative_margin):.3g}"
+            )
+    return result
+
+
+# ---------------------------------------------------------------------------------------------
+# Maps
+
+
+Range = float | tuple[float, float, int]
+
+
+def _axis(name: str, r: Range) -> tuple[float, float, int]:
+    if np.isscalar(r):
+        v = float(r)  # type: ignore[arg-type]
+        return (v, v, 1)
+    try:
+        lo, hi, n = r  # type: ignore[misc]
+    except (TypeError, ValueError):
+        raise InputError(f"invalid `{name}`: expected a number or (lo, hi, n), got {r!r}") from None
+    if int(n) != n or n < 1:
+        raise InputError(f"invalid `{name}`: n = {n} must be a positive integer")
+    return (float(lo), float(hi), int(n))
+
+
+@dataclass
+class WorkspaceMap:
+    """A grid of poses with, per point, ``reachable``, the ``binding`` limit code, its ``leg``
+    (``leg2``: the second leg of an interfering pair) and the ``relative_margin``; arrays have
+    one dimension per varying axis (``axes`` names them, ``values`` gives their values).
+
+    ``volume`` is the reachable count times the grid cell (m³, or rad³ for orientations) and
+    ``volume_error`` half a cell for each grid point on the boundary (a point whose neighbour
+    along an axis differs): the discretisation error, not a statistical one.
+    """
+
+    axes: tuple[str, ...]
+    values: tuple[np.ndarray, ...]
+    reachable: np.ndarray
+    binding: np.ndarray
+    leg: np.ndarray
+    leg2: np.ndarray
+    relative_margin: np.ndarray
+    fixed: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def cell(self) -> float:
+        """The measure of one grid cell (product of the spacings)."""
+        return float(np.prod([v[1] - v[0] for v in self.values if len(v) > 1]))
+
+    @property
+    def volume(self) -> float:
+        return float(self.reachable.sum()) * self.cell
+
+    @property
+    def volume_error(self) -> float:
+        r = self.reachable
+        edge = np.zeros(r.shape, dtype=bool)
+        for ax in range(r.ndim):
+            if r.shape[ax] < 2:
+                continue
+            diff = np.diff(r, axis=ax) != 0
+            pad_lo = [(0, 0)] * r.ndim
+            pad_hi = [(0, 0)] * r.ndim
+            pad_lo[ax] = (1, 0)
+            pad_hi[ax] = (0, 1)
+            edge |= np.pad(diff, pad_lo) | np.pad(diff, pad_hi)
+        return 0.5 * float(edge.sum()) * self.cell
+
+    @property
+    def binding_name(self) -> np.ndarray:
+        return np.asarray(LIMITS, dtype=object)[self.binding]
+
+
+def _map(
+    table: np.ndarray, axes: list[tuple[float, float, int]], fixed_names: Sequence[str]
+) -> WorkspaceMap:
+    shape = tuple(a[2] for a in axes)
+    varying = [i for i, a in enumerate(axes) if a[2] > 1]
+    out_shape = tuple(shape[i] for i in varying)
+    cols = [table[:, k].reshape(shape).reshape(out_shape) for k in range(5)]
+    return WorkspaceMap(
+        axes=tuple(AXES[i] for i in varying),
+        values=tuple(np.linspace(axes[i][0], axes[i][1], axes[i][2]) for i in varying),
+        reachable=cols[0] == 1.0,
+        binding=cols[1].astype(np.int64),
+        leg=cols[2].astype(np.int64),
+        leg2=cols[3].astype(np.int64),
+        relative_margin=cols[4],
+        fixed={AXES[i]: axes[i][0] for i in range(6) if axes[i][2] == 1 and AXES[i] in fixed_names},
+    )
+
+
+def grid(
+    platform: _core.Platform,
+    x: Range,
+    y: Range,
+    z: Range,
+    roll: Range = 0.0,
+    pitch: Range = 0.0,
+    yaw: Range = 0.0,
+    *,
+    kappa_max: float = 1e3,
+    threads: int | None = None,
+    max_memory: int = MAX_MEMORY,
+) -> WorkspaceMap:
+    """Every pose of a grid: each coordinate a number or ``(lo, hi, n)`` (``n`` values from
+    ``lo`` to ``hi``). A grid whose result would exceed ``max_memory`` bytes is refused."""
+    axes = [_axis(n, r) for n, r in zip(AXES, (x, y, z, roll, pitch, yaw), strict=True)]
+    table = _core.workspace_grid(
+        platform, axes, kappa_max=kappa_max, threads=threads, max_memory=max_memory
+    )
+    return _map(table, axes, AXES)
+
+
+def constant_orientation(
+    platform: _core.Platform,
+    x: Range,
+    y: Range,
+    z: Range,
+    orientation: Sequence[float] = (0.0, 0.0, 0.0),
+    **kw: Any,
+) -> WorkspaceMap:
+    """The constant-orientation workspace on a grid of positions at ``orientation``
+    ``[roll, pitch, yaw]`` (rad)."""
+    o = _three("orientation", orientation)
+    return grid(platform, x, y, z, o[0], o[1], o[2], **kw)
+
+
+def orientation_workspace(
+    platform: _core.Platform,
+    position: Sequence[float],
+    roll: Range,
+    pitch: Range,
+    yaw: Range,
+    **kw: Any,
+) -> WorkspaceMap:
+    """The orientation workspace at ``position`` on a grid of Z-Y-X angles (rad)."""
+    p = _three("position", position)
+    return grid(platform, p[0], p[1], p[2], roll, pitch, yaw, **kw)
+
+
+def orientation_box(
+    half_widths: Sequence[float], n: int = 3, centre: Sequence[float] = (0.0, 0.0, 0.0)
+) -> np.ndarray:
+    """``n³`` orientations on a grid over ``centre ± half_widths`` (corners included), (K, 3)."""
+    h = _three("box", half_widths)
+    if (h < 0).any():
+        raise InputError(f"invalid `box`: half-widths {h.tolist()} must not be negative")
+    c = _three("centre", centre)
+    if int(n) != n or n < 1:
+        raise InputError(f"invalid `n`: {n} must be a positive integer")
+    ticks = [
+        np.linspace(c[i] - h[i], c[i] + h[i], n) if n > 1 else np.array([c[i]]) for i in range(3)
+    ]
+    g = np.meshgrid(*ticks, indexing="ij")
+    return np.stack([a.ravel() for a in g], axis=1)
+
+
+def dexterous(
+    platform: _core.Platform,
+    x: Range,
+    y: Range,
+    z: Range,
+    box: Sequence[float] = (np.radians(5.0),) * 3,
+    *,
+    per_axis: int = 3,
+    centre_orientation: Sequence[float] = (0.0, 0.0, 0.0),
+    kappa_max: float = 1e3,
+    threads: int | None = None,
+    max_memory: int = MAX_MEMORY,
+) -> WorkspaceMap:
+    """The dexterous (total-orientation) workspace: the positions at which every orientation
+    of the box ``centre_orientation ± box`` (rad) is reachable, the box sampled at
+    ``per_axis³`` orientations including its corners. At an unreachable position the map keeps
+    the first failing orientation's limit."""
+    axes = [_axis(n, r) for n, r in zip(AXES[:3], (x, y, z), strict=True)] + [(0.0, 0.0, 1)] * 3
+    o = orientation_box(box, per_axis, centre_orientation)
+    table = _core.workspace_dexterous(
+        platform, axes, o, kappa_max=kappa_max, threads=threads, max_memory=max_memory
+    )
+    return _map(table, axes, AXES[:3])
+
+
+@dataclass(frozen=True)
+class Volume:
+    """A Monte-Carlo volume with one standard error (binomial: ``V_box sqrt(p(1-p)/N)``)."""
+
+    volume: float
+    std_error: float
+    samples: int
+    hits: int
+
+
+def volume(
+    platform: _core.Platform,
+    kind: str,
+    lo: Sequence[float],
+    hi: Sequence[float],
+    *,
+    orientation: Sequence[float] = (0.0, 0.0, 0.0),
+    position: Sequence[float] | None = None,
+    box: Sequence[float] = (np.radians(5.0),) * 3,
+    per_axis: int = 3,
+    samples: int = 100_000,
+    seed: int = 0,
+    kappa_max: float = 1e3,
+    threads: int | None = None,
+) -> Volume:
+    """The volume of a workspace inside the box ``[lo, hi]`` from ``samples`` uniform points:
+    ``kind`` is ``"constant_orientation"`` (positions at ``orientation``), ``"orientation"``
+    (angles at ``position``, rad³) or ``"dexterous"`` (positions where the orientation box
+    ``orientation ± box`` holds)."""
+    lo3, hi3 = _three("lo", lo), _three("hi", hi)
+    if (hi3 < lo3).any():
+        raise InputError(
+            f"invalid `box`: hi {hi3.tolist()} below lo {lo3.tolist()} (negative extent)"
+        )
+    if kind == "constant_orientation":
+        fixed: Any = _three("orientation", orientation)
+    elif kind == "orientation":
+        if position is None:
+            raise InputError("invalid `position`: the orientation workspace needs a position")
+        fixed = _three("position", position)
+    elif kind == "dexterous":
+        fixed = orientation_box(box, per_axis, orientation)
+    else:
+        raise InputError(
+            f"invalid `kind`: {kind!r}; expected constant_orientation, orientation or dexterous"
+        )
+    if int(samples) != samples or samples < 1:
+        raise InputError(f"invalid `samples`: {samples} must be a positive integer")
+    v, e, n, h = _core.workspace_volume(
+        platform,
+        kind,
+        tuple(lo3),
+        tuple(hi3),
+        fixed,
+        int(samples),
+        seed=int(seed),
+        kappa_max=kappa_max,
+        threads=threads,
+    )
+    return Volume(v, e, n, h)
+
+
+# ---------------------------------------------------------------------------------------------
+# Boundaries, inscribed ball, travel ranges
+
+
+@dataclass(frozen=True)
+class Boundary:
+    """Ray bisection from ``centre`` along each direction: the last reachable parameter ``t``
+    (pose ``poses``), the first unreachable ``t_out`` (``inf`` if the ray stayed inside up to
+    ``t_max``) and the limit crossed there (``binding`` code, ``leg``, ``leg2``)."""
+
+    centre: np.ndarray
+    directions: np.ndarray
+    t: np.ndarray
+    t_out: np.ndarray
+    poses: np.ndarray
+    binding: np.ndarray
+    leg: np.ndarray
+    leg2: np.ndarray
+
+    @property
+    def binding_name(self) -> np.ndarray:
+        return np.asarray(LIMITS, dtype=object)[self.binding]
+
+
+def _home(platform: _core.Platform, centre: Any) -> np.ndarray:
+    return platform.home_pose if centre is None else np.asarray(centre, dtype=float)
+
+
+def boundary(
+    platform: _core.Platform,
+    directions: Any,
+    centre: Any = None,
+    *,
+    t_max: float = 1.0,
+    step: float = 1e-3,
+    tol: float = 1e-9,
+    kappa_max: float = 1e3,
+    threads: int | None = None,
+) -> Boundary:
+    """The first boundary crossing along ``centre + t d`` for each 6-vector ``d`` (rows of
+    ``directions``; 3-vectors move the position only), marching in steps of ``step`` up to
+    ``t_max`` and bisecting to ``tol``. ``centre`` (default: home) must be reachable."""
+    c = _home(platform, centre)
+    d = np.atleast_2d(np.asarray(directions, dtype=float))
+    if d.ndim != 2 or d.shape[1] not in (3, 6):
+        raise InputError(f"invalid `directions`: expected shape (K, 3) or (K, 6), got {d.shape}")
+    if d.shape[1] == 3:
+        d = np.hstack([d, np.zeros((len(d), 3))])
+    rows, poses = _core.workspace_boundaries(
+        platform, c, d, t_max, step, tol, kappa_max=kappa_max, threads=threads
+    )
+    return Boundary(
+        centre=c,
+        directions=d,
+        t=rows[:, 0],
+        t_out=rows[:, 1],
+        poses=poses,
+        binding=rows[:, 2].astype(np.int64),
+        leg=rows[:, 3].astype(np.int64),
+        leg2=rows[:, 4].astype(np.int64),
+    )
+
+
+def sphere_directions(n: int) -> np.ndarray:
+    """``n`` unit vectors spread evenly over the sphere (a Fibonacci lattice), (n, 3)."""
+    k = np.arange(n) + 0.5
+    z = 1.0 - 2.0 * k / n
+    phi = np.pi * (1.0 + 5.0**0.5) * k
+    r = np.sqrt(1.0 - z * z)
+    return np.stack([r * np.cos(phi), r * np.sin(phi), z], axis=1)
+
+
+@dataclass(frozen=True)
+class Ball:
+    """The largest ball of positions about ``centre`` (at its orientation) found reachable:
+    the smallest first-crossing distance over the rays; ``limit`` binds along ``direction``."""
+
+    radius: float
+    direction: np.ndarray
+    limit: str
+    rays: int
+
+
+def inscribed_ball(
+    platform: _core.Platform,
+    centre: Any = None,
+    *,
+    rays: int = 2000,
+    tol: float = 1e-9,
+    **kw: Any,
+) -> Ball:
+    """The inscribed ball of positions about ``centre``: every position closer than the
+    radius is reachable along each of ``rays`` directions (an upper bound that tightens as
+    ``rays`` grows; the ray march step is ``step``)."""
+    b = boundary(platform, sphere_directions(rays), centre, tol=tol, **kw)
+    k = int(np.argmin(b.t))
+    return Ball(float(b.t[k]), b.directions[k, :3], LIMITS[b.binding[k]], rays)
+
+
+@dataclass(frozen=True)
+class TravelRanges:
+    """Single-axis travel about ``centre``: for each coordinate (``AXES``) the reachable
+    offsets ``negative`` (≤ 0) and ``positive`` (≥ 0), the limit that stops each, and the
+    ``combined`` scale: the fraction of the single-axis ranges that holds on every axis at once
+    (the box's 3⁶ vertices, edge and face centres). ``*_open`` marks a range that reached the
+    end of its search (``reach`` m, ``reach_angle`` rad) without meeting a limit."""
+
+    centre: np.ndarray
+    negative: np.ndarray
+    positive: np.ndarray
+    negative_limit: tuple[str, ...]
+    positive_limit: tuple[str, ...]
+    negative_pose: np.ndarray
+    positive_pose: np.ndarray
+    combined: float
+    tol: float
+    negative_open: np.ndarray
+    positive_open: np.ndarray
+
+    def to_markdown(self) -> str:
+        """The data-sheet table (mm and degrees)."""
+        lines = [
+            "| axis | negative | positive | stopped by (−, +) | combined |",
+            "|---|---|---|---|---|",
+        ]
+        for i, name in enumerate(AXES):
+            if i < 3:
+                unit, f = "mm", 1e3
+            else:
+                unit, f = "°", float(np.degrees(1.0))
+            ge_n = "≤ " if self.negative_open[i] else ""
+            ge_p = "≥ " if self.positive_open[i] else ""
+            neg = f"{ge_n}{self.negative[i] * f:.2f} {unit}"
+            pos = f"{ge_p}+{self.positive[i] * f:.2f} {unit}"
+            lines.append(
+                f"| {name} | {neg} | {pos} "
+                f"| {self.negative_limit[i]}, {self.positive_limit[i]} "
+                f"| ±{self.combined * min(-self.negative[i], self.positive[i]) * f:.2f} {unit} |"
+            )
+        return "\n".join(lines) + "\n"
+
+
+def _limit_label(code: int, leg: int, leg2: int) -> str:
+    name = LIMITS[code]
+    if name == "kappa":
+        return "κ"
+    if name == "interference":
+        return f"interference {leg}–{leg2}"
+    return f"{name} {leg}"
+
+
+def travel_ranges(
+    platform: _core.Platform,
+    centre: Any = None,
+    *,
+    reach: float = 1.0,
+    reach_angle: float = float(np.pi),
+    step_position: float = 1e-3,
+    step_angle: float = float(np.radians(0.5)),
+    tol: float = 1e-9,
+    kappa_max: float = 1e3,
+) -> TravelRanges:
+    """The travel range of each pose coordinate alone about ``centre`` (default: home), by ray
+    bisection to ``tol``, and the combined scale. Positions march in steps of
+    ``step_position`` up to ``reach`` m, angles in steps of ``step_angle`` up to
+    ``reach_angle`` rad."""
+    c = _home(platform, centre)
+    rows, poses = _core.workspace_travel(
+        platform, c, reach, reach_angle, step_position, step_angle, tol, kappa_max=kappa_max
+    )
+    neg, pos = -rows[0::2, 0], rows[1::2, 0]
+    open_ = np.isinf(rows[:, 1])
+    labels = [
+        "search end" if o else _limit_label(int(r[2]), int(r[3]), int(r[4]))
+        for r, o in zip(rows, open_, strict=True)
+    ]
+    combined = _core.workspace_combined(platform, c, -neg, pos, tol=1e-6, kappa_max=kappa_max)
+    return TravelRanges(
+        centre=c,
+        negative=neg,
+        positive=pos,
+        negative_limit=tuple(labels[0::2]),
+        positive_limit=tuple(labels[1::2]),
+        negative_pose=poses[0::2],
+        positive_pose=poses[1::2],
+        combined=combined,
+        tol=tol,
+        negative_open=open_[0::2],
+        positive_open=open_[1::2],
+    )
+
+
+def _three(name: str, v: Any) -> np.ndarray:
+    a = np.asarray(v, dtype=float)
+    if a.shape != (3,):
+        raise InputError(f"invalid `{name}`: expected 3 numbers, got shape {a.shape}")
+    if not np.isfinite(a).all():
+        raise InputError(f"invalid `{name}`: {a.tolist()} must be finite")
+    return a
+
+
+# ---------------------------------------------------------------------------------------------
+# Figures
+
+
+#: One colour per limit (figures), unreachable points drawn darker.
+COLOURS = ("#4c72b0", "#dd8452", "#55a868", "#c44e52", "#8172b3")
+
+
+def _rgb(m: WorkspaceMap) -> np.ndarray:
+    from matplotlib.colors import to_rgb
+
+    pal = np.array([to_rgb(c) for c in COLOURS])
+    rgb = pal[m.binding]
+    shade = np.where(m.reachable, 1.0, 0.35)[..., None]
+    return rgb * shade + (1 - shade) * 0.15
+
+
+def _legend(ax: Any) -> None:
+    from matplotlib.patches import Patch
+
+    ax.legend(
+        handles=[Patch(color=c, label=n) for c, n in zip(COLOURS, LIMITS, strict=True)],
+        loc="upper right",
+        fontsize=6,
+        framealpha=0.8,
+    )
+
+
+def _slice(ax: Any, m: WorkspaceMap, title: str, scale: tuple[float, float] = (1e3, 1e3)) -> None:
+    a, b = m.values
+    img = _rgb(m).transpose(1, 0, 2)
+    ax.imshow(
+        img,
+        origin="lower",
+        extent=(a[0] * scale[0], a[-1] * scale[0], b[0] * scale[1], b[-1] * scale[1]),
+        aspect="equal" if scale[0] == scale[1] else "auto",
+        interpolation="nearest",
+    )
+    ax.set_title(title, fontsize=8)
+
+
+def slice_figures(
+    platform: _core.Platform,
+    out: Path,
+    *,
+    n: int = 121,
+    half_width: float = 0.12,
+    z_levels: Sequence[float] | None = None,
+    kappa_max: float = 1e3,
+) -> list[Path]:
+    """``slices.png``: xy slices at several heights, xz and yz through home, each point
+    coloured by its binding limit (darker: unreachable). Returns the files written."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    home = platform.home_pose
+    lo, hi = platform.stroke
+    zs = (
+        list(z_levels)
+        if z_levels is not None
+        else list(home[2] + np.array([-0.04, 0.0, 0.04, 0.08]))
+    )
+    span = (-half_width, half_width, n)
+    zspan = (max(home[2] - 0.12, 0.01), home[2] + (hi - 0.22) + 0.06, n)
+    fig, axs = plt.subplots(2, 3, figsize=(11, 7.2))
+    for ax, z in zip(axs.flat[:4], zs, strict=False):
+        m = constant_orientation(platform, span, span, float(z), kappa_max=kappa_max)
+        _slice(ax, m, f"xy at z = {z * 1e3:.0f} mm (area {m.volume * 1e4:.1f} cm²)")
+        ax.set_xlabel("x (mm)")
+        ax.set_ylabel("y (mm)")
+    m = constant_orientation(platform, span, float(home[1]), zspan, kappa_max=kappa_max)
+    _slice(axs.flat[4], m, "xz at y = 0")
+    axs.flat[4].set_xlabel("x (mm)")
+    axs.flat[4].set_ylabel("z (mm)")
+    m = constant_orientation(platform, float(home[0]), span, zspan, kappa_max=kappa_max)
+    _slice(axs.flat[5], m, "yz at x = 0")
+    axs.flat[5].set_xlabel("y (mm)")
+    axs.flat[5].set_ylabel("z (mm)")
+    _legend(axs.flat[0])
+    fig.suptitle("Constant-orientation workspace (home orientation), coloured by the binding limit")
+    fig.tight_layout()
+    path = out / "slices.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return [path]
+
+
+def orientation_figure(
+    platform: _core.Platform, out: Path, *, n: int = 91, kappa_max: float = 1e3
+) -> Path:
+    """``orientation.png``: roll–pitch slices of the orientation workspace at home, at three
+    yaw angles."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    a = np.radians(40.0)
+    fig, axs = plt.subplots(1, 3, figsize=(11, 3.9))
+    deg = float(np.degrees(1.0))
+    for ax, yaw in zip(axs, np.radians([0.0, 20.0, 40.0]), strict=True):
+        m = orientation_workspace(
+            platform,
+            platform.home_pose[:3],
+            (-a, a, n),
+            (-a, a, n),
+            float(yaw),
+            kappa_max=kappa_max,
+        )
+        _slice(ax, m, f"yaw = {np.degrees(yaw):.0f}°", scale=(deg, deg))
+        ax.set_xlabel("roll (°)")
+        ax.set_ylabel("pitch (°)")
+    _legend(axs[0])
+    fig.suptitle("Orientation workspace at the home position")
+    fig.tight_layout()
+    path = out / "orientation.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def boundary_figure(
+    platform: _core.Platform, out: Path, *, rays: int = 1500, kappa_max: float = 1e3
+) -> Path:
+    """``boundary_3d.png``: the constant-orientation workspace's boundary about home by ray
+    bisection, each point coloured by the limit crossed there."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    b = boundary(platform, sphere_directions(rays), tol=1e-6, kappa_max=kappa_max)
+    p = b.poses[:, :3] * 1e3
+    fig = plt.figure(figsize=(6.5, 5.5))
+    ax = fig.add_subplot(projection="3d")
+    colours = np.asarray(COLOURS, dtype=object)[b.binding]
+    ax.scatter(p[:, 0], p[:, 1], p[:, 2], c=list(colours), s=4, depthshade=True)
+    ax.set_xlabel("x (mm)")
+    ax.set_ylabel("y (mm)")
+    ax.set_zlabel("z (mm)")
+    _legend(ax)
+    ax.set_title("Workspace boundary at the home orientation (ray bisection)", fontsize=9)
+    path = out / "boundary_3d.png"
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def write_workspace(
+    platform: _core.Platform,
+    out: Path,
+    *,
+    kappa_max: float = 1e3,
+    resolution: int = 121,
+    figures: bool = True,
+) -> dict[str, Any]:
+    """Writes the workspace figures and ``travel.md`` into ``out``; returns a summary (travel
+    ranges, volumes, files)."""
+    out.mkdir(parents=True, exist_ok=True)
+    travel = travel_ranges(platform, kappa_max=kappa_max)
+    home = platform.home_pose
+    lo3 = home[:3] + np.array([-0.15, -0.15, -0.15])
+    hi3 = home[:3] + np.array([0.15, 0.15, 0.15])
+    lo3[2] = max(lo3[2], 0.0)
+    vol = volume(platform, "constant_orientation", lo3, hi3, samples=200_000, kappa_max=kappa_max)
+    dex = volume(platform, "dexterous", lo3, hi3, samples=20_000, kappa_max=kappa_max)
+    ball = inscribed_ball(platform, rays=500, tol=1e-7, kappa_max=kappa_max)
+    text = [
+        "# Workspace",
+        "",
+        f"Travel about the home pose {np.round(home, 4).tolist()} (each axis alone, ray "
+        f"bisection to {travel.tol:g}; combined: {travel.combined:.3f} of each range at once):",
+        "",
+        travel.to_markdown(),
+        f"Constant-orientation volume (home orientation): {vol.volume * 1e6:.1f} ± "
+        f"{vol.std_error * 1e6:.1f} cm³ ({vol.samples} samples).  ",
+        f"Dexterous volume (every orientation within ±5°): {dex.volume * 1e6:.1f} ± "
+        f"{dex.std_error * 1e6:.1f} cm³ ({dex.samples} samples).  ",
+        f"Largest ball of positions about home: radius {ball.radius * 1e3:.2f} mm "
+        f"(stopped by {ball.limit}, {ball.rays} rays).",
+        "",
+    ]
+    files: list[Path] = []
+    travel_path = out / "travel.md"
+    travel_path.write_text("\n".join(text), encoding="utf-8")
+    files.append(travel_path)
+    if figures:
+        files += slice_figures(platform, out, n=resolution, kappa_max=kappa_max)
+        files.append(
+            orientation_figure(platform, out, n=max(31, resolution * 3 // 4), kappa_max=kappa_max)
+        )
+        files.append(boundary_figure(platform, out, kappa_max=kappa_max))
+    return {"travel": travel, "volume": vol, "dexterous_volume": dex, "ball": ball, "files": files}
