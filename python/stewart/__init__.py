@@ -6,6 +6,8 @@ origin and the angular velocity, both in the base frame; joint space is the six 
 ``q`` and the axial leg forces ``u``.
 """
 
+# Workspace: pose checks, maps, travel ranges (stewart.workspace).
+from stewart import workspace  # noqa: E402
 from stewart._core import (
     Controller,
     Disturbance,
@@ -57,4 +59,5 @@ __all__ = [
     "load",
     "rotation_matrix",
     "simulate",
+    "workspace",
 ]

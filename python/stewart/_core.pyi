@@ -139,6 +139,30 @@ class Platform:
         """Leg lengths at a reachable, non-singular pose; raises ``UnreachablePoseError`` or
         ``SingularityError`` otherwise."""
 
+    # workspace (stewart.workspace wraps the results)
+    def check_poses(
+        self,
+        poses: ArrayLike,
+        kappa_max: float = 1000.0,
+        threads: int | None = None,
+        max_memory: int = 2147483648,
+    ) -> Any:
+        """Every limit at one pose or N poses (parallel, GIL released): a
+        ``stewart.workspace.PoseChecks`` of named arrays."""
+    def check_trajectory(
+        self,
+        trajectory: Trajectory,
+        duration: float,
+        rate: float = 1000.0,
+        kappa_max: float = 1000.0,
+    ) -> Any:
+        """The first crossing of any limit along a trajectory: a
+        ``stewart.workspace.TrajectoryCheck``."""
+    @property
+    def limits(self) -> dict[str, Any]:
+        """The optional limits: ``base_max_angle``, ``platform_max_angle``, ``base_axes``,
+        ``platform_axes``, ``leg_radius`` (``None`` when absent)."""
+
     # dynamics
     def forward_dynamics(
         self,
@@ -402,3 +426,59 @@ def simulate(
 
     Returns ``(arrays, (kind, time, leg, reason))``: a dict of numpy arrays and the run status.
     """
+
+# workspace maps (wrapped by stewart.workspace)
+def workspace_grid(
+    platform: Platform,
+    axes: list[tuple[float, float, int]],
+    kappa_max: float = 1000.0,
+    threads: int | None = None,
+    max_memory: int = 2147483648,
+) -> _Array: ...
+def workspace_dexterous(
+    platform: Platform,
+    axes: list[tuple[float, float, int]],
+    orientations: ArrayLike,
+    kappa_max: float = 1000.0,
+    threads: int | None = None,
+    max_memory: int = 2147483648,
+) -> _Array: ...
+def workspace_volume(
+    platform: Platform,
+    kind: str,
+    lo: tuple[float, float, float],
+    hi: tuple[float, float, float],
+    fixed: ArrayLike,
+    samples: int,
+    seed: int = 0,
+    kappa_max: float = 1000.0,
+    threads: int | None = None,
+) -> tuple[float, float, int, int]: ...
+def workspace_boundaries(
+    platform: Platform,
+    centre: ArrayLike,
+    directions: ArrayLike,
+    t_max: float,
+    step: float,
+    tol: float,
+    kappa_max: float = 1000.0,
+    threads: int | None = None,
+) -> tuple[_Array, _Array]: ...
+def workspace_travel(
+    platform: Platform,
+    centre: ArrayLike,
+    reach: float = 1.0,
+    reach_angle: float = ...,
+    step_position: float = 0.001,
+    step_angle: float = ...,
+    tol: float = 1e-9,
+    kappa_max: float = 1000.0,
+) -> tuple[_Array, _Array]: ...
+def workspace_combined(
+    platform: Platform,
+    centre: ArrayLike,
+    negative: ArrayLike,
+    positive: ArrayLike,
+    tol: float = 1e-6,
+    kappa_max: float = 1000.0,
+) -> float: ...

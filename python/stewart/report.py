@@ -698,6 +698,20 @@ def write_report(
                 bar.advance()
         bar.start("report.md")
         text = render(runs, numbers, figure_index, notices=notices)
+        # Workspace of the default platform, with Case 1's set point in it.
+        if "case1" in runs:
+            from stewart.workspace import report_section
+
+            sc1 = runs["case1"].scenario
+            ws_lines, ws_files = report_section(
+                sc1.platform,
+                sc1.trajectory.sample(sc1.duration)[0],
+                "Case 1",
+                out / "figures" if can_plot else None,
+                kappa_max=sc1.kappa_max,
+            )
+            written += ws_files
+            text = text.replace("## Reproduce", "\n".join(ws_lines) + "\n## Reproduce", 1)
         report = out / "report.md"
         report.write_text(text, encoding="utf-8")
         bar.advance()

@@ -209,6 +209,36 @@ fn pose6(a: &Vector3<f64>, b: &Vector3<f64>) -> Vector6<f64> {
 }
 
 impl Checker<'_> {
+    /// The sign of `det J` at a pose (0 when singular).
+    fn det_sign(&self, x: &Vector6<f64>) -> f64 {
+        let (_, n, _, pose) = self.legs(x);
+        let d = self.scaled_jacobian(&pose, &n).determinant();
+        if d > 0.0 {
+            1.0
+        } else if d < 0.0 {
+            -1.0
+        } else {
+            0.0
+        }
+    }
+
+    /// The summary of a pose on a continuous path that started where `det J` had the sign
+    /// `sign0`: a changed sign means the path crossed a singularity (κ = ∞) since, however
+    /// thin the band of κ above `kappa_max` around it, so the pose counts as unreachable by κ.
+    fn path_summary(&self, x: &Vector6<f64>, sign0: f64) -> Summary {
+        let s = self.summary(x);
+        if s.reachable && self.det_sign(x) != sign0 {
+            return Summary {
+                reachable: false,
+                binding: Limit::Conditioning,
+                leg: 0,
+                leg2: 0,
+                relative_margin: -0.0,
+            };
+        }
+        s
+    }
+
     /// The summary of every pose of a grid, [`SUMMARY_COLUMNS`] numbers per pose (see
     /// [`Checker::summary_into`]), in parallel.
     pub fn grid_into(&self, grid: &Grid, out: &mut [f64]) -> Result<()> {
@@ -347,8 +377,10 @@ impl Checker<'_> {
     }
 
     /// The first crossing of the workspace boundary along `centre + t dir`, `0 ≤ t ≤ t_max`:
-    /// marching in steps of `step`, then bisection to `tol`. A thin excursion out and back in
-    /// narrower than `step` can be missed.
+    /// marching in steps of `step`, then bisection to `tol`. A change of sign of `det J`
+    /// between steps counts as crossing κ (a singularity lies between, however thin the band
+    /// of κ above the limit around it); another limit's excursion out and back in narrower
+    /// than `step` can be missed.
     pub fn boundary(
         &self,
         centre: &Vector6<f64>,
@@ -381,13 +413,14 @@ impl Checker<'_> {
         tol: f64,
     ) -> RayHit {
         let at = |t: f64| centre + dir * t;
+        let sign0 = self.det_sign(centre);
         let mut good = 0.0;
         let mut bad = f64::INFINITY;
         let mut bad_summary = None;
         let mut k = 1usize;
         loop {
             let t = (k as f64 * step).min(t_max);
-            let s = self.summary(&at(t));
+            let s = self.path_summary(&at(t), sign0);
             if !s.reachable {
                 bad = t;
                 bad_summary = Some(s);
@@ -405,7 +438,7 @@ impl Checker<'_> {
                 if mid <= good || mid >= bad {
                     break;
                 }
-                let s = self.summary(&at(mid));
+                let s = self.path_summary(&at(mid), sign0);
                 if s.reachable {
                     good = mid;
                 } else {
@@ -554,7 +587,9 @@ impl Checker<'_> {
 
     /// Checks a trajectory at `rate` Hz over `[0, duration]` (ticks `k / rate`,
     /// `k = 0..=round(duration · rate)`), in parallel; the first unreachable tick is refined by
-    /// bisection against the last reachable one.
+    /// bisection against the last reachable one. A tick where `det J` has changed sign since
+    /// the start counts as crossing κ, even when the ticks step over the band of κ above the
+    /// limit.
     pub fn check_trajectory(
         &self,
         traj: &Trajectory,
@@ -579,9 +614,10 @@ impl Checker<'_> {
         }
         let n = n as usize;
         let pose_at = |t: f64| traj.sample(t).pose;
+        let sign0 = self.det_sign(&pose_at(0.0));
         let sums: Vec<Summary> = (0..=n)
             .into_par_iter()
-            .map(|k| self.summary(&pose_at(k as f64 / rate)))
+            .map(|k| self.path_summary(&pose_at(k as f64 / rate), sign0))
             .collect();
         let min_relative_margin = sums
             .iter()
@@ -605,7 +641,7 @@ impl Checker<'_> {
                     if mid <= good || mid >= bad {
                         break;
                     }
-                    if self.summary(&pose_at(mid)).reachable {
+                    if self.path_summary(&pose_at(mid), sign0).reachable {
                         good = mid;
                     } else {
                         bad = mid;

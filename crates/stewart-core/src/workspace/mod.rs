@@ -464,7 +464,10 @@ impl<'a> Checker<'a> {
 
     /// The leg vectors and unit vectors at a pose and the scaled Jacobian `J D`.
     #[inline]
-    fn legs(&self, x: &Vector6<f64>) -> ([Vector3<f64>; 6], [Vector3<f64>; 6], [f64; 6], Pose) {
+    pub(crate) fn legs(
+        &self,
+        x: &Vector6<f64>,
+    ) -> ([Vector3<f64>; 6], [Vector3<f64>; 6], [f64; 6], Pose) {
         let pose = Pose::from_vector(x);
         let p = self.platform;
         let mut l = [Vector3::zeros(); 6];
@@ -482,7 +485,7 @@ impl<'a> Checker<'a> {
         (l, n, len, pose)
     }
 
-    fn scaled_jacobian(&self, pose: &Pose, n: &[Vector3<f64>; 6]) -> Matrix6<f64> {
+    pub(crate) fn scaled_jacobian(&self, pose: &Pose, n: &[Vector3<f64>; 6]) -> Matrix6<f64> {
         let mut jd = Matrix6::zeros();
         for i in 0..6 {
             let m =
@@ -895,6 +898,21 @@ mod tests {
         }
         let bad = Vector6::new(0.0, 0.0, 0.05, 0.0, 0.0, 0.0);
         assert!(ch.boundary(&bad, &Vector6::x(), 1.0, 0.01, 1e-9).is_err());
+    }
+
+    #[test]
+    fn a_coarse_ray_does_not_step_over_a_singularity() {
+        // Pitching the default platform meets a singularity: κ passes 1e3 only in a thin band
+        // around it, and beyond it every pose limit holds again.
+        let p = Platform::default();
+        let ch = Checker::new(&p, 1e3).unwrap();
+        let e = Vector6::new(0.0, 0.0, 0.0, 0.0, 1.0, 0.0);
+        let fine = ch.boundary(&p.home_pose, &e, 3.0, 1e-3, 1e-10).unwrap();
+        let coarse = ch.boundary(&p.home_pose, &e, 3.0, 0.3, 1e-10).unwrap();
+        assert_eq!(fine.binding, Limit::Conditioning);
+        assert!((fine.t - coarse.t).abs() < 1e-9, "{} {}", fine.t, coarse.t);
+        let inner = ch.check(&fine.pose);
+        assert!(inner.reachable() && inner.kappa > 0.99e3, "{}", inner.kappa);
     }
 
     #[test]
