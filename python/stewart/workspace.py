@@ -897,7 +897,8 @@ def report_section(
         lines.append(
             f"The paper's {name} set point {np.round(target, 4).tolist()} lies **inside** it: its "
             f"tightest leg is leg {i + 1} at {c.lengths[i]:.4f} m, "
-            f"{c.stroke_margin[i] * 1e3:.1f} mm from the stroke end, κ = {float(c.kappa):.2f}; along the ray from home through the "
+            f"{c.stroke_margin[i] * 1e3:.1f} mm from the stroke end, κ = {float(c.kappa):.2f}; "
+            "along the ray from home through the "
             f"set point the boundary is at {t_b:.3f} × the set point's offset "
             f"({(t_b - 1) * offset * 1e3:.1f} mm beyond it, where {limit} binds)."
         )
