@@ -411,7 +411,7 @@ impl Platform {
                 }),
             },
             // Workspace limits.
-            joints: self.limits.to_file(),
+            joints: self.limits.file_table(),
         }
     }
 

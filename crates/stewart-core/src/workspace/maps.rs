@@ -89,7 +89,7 @@ impl Grid {
             if a.n == 0 {
                 return Err(Error::input(name, "needs at least one point"));
             }
-            points = points.checked_mul(a.n).unwrap_or(usize::MAX);
+            points = points.saturating_mul(a.n);
         }
         let dims: Vec<String> = axes.iter().map(|a| a.n.to_string()).collect();
         check_memory(

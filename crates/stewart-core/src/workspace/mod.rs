@@ -87,7 +87,7 @@ impl Limits {
         Ok(l)
     }
 
-    pub(crate) fn to_file(&self) -> Option<FileJoints> {
+    pub(crate) fn file_table(&self) -> Option<FileJoints> {
         let rows = |a: &[Vector3<f64>; 6]| a.iter().map(|v| vec![v[0], v[1], v[2]]).collect();
         let j = FileJoints {
             base_max_angle: self.base_max_angle,
@@ -336,6 +336,9 @@ const PAIRS: [(usize, usize); 15] = [
     (4, 5),
 ];
 
+/// Leg vectors `l_i`, unit vectors `n_i`, lengths `L_i` and the pose.
+pub(crate) type LegState = ([Vector3<f64>; 6], [Vector3<f64>; 6], [f64; 6], Pose);
+
 /// Keeps the smallest relative margin with its limit and legs.
 #[inline]
 fn offer(best: &mut (f64, Limit, usize, usize), rel: f64, limit: Limit, leg: usize, leg2: usize) {
@@ -462,12 +465,9 @@ impl<'a> Checker<'a> {
         self.kappa_max
     }
 
-    /// The leg vectors and unit vectors at a pose and the scaled Jacobian `J D`.
+    /// The leg vectors, unit vectors and lengths at a pose, and the pose.
     #[inline]
-    pub(crate) fn legs(
-        &self,
-        x: &Vector6<f64>,
-    ) -> ([Vector3<f64>; 6], [Vector3<f64>; 6], [f64; 6], Pose) {
+    pub(crate) fn legs(&self, x: &Vector6<f64>) -> LegState {
         let pose = Pose::from_vector(x);
         let p = self.platform;
         let mut l = [Vector3::zeros(); 6];
