@@ -341,3 +341,16 @@ def test_cli_workspace_writes_figures_and_the_travel_table(tmp_path, capsys):
     assert main(["workspace", "case1", "--out", str(tmp_path / "c1"), "--no-figures"]) == 0
     assert "reference" in capsys.readouterr().out
     assert main(["workspace", "no_such_thing", "--out", str(tmp_path / "x")]) == 2
+
+
+def test_report_section_places_case1_inside_and_a_far_target_outside():
+    from stewart.scenarios import load_scenario
+
+    sc = load_scenario("case1")
+    target = sc.trajectory.sample(sc.duration)[0]
+    lines, files = ws.report_section(sc.platform, target, "Case 1")
+    text = "\n".join(lines)
+    assert "lies **inside**" in text and "leg 6 at 0.3025 m" in text and files == []
+    far = sc.platform.home_pose + 1.5 * (target - sc.platform.home_pose)
+    text = "\n".join(ws.report_section(sc.platform, far, "far")[0])
+    assert "lies **outside**" in text and "mm short" in text
