@@ -7,10 +7,31 @@ origin and the angular velocity, both in the base frame. Methods taking a pose a
 """
 
 import os
+from collections.abc import Callable, Sequence
 from typing import Any, ClassVar, final
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+
+from stewart.events import Event
+
+# Named defaults of the core (one definition for Rust and Python).
+#: Limit of the scaled condition number κ (checks, forward kinematics, the plant's event).
+DEFAULT_KAPPA_MAX: float
+#: Control rate (Hz) and period (s).
+DEFAULT_CONTROL_RATE: float
+DEFAULT_CONTROL_PERIOD: float
+#: RK4 substeps per control period by default: ideal actuators, DC motors; the largest allowed.
+DEFAULT_SUBSTEPS_IDEAL: int
+DEFAULT_SUBSTEPS_DC_MOTOR: int
+DEFAULT_MAX_SUBSTEPS: int
+#: Ticks between checks of the condition number.
+DEFAULT_KAPPA_CHECK_EVERY: int
+#: Current-loop bandwidth of the DC-motor drive (rad/s): 2π·300 Hz.
+DEFAULT_CURRENT_BANDWIDTH: float
+#: Forward kinematics: residual tolerance (m) and iteration limit.
+DEFAULT_FK_TOLERANCE: float
+DEFAULT_FK_MAX_ITERATIONS: int
 
 __all__ = [
     "__version__",
@@ -29,6 +50,16 @@ __all__ = [
     "euler_angles",
     "euler_rates_to_angular_velocity",
     "angular_velocity_to_euler_rates",
+    "DEFAULT_KAPPA_MAX",
+    "DEFAULT_CONTROL_RATE",
+    "DEFAULT_CONTROL_PERIOD",
+    "DEFAULT_SUBSTEPS_IDEAL",
+    "DEFAULT_SUBSTEPS_DC_MOTOR",
+    "DEFAULT_MAX_SUBSTEPS",
+    "DEFAULT_KAPPA_CHECK_EVERY",
+    "DEFAULT_CURRENT_BANDWIDTH",
+    "DEFAULT_FK_TOLERANCE",
+    "DEFAULT_FK_MAX_ITERATIONS",
 ]
 
 _Array = NDArray[np.float64]
@@ -79,6 +110,46 @@ class Platform:
         """The same platform with ideal force actuators."""
     def with_massless_legs(self) -> Platform:
         """The same platform with massless legs."""
+    # payload, perturbed platforms, design builder, dry friction and end stops
+    @staticmethod
+    def build(
+        *,
+        base_radius: float = 0.10,
+        platform_radius: float = 0.08,
+        base_pair_angle: float | None = None,
+        platform_pair_angle: float | None = None,
+        home_height: float = 0.21,
+        leg_length: float | None = None,
+        platform_mass: float = 1.5,
+        lower_mass: float = 0.3,
+        upper_mass: float = 0.15,
+        lower_inertia: float | None = None,
+        upper_inertia: float | None = None,
+        stroke: tuple[float, float] | None = None,
+        actuator: str = "dc_motor_ball_screw",
+    ) -> Platform:
+        """A platform from the usual design parameters (radii, pair angles in rad, home height,
+        masses); the defaults give ``Platform.default()``. Raises ``InputError``."""
+    def with_payload(
+        self, mass: float, com: ArrayLike | None = None, inertia: ArrayLike | None = None
+    ) -> Platform:
+        """This platform carrying a rigid payload (parallel-axis theorem); ``InputError``."""
+    def perturbed(self, seed: int, spec: dict[str, Any]) -> Platform:
+        """Parameters drawn around this platform's, reproducibly; see docs/realism.md."""
+    def friction_forces(self, qd: ArrayLike) -> _Array:
+        """Dry friction forces (N) at leg rates ``qd``, with the sign of the rates."""
+    def friction_slopes(self, qd: ArrayLike) -> _Array:
+        """``∂f_i/∂q̇_i`` (N·s/m) of ``friction_forces`` (the Jacobian is diagonal)."""
+    def end_stop_forces(self, q: ArrayLike, qd: ArrayLike) -> _Array:
+        """End-stop forces (N) at leg lengths and rates, applied like actuator forces."""
+    def effective_leg_mass(self, pose: ArrayLike | None = None) -> float:
+        """Smallest eigenvalue of ``M_q + J_r 1`` (kg) at a pose (default: home)."""
+    def friction_substep_limit(self) -> float | None:
+        """Longest explicit substep ``2 m_eff v_s / F_s`` (s); None without dry friction."""
+    def check_substep(self, h: float) -> None:
+        """Refuses a substep (s) beyond the dry friction's or end stops' explicit bound."""
+    def end_stop_substep_limit(self) -> float | None:
+        """Longest explicit substep ``2/|λ|`` of the end stops (s); None without them."""
     def __eq__(self, value: object, /) -> bool: ...
     def __reduce__(self) -> tuple[Any, tuple[dict[str, Any]]]: ...
 
@@ -175,6 +246,7 @@ class Platform:
     ) -> _Array:
         """Platform acceleration ``[v̇; ẇ]`` (base frame) under axial leg forces (N).
 
+        Includes the viscous friction ``c_v q̇``; not rotor inertia, dry friction or end stops.
         With ``check``, a pose outside the stroke or beyond ``kappa_max`` is refused.
         """
     def inverse_dynamics(
@@ -185,13 +257,18 @@ class Platform:
         check: bool = True,
         kappa_max: float = 1e3,
     ) -> _Array:
-        """Leg forces (N) that give the acceleration ``[v̇; ẇ]`` at this pose and twist."""
+        """Leg forces (N) that give the acceleration ``[v̇; ẇ]`` at this pose and twist.
+
+        Includes ``c_v q̇`` (it inverts ``forward_dynamics``); not dry friction or end stops."""
     def actuator_power(self, pose: ArrayLike, twist: ArrayLike, leg_forces: ArrayLike) -> float:
         """Power ``uᵀ q̇`` the leg forces deliver at this state (W)."""
     def mass_matrix(self, pose: ArrayLike) -> _Array:
         """Task-space mass matrix ``M_x`` (6×6, or ``(N, 6, 6)``)."""
     def joint_mass_matrix(self, pose: ArrayLike) -> _Array:
-        """Joint-space mass matrix ``M_q = J⁻ᵀ M_x J⁻¹`` (kg), without rotor inertia."""
+        """Joint-space mass matrix ``M_q = J⁻ᵀ M_x J⁻¹`` (kg), without rotor inertia.
+
+        ``M_q``, ``c_q`` and ``G_q`` hold no friction: the model is
+        ``M_q q̈ + c_q + G_q + c_v q̇ (+ dry friction) = u + d``."""
     def gravity_wrench(self, pose: ArrayLike) -> _Array:
         """Task-space gravity wrench ``g_x`` (N, N·m)."""
     def gravity_forces(self, pose: ArrayLike) -> _Array:
@@ -238,6 +315,32 @@ class Trajectory:
     @staticmethod
     def sampled(times: ArrayLike, poses: ArrayLike) -> Trajectory:
         """Poses at strictly increasing ``times``, interpolated by a natural cubic spline."""
+    @staticmethod
+    def hermite(
+        times: ArrayLike, poses: ArrayLike, rates: ArrayLike, accels: ArrayLike | None = None
+    ) -> Trajectory:
+        """Poses with their rates (and accelerations): a cubic (quintic) Hermite spline."""
+    @staticmethod
+    def per_axis_sine(
+        amplitude: ArrayLike,
+        frequency: ArrayLike,
+        phase: ArrayLike | None = None,
+        offset: ArrayLike | None = None,
+    ) -> Trajectory:
+        """``offset + amplitude sin(2π frequency t + phase)`` per coordinate (Hz, rad)."""
+    @staticmethod
+    def sum(terms: Sequence[Trajectory]) -> Trajectory:
+        """The coordinate-wise sum of the terms' poses, rates and accelerations."""
+    def __add__(self, other: Trajectory) -> Trajectory: ...
+    @staticmethod
+    def sequence(segments: Sequence[Trajectory], switch_times: ArrayLike) -> Trajectory:
+        """``segments[k]`` from ``switch_times[k-1]`` on; the pose must be continuous."""
+    @staticmethod
+    def from_function(
+        f: Callable[[float], Any], duration: float, rate: float = 1000.0
+    ) -> Trajectory:
+        """``f(t)`` sampled once on the tick grid: a pose, ``(pose, rate)`` or
+        ``(pose, rate, accel)``, interpolated by a natural, cubic or quintic spline."""
     @staticmethod
     def case2_printed(home: ArrayLike | None = None) -> Trajectory:
         """The seed's Case 2 time law as printed, as offsets from ``home``."""
@@ -448,10 +551,12 @@ def simulate(
     current_bandwidth: float | None = None,
     continuous_control: bool = False,
     check_signals: bool = True,
-) -> tuple[dict[str, _Array], tuple[str, float, int | None, str]]:
+) -> tuple[dict[str, _Array], tuple[str, float, Event | None, str]]:
     """Runs the closed loop in Rust with the GIL released.
 
-    Returns ``(arrays, (kind, time, leg, reason))``: a dict of numpy arrays and the run status.
+    Returns ``(arrays, (kind, time, event, message))``: a dict of numpy arrays and the run
+    status; ``event`` (a :class:`stewart.events.Event`) and the error ``message`` are set when
+    an event stopped the run.
     """
 
 # workspace maps (wrapped by stewart.workspace)

@@ -8,6 +8,7 @@ from typing import Any, Literal
 import numpy as np
 
 from stewart import _core
+from stewart._core import DEFAULT_CONTROL_RATE, DEFAULT_KAPPA_CHECK_EVERY, DEFAULT_KAPPA_MAX
 from stewart.errors import SimulationError
 from stewart.results import SimulationResult
 
@@ -18,14 +19,14 @@ def simulate(
     controller: _core.Controller,
     duration: float,
     *,
-    control_rate: float = 1000.0,
+    control_rate: float = DEFAULT_CONTROL_RATE,
     substeps: int | None = None,
     disturbance: _core.Disturbance | None = None,
     sensors: _core.Sensors | None = None,
     initial_pose: Any = None,
     initial_twist: Any = None,
-    kappa_max: float = 1e3,
-    kappa_check_every: int = 1,
+    kappa_max: float = DEFAULT_KAPPA_MAX,
+    kappa_check_every: int = DEFAULT_KAPPA_CHECK_EVERY,
     current_bandwidth: float | None = None,
     continuous_control: bool = False,
     on_event: Literal["raise", "return"] = "raise",
@@ -45,31 +46,33 @@ def simulate(
 
     An event (a leg leaving its stroke, κ above ``kappa_max``, a non-finite state, forward
     kinematics failing) stops the run: with ``on_event="raise"`` (default) a
-    :class:`~stewart.SimulationError` carries ``time``, ``leg`` and the partial ``result``;
-    with ``"return"`` the result says so in ``status``. Ctrl-C raises ``KeyboardInterrupt``.
+    :class:`~stewart.SimulationError` carries ``time``, ``leg``, the typed ``event``
+    (:class:`stewart.events.Event`) and the partial ``result``; with ``"return"`` the result
+    says so in ``status`` and ``event``. Ctrl-C raises ``KeyboardInterrupt``.
 
     With ``check_reference`` the reference is first checked against every limit at each
     control tick (:meth:`~stewart.Platform.check_trajectory`) and, like ``initial_pose``,
     refused with :class:`~stewart.UnreachablePoseError` (κ: :class:`~stewart.SingularityError`)
     naming the first time and the leg.
     """
-    if on_event not in ("raise", "return"):
-        raise ValueError(f"on_event must be 'raise' or 'return', got {on_event!r}")
-    rate = float(control_rate)
+    if not isinstance(on_event, str) or on_event not in ("raise", "return"):
+        raise _input_error("on_event", f"{on_event!r}; expected 'raise' or 'return'")
+    rate = _real(control_rate, "control_rate")
     if not np.isfinite(rate) or rate <= 0:
         raise _input_error("control_rate", f"{control_rate} must be a positive rate in Hz")
+    duration = _real(duration, "duration")
     if check_reference:
         from stewart.workspace import check_reference as _check_reference
 
         _check_reference(
             platform,
             trajectory,
-            float(duration),
+            duration,
             control_rate=rate,
             kappa_max=kappa_max,
             initial_pose=initial_pose,
         )
-    arrays, (status, time, leg, reason) = _core.simulate(
+    arrays, (status, time, event, message) = _core.simulate(
         platform,
         trajectory,
         controller,
@@ -90,8 +93,9 @@ def simulate(
         arrays=arrays,
         status=status,
         stop_time=None if status == "completed" else time,
-        stop_leg=leg,
-        stop_reason=reason,
+        stop_leg=None if event is None else event.leg,
+        stop_reason="interrupted" if status == "interrupted" else (event.message if event else ""),
+        event=event,
         metadata={
             "controller": controller.kind,
             "control_rate": rate,
@@ -100,12 +104,19 @@ def simulate(
         },
     )
     if status == "stopped" and on_event == "raise":
-        err = SimulationError(
-            f"simulation stopped at t = {time:.6f} s: {reason}", time=time, leg=leg, reason=reason
-        )
+        err = SimulationError(message, time=time, leg=event.leg, reason=event.message, event=event)
         err.result = result  # type: ignore[attr-defined]
         raise err
     return result
+
+
+def _real(value: Any, name: str) -> float:
+    """A real number (int or float, Python or NumPy): not a string, a bool or complex."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(
+        value, (int, float, np.integer, np.floating)
+    ):
+        raise _input_error(name, f"expected a real number, got {type(value).__name__} {value!r}")
+    return float(value)
 
 
 def _input_error(name: str, reason: str) -> Exception:

@@ -41,7 +41,7 @@ pub struct Limits {
 }
 
 /// The `[joints]` table of the parameter file.
-#[derive(Debug, Default, Serialize, Deserialize)]
+#[derive(Debug, Default, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct FileJoints {
     #[serde(skip_serializing_if = "Option::is_none")]
