@@ -652,7 +652,7 @@ def _three(name: str, v: Any) -> np.ndarray:
 # Figures
 
 
-#: One colour per limit (figures), unreachable points drawn darker.
+#: One colour per limit (figures), unreachable points drawn paler.
 COLOURS = ("#4c72b0", "#dd8452", "#55a868", "#c44e52", "#8172b3")
 
 
@@ -661,8 +661,9 @@ def _rgb(m: WorkspaceMap) -> np.ndarray:
 
     pal = np.array([to_rgb(c) for c in COLOURS])
     rgb = pal[m.binding]
+    # Unreachable points: the violated limit's colour, washed out towards grey.
     shade = np.where(m.reachable, 1.0, 0.35)[..., None]
-    return rgb * shade + (1 - shade) * 0.15
+    return rgb * shade + (1 - shade) * 0.82
 
 
 def _legend(ax: Any) -> None:
@@ -699,7 +700,7 @@ def slice_figures(
     kappa_max: float = 1e3,
 ) -> list[Path]:
     """``slices.png``: xy slices at several heights, xz and yz through home, each point
-    coloured by its binding limit (darker: unreachable). Returns the files written."""
+    coloured by its binding limit (paler: unreachable). Returns the files written."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -935,7 +936,7 @@ def report_section(
             f"![Workspace slice through the {name} set point](figures/{path.name})",
             "",
             f"*The constant-orientation workspace at the {name} set point's height, coloured by "
-            "the binding limit (darker: unreachable); the star is the set point.*",
+            "the binding limit (paler: unreachable); the star is the set point.*",
             "",
         ]
     return lines, written
