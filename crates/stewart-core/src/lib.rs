@@ -22,6 +22,7 @@ pub mod simulator;
 #[cfg(test)]
 mod test_states;
 pub mod trajectory;
+pub mod workspace;
 
 pub use actuator::{ActuatorModel, CurrentLoop, Drive, IdealActuator};
 pub use controller::{ComputedTorque, ControlInput, Controller, PdGravity, PdPlus, SlotineLi};
@@ -40,3 +41,4 @@ pub use trajectory::{
 pub use friction::{DryFriction, EndStop};
 pub use perturb::{Distribution, Perturbation, PerturbationSpec, Spread};
 pub use platform::{Design, ParameterWarning};
+pub use workspace::{Checker, Limit, Limits, PoseCheck, Summary};

@@ -10,6 +10,8 @@ mod linearize;
 mod platform;
 mod sim;
 mod trajectory;
+// Workspace: pose and trajectory checks, maps.
+mod workspace;
 
 use pyo3::prelude::*;
 
@@ -63,6 +65,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         platform::angular_velocity_to_euler_rates,
         m
     )?)?;
+    // Workspace: pose and trajectory checks, maps.
+    workspace::register(m)?;
     // Linearization (python/stewart/linearize.py).
     m.add_function(wrap_pyfunction!(linearize::linearize_plant, m)?)?;
     m.add_function(wrap_pyfunction!(linearize::law_jacobian, m)?)?;
