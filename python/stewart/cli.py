@@ -315,6 +315,7 @@ def _workspace(args: argparse.Namespace) -> int:
             scenario.trajectory, scenario.duration, rate=scenario.control_rate, kappa_max=kappa_max
         )
         print(f"{name}: reference: {check.describe(platform)}")
+    return EXIT_OK
 
 
 def _linearize(args: argparse.Namespace) -> int:
