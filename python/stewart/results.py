@@ -30,6 +30,17 @@ ARRAYS: dict[str, tuple[str, str]] = {
     "lyapunov": ("J", "the controller's Lyapunov function"),
 }
 
+# The per-tick columns a hardware-in-the-loop session adds (stewart.hil).
+ARRAYS.update(
+    {
+        "command": ("N, A or V", "command values held over [t_k, t_k+1)"),
+        "command_seq": ("", "sequence number of that command; -1 for the safe action"),
+        "watchdog": ("", "whether the watchdog's safe action was held"),
+        "wall_time": ("s", "wall time at which measurement k was sent, from the hello"),
+        "latency": ("s", "measurement k sent -> command k received (NaN: never)"),
+    }
+)
+
 
 @dataclass
 class SimulationResult:

@@ -8,6 +8,8 @@ pub mod actuator;
 pub mod controller;
 pub mod dynamics;
 pub mod error;
+// Hardware-in-the-loop server (UDP).
+pub mod hil;
 pub mod kinematics;
 pub mod lu6;
 pub mod plant;

@@ -6,6 +6,8 @@
 mod control;
 mod convert;
 pub mod errors;
+// Hardware-in-the-loop server.
+mod hil;
 mod platform;
 mod sim;
 mod trajectory;
@@ -42,5 +44,11 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         platform::angular_velocity_to_euler_rates,
         m
     )?)?;
+    // Hardware-in-the-loop server and protocol.
+    m.add_class::<hil::PyHilServer>()?;
+    m.add_function(wrap_pyfunction!(hil::hil_layout, m)?)?;
+    m.add_function(wrap_pyfunction!(hil::hil_encode, m)?)?;
+    m.add_function(wrap_pyfunction!(hil::hil_decode, m)?)?;
+    m.add_function(wrap_pyfunction!(hil::hil_measurement, m)?)?;
     Ok(())
 }

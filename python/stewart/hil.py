@@ -1,0 +1,816 @@
+"""Hardware-in-the-loop serving: the plant in a Rust thread, the controller anywhere.
+
+:class:`Server` runs a :class:`~stewart.Plant` (actuators, disturbance, sensors, events) on
+its own Rust thread, which never takes the GIL, and answers one client over UDP:
+
+* ``mode="lockstep"``: the plant advances one control period per command whose sequence
+  number follows the last, so a client running ``Controller.update`` on the measurements it
+  receives reproduces :func:`stewart.simulate` bit for bit;
+* ``mode="realtime"``: the plant advances on the wall clock every control period, sends a
+  measurement each period and holds the latest command; a watchdog applies ``safe_action``
+  after ``watchdog_periods`` periods without a command.
+
+:class:`Client` speaks the protocol from Python. Its codec is built here with :mod:`struct`
+from the layout the Rust core defines (:func:`layout`), and the tests check it against the
+Rust codec; ``docs/hil.md`` prints the table. A session ends with a :class:`Session`: the
+record as a :class:`~stewart.SimulationResult` and the statistics.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import socket
+import struct
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from stewart import _core
+from stewart.errors import InputError, StewartError
+from stewart.results import SimulationResult
+
+__all__ = [
+    "Client",
+    "HilError",
+    "MeasurementPacket",
+    "Server",
+    "Session",
+    "decode",
+    "encode",
+    "layout",
+]
+
+
+class HilError(StewartError, OSError):
+    """The HIL server or client cannot work: a port in use, a refused hello, a silent peer."""
+
+
+# ---------------------------------------------------------------------------------------------
+# The codec, derived from the Rust layout
+
+_LAYOUT: dict[str, Any] = _core.hil_layout()
+_TYPES: dict[str, int] = dict(_LAYOUT["types"])
+_NAMES: dict[int, str] = {v: k for k, v in _TYPES.items()}
+_CODES = {"u8": "B", "u16": "H", "u32": "I", "u64": "Q", "f64": "d"}
+VERSION: int = int(_LAYOUT["version"])
+MAGIC: bytes = bytes(_LAYOUT["magic"])
+NO_COMMAND = 2**64 - 1
+KINDS = ("force", "current", "voltage")
+STATUS_RUNNING, STATUS_STOPPED, STATUS_FINAL = 0, 1, 2
+FLAG_WATCHDOG, FLAG_STALE, FLAG_ESTIMATED = 1, 2, 4
+REFUSALS = {1: "busy (another client)", 2: "protocol version", 3: "bad start state", 4: "over"}
+
+
+def layout() -> list[dict[str, Any]]:
+    """The protocol's fields as the Rust core defines them (packet, name, offset, type,
+    count, unit, meaning)."""
+    return [dict(f) for f in _LAYOUT["fields"]]
+
+
+def _fields(packet: str) -> list[dict[str, Any]]:
+    fields = [f for f in _LAYOUT["fields"] if f["packet"] in ("header", packet)]
+    return sorted(fields, key=lambda f: (f["packet"] != "header", f["offset"]))
+
+
+def _format(packet: str) -> struct.Struct:
+    fmt, at = "<", 0
+    for f in _fields(packet):
+        if f["offset"] != at:  # pragma: no cover - the Rust tests keep the layout contiguous
+            raise AssertionError(f"{packet}.{f['name']} is not at offset {at}")
+        fmt += f"{f['count']}s" if f["type"] == "u8" else f["count"] * _CODES[f["type"]]
+        at += struct.calcsize("<" + _CODES[f["type"]]) * f["count"]
+    s = struct.Struct(fmt)
+    if s.size != _LAYOUT["sizes"][packet]:  # pragma: no cover
+        raise AssertionError(f"{packet}: {s.size} bytes by the format")
+    return s
+
+
+_STRUCTS = {name: _format(name) for name in _TYPES}
+
+
+@dataclass(frozen=True)
+class MeasurementPacket:
+    """A measurement as it arrived: tick ``seq``, plant ``time`` (s), the command ``applied``
+    over the period that ended here (None: none, or the watchdog's), ``status`` (0 running,
+    1 stopped by an event, 2 the session's final tick), the event's ``leg`` (1–6), ``flags``,
+    and the sensors' ``q`` (m), ``qd`` (m/s), ``current`` (A), and the controller's pose
+    (``position`` (3,), ``rotation`` (3, 3))."""
+
+    seq: int
+    time: float
+    applied: int | None
+    status: int
+    leg: int | None
+    flags: int
+    fk_iterations: int
+    q: np.ndarray
+    qd: np.ndarray
+    current: np.ndarray
+    position: np.ndarray
+    rotation: np.ndarray
+
+    @property
+    def stopped(self) -> bool:
+        """The plant stopped at an event (these are its last valid values)."""
+        return self.status == STATUS_STOPPED
+
+    @property
+    def final(self) -> bool:
+        """The session's last tick: answer it, then the server says bye."""
+        return self.status == STATUS_FINAL
+
+    @property
+    def watchdog(self) -> bool:
+        """The period that ended here ran under the watchdog's safe action."""
+        return bool(self.flags & FLAG_WATCHDOG)
+
+    @property
+    def stale(self) -> bool:
+        """The period that ended here held an older command than the previous tick's."""
+        return bool(self.flags & FLAG_STALE)
+
+    def to_measurement(self, platform: _core.Platform) -> _core.Measurement:
+        """The :class:`~stewart.Measurement` a controller takes, with these numbers bit for bit."""
+        return _core.hil_measurement(
+            platform,
+            self.time,
+            self.q,
+            self.qd,
+            self.position,
+            self.rotation.reshape(9),
+            self.current,
+            self.fk_iterations,
+        )
+
+
+def encode(packet: dict[str, Any]) -> bytes:
+    """Encodes a packet dict (``type`` and its fields, as :func:`decode` gives them)."""
+    kind = packet["type"]
+    if kind not in _STRUCTS:
+        raise InputError(f"invalid `type`: unknown packet type {kind!r}")
+    values: list[Any] = [MAGIC, VERSION, _TYPES[kind], int(packet.get("seq", 0))]
+    if kind == "hello":
+        pose, twist = packet.get("pose"), packet.get("twist")
+        values += [int(pose is not None) | (int(twist is not None) << 1), 0]
+        values += _six(pose, "pose") + _six(twist, "twist")
+    elif kind == "command":
+        values += [_kind_code(packet["kind"]), 0] + _six(packet["values"], "values", True)
+    elif kind == "measurement":
+        applied = packet.get("applied")
+        leg = packet.get("leg")
+        values += [float(packet["time"]), NO_COMMAND if applied is None else int(applied)]
+        values += [int(packet["status"]), 0 if leg is None else int(leg)]
+        values += [int(packet["flags"]), int(packet["fk_iterations"])]
+        for name, n in (("q", 6), ("qd", 6), ("current", 6), ("position", 3), ("rotation", 9)):
+            v = np.asarray(packet[name], dtype=float).reshape(-1)
+            if v.shape != (n,):
+                raise InputError(f"invalid `{name}`: {v.size} values, not {n}")
+            values += v.tolist()
+    elif kind == "welcome":
+        values += [float(packet["control_period"]), int(packet["mode"])]
+        values += [_kind_code(packet["command"]), int(packet["actuator"])]
+        values += [int(packet["safe_action"]), int(packet["watchdog"]), 0]
+        values += [float(packet["command_limit"])]
+    elif kind == "refuse":
+        values += [int(packet["reason"]), 0]
+    return _STRUCTS[kind].pack(*values)
+
+
+def _six(v: Any, name: str, required: bool = False) -> list[float]:
+    if v is None and not required:
+        return [0.0] * 6
+    a = np.asarray(v, dtype=float).reshape(-1)
+    if a.shape != (6,):
+        raise InputError(f"invalid `{name}`: {a.size} values, not 6")
+    return a.tolist()
+
+
+def _kind_code(kind: str) -> int:
+    if kind not in KINDS:
+        raise InputError(f"invalid `kind`: {kind!r}; expected one of {KINDS}")
+    return KINDS.index(kind)
+
+
+def decode(data: bytes) -> dict[str, Any]:
+    """Decodes a datagram into a dict (``type`` and fields). Raises :class:`InputError` for a
+    wrong size, magic, version, type or kind, a non-zero reserved field, or NaN/inf values."""
+    if len(data) < 16:
+        raise InputError(f"invalid `packet`: {len(data)} bytes where 16 were expected")
+    magic, version, code, seq = struct.unpack_from("<4sHHQ", data)
+    if magic != MAGIC:
+        raise InputError("invalid `packet`: not a stewart HIL packet (bad magic)")
+    if version != VERSION:
+        raise InputError(f"invalid `packet`: protocol version {version}, not {VERSION}")
+    kind = _NAMES.get(code)
+    if kind is None:
+        raise InputError(f"invalid `packet`: unknown packet type {code}")
+    s = _STRUCTS[kind]
+    if len(data) != s.size:
+        raise InputError(f"invalid `packet`: {len(data)} bytes where {s.size} were expected")
+    v = s.unpack(data)[4:]
+    out: dict[str, Any] = {"type": kind}
+    if kind == "hello":
+        flags, reserved = v[0], v[1]
+        if flags & ~3 or reserved:
+            raise InputError("invalid `packet`: a reserved field is not zero")
+        pose, twist = _finite(v[2:8], "pose"), _finite(v[8:14], "twist")
+        out["pose"] = pose if flags & 1 else None
+        out["twist"] = twist if flags & 2 else None
+    elif kind == "command":
+        if v[0] >= len(KINDS):
+            raise InputError(f"invalid `packet`: unknown kind {v[0]}")
+        if v[1]:
+            raise InputError("invalid `packet`: a reserved field is not zero")
+        out.update(seq=seq, kind=KINDS[v[0]], values=_finite(v[2:8], "values"))
+    elif kind == "measurement":
+        if v[2] > STATUS_FINAL:
+            raise InputError(f"invalid `packet`: unknown kind {v[2]}")
+        out.update(
+            seq=seq,
+            time=_finite(v[0:1], "time")[0],
+            applied=None if v[1] == NO_COMMAND else v[1],
+            status=v[2],
+            leg=v[3] or None,
+            flags=v[4],
+            fk_iterations=v[5],
+            q=_finite(v[6:12], "q"),
+            qd=_finite(v[12:18], "qd"),
+            current=_finite(v[18:24], "current"),
+            position=_finite(v[24:27], "position"),
+            rotation=_finite(v[27:36], "rotation"),
+        )
+    elif kind == "welcome":
+        if v[2] >= len(KINDS):
+            raise InputError(f"invalid `packet`: unknown kind {v[2]}")
+        out.update(
+            control_period=v[0],
+            mode=v[1],
+            command=KINDS[v[2]],
+            actuator=v[3],
+            safe_action=v[4],
+            watchdog=v[5],
+            command_limit=v[7],
+        )
+    elif kind == "refuse":
+        out["reason"] = v[0]
+    return out
+
+
+def _finite(values: Sequence[float], name: str) -> list[float]:
+    for i, x in enumerate(values):
+        if not math.isfinite(x):
+            raise InputError(f"invalid `packet`: {name}[{i}] is not finite")
+    return list(values)
+
+
+_M = {f["name"]: f["offset"] for f in _LAYOUT["fields"] if f["packet"] == "measurement"}
+_M_HEAD = struct.Struct("<4sHHQdQHHHH")
+_M_SIZE = _LAYOUT["sizes"]["measurement"]
+_CMD = _STRUCTS["command"]
+
+
+def _fast_measurement(data: bytes) -> MeasurementPacket | None:
+    """A measurement datagram straight into arrays (the hot path of a client); None if the
+    datagram is not a valid measurement."""
+    if len(data) != _M_SIZE:
+        return None
+    magic, version, code, seq, t, applied, st, leg, flags, fk = _M_HEAD.unpack_from(data)
+    if magic != MAGIC or version != VERSION or code != _TYPES["measurement"] or st > 2:
+        return None
+    values = np.frombuffer(data, "<f8", 30, _M["q"])
+    if not (math.isfinite(t) and np.isfinite(values).all()):
+        return None
+    return MeasurementPacket(
+        seq=seq,
+        time=t,
+        applied=None if applied == NO_COMMAND else applied,
+        status=st,
+        leg=leg or None,
+        flags=flags,
+        fk_iterations=fk,
+        q=values[0:6],
+        qd=values[6:12],
+        current=values[12:18],
+        position=values[18:21],
+        rotation=values[21:30].reshape(3, 3),
+    )
+
+
+def _measurement(d: dict[str, Any]) -> MeasurementPacket:
+    return MeasurementPacket(
+        seq=d["seq"],
+        time=d["time"],
+        applied=d["applied"],
+        status=d["status"],
+        leg=d["leg"],
+        flags=d["flags"],
+        fk_iterations=d["fk_iterations"],
+        q=np.array(d["q"]),
+        qd=np.array(d["qd"]),
+        current=np.array(d["current"]),
+        position=np.array(d["position"]),
+        rotation=np.array(d["rotation"]).reshape(3, 3),
+    )
+
+
+# ---------------------------------------------------------------------------------------------
+# Server
+
+@dataclass
+class Session:
+    """What a session leaves: ``result`` (a :class:`~stewart.SimulationResult`, one row per
+    tick; the desired columns NaN without a trajectory, ``lyapunov`` NaN since the plant does
+    not know the law) and ``stats`` (a dict: jitter, latency, counters, watchdog)."""
+
+    result: SimulationResult
+    stats: dict[str, Any] = field(default_factory=dict)
+
+    def summary(self) -> str:
+        """The statistics in a few lines."""
+        s = self.stats
+        c = s["commands"]
+
+        def pct(name: str) -> str:
+            p = s[name]
+            return (
+                f"p50 {p['p50']:.1f} / p99 {p['p99']:.1f} / p99.9 {p['p999']:.1f} / "
+                f"max {p['max']:.1f} µs"
+            )
+
+        lines = [
+            f"{s['mode']} session: {s['ticks']} ticks, plant {s['plant_time']:.3f} s in "
+            f"{s['wall_time']:.3f} s wall; {s['status']} ({s['end_reason']})"
+        ]
+        if s["mode"] == "realtime":
+            lines.append(f"  period error  {pct('period_error_us')}")
+            lines.append(f"  lateness      {pct('lateness_us')}; overruns {s['overruns']}")
+        lines.append(f"  latency       {pct('latency_us')}")
+        lines.append(
+            "  commands: "
+            + ", ".join(f"{v} {k.replace('_', ' ')}" for k, v in c.items())
+        )
+        m = s["malformed"]
+        lines.append(
+            f"  malformed {m['total']}, refused {s['refused']}, socket errors "
+            f"{s['io_errors']}, watchdog trips {s['watchdog']['trips']} "
+            f"({s['watchdog']['periods']} periods)"
+        )
+        return "\n".join(lines)
+
+    def save(self, out: str | Path, *, plot: bool = True) -> list[Path]:
+        """Writes ``result.npz``, ``result.csv``, ``hil_stats.json`` and, with matplotlib and
+        ``plot``, ``latency.png`` into ``out``; returns the paths."""
+        out = Path(out)
+        out.mkdir(parents=True, exist_ok=True)
+        written = [self.result.save(out / "result.npz"), self.result.to_csv(out / "result.csv")]
+        path = out / "hil_stats.json"
+        path.write_text(json.dumps(self.stats, indent=2) + "\n")
+        written.append(path)
+        if plot:
+            try:
+                written.append(self.plot_latency(out / "latency.png"))
+            except ImportError:
+                pass
+        return written
+
+    def plot_latency(self, path: str | Path) -> Path:
+        """A histogram of the command latency (measurement sent → command received), log
+        scale, with its percentiles marked (needs matplotlib)."""
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        lat = self.result.arrays["latency"] * 1e6
+        lat = lat[np.isfinite(lat)]
+        fig, ax = plt.subplots(figsize=(7, 4))
+        if lat.size:
+            lo, hi = max(lat.min(), 0.1), max(lat.max(), 1.0)
+            bins = np.geomspace(lo, hi * 1.0001, 60)
+            ax.hist(lat, bins=bins, color="tab:blue")
+            ax.set_xscale("log")
+            p = self.stats["latency_us"]
+            for name, style in (("p50", "-"), ("p99", "--"), ("p999", ":")):
+                ax.axvline(p[name], color="k", linestyle=style, label=f"{name} {p[name]:.1f} µs")
+            ax.legend()
+        ax.set_xlabel("latency, measurement sent → command received (µs)")
+        ax.set_ylabel("ticks")
+        ax.set_title(
+            f"{self.stats['mode']} session, {self.stats['ticks']} ticks at "
+            f"{1 / self.stats['control_period']:.0f} Hz"
+        )
+        fig.tight_layout()
+        fig.savefig(path, dpi=100)
+        plt.close(fig)
+        return Path(path)
+
+
+class Server:
+    """A HIL server for one session with one client; a context manager.
+
+    ``source`` is a :class:`~stewart.Platform`, or a scenario (a
+    :class:`~stewart.scenarios.Scenario`, a built-in name or a TOML path), which also gives
+    the trajectory recorded as the reference, the duration, the rates, disturbance, sensors
+    and start state. ``bind`` must be a loopback address unless ``allow_remote``; port 0 lets
+    the system choose (:attr:`port`). ``duration`` (s) ends the session after as many control
+    periods (None: at the client's bye or :meth:`stop`).
+
+    ``command`` is ``"force"``, ``"current"`` or ``"voltage"`` (the last two need DC motors);
+    commands beyond ``command_limit`` (default: the actuator's ``V_max``, stall current, or
+    stall force; none for ideal actuators) are dropped and counted. In realtime,
+    ``watchdog_periods`` periods without a command (0: never) make the plant hold
+    ``safe_action``: ``"hold"`` (the last command), ``"gravity"`` (the force holding the
+    platform at its pose) or ``"zero"``; ``spin`` (s) is the part of each period spent
+    spinning rather than sleeping. ``idle_timeout`` (s) ends a session whose client went
+    silent.
+    """
+
+    def __init__(
+        self,
+        source: Any,
+        *,
+        bind: str = "127.0.0.1:0",
+        mode: str = "lockstep",
+        command: str = "force",
+        control_rate: float | None = None,
+        duration: float | None = None,
+        trajectory: _core.Trajectory | None = None,
+        substeps: int | None = None,
+        disturbance: _core.Disturbance | None = None,
+        sensors: _core.Sensors | None = None,
+        start_pose: Any = None,
+        start_twist: Any = None,
+        kappa_max: float | None = None,
+        current_bandwidth: float | None = None,
+        watchdog_periods: int = 20,
+        safe_action: str = "gravity",
+        command_limit: float | None = None,
+        spin: float = 1e-4,
+        idle_timeout: float | None = None,
+        allow_remote: bool = False,
+    ) -> None:
+        source = load_source(source)
+        scenario = source if not isinstance(source, _core.Platform) else None
+        if scenario is not None:
+            platform = scenario.platform
+            trajectory = trajectory if trajectory is not None else scenario.trajectory
+            control_rate = control_rate if control_rate is not None else scenario.control_rate
+            substeps = substeps if substeps is not None else scenario.substeps
+            disturbance = disturbance if disturbance is not None else scenario.disturbance
+            sensors = sensors if sensors is not None else scenario.sensors
+            kappa_max = kappa_max if kappa_max is not None else scenario.kappa_max
+            if current_bandwidth is None:
+                current_bandwidth = scenario.current_bandwidth
+            if start_pose is None and start_twist is None:
+                start_pose, start_twist = scenario.initial_pose, scenario.initial_twist
+            self.name = scenario.name
+        else:
+            platform = source
+            self.name = "platform"
+        rate = 1000.0 if control_rate is None else float(control_rate)
+        if not math.isfinite(rate) or rate <= 0:
+            raise InputError(f"invalid `control_rate`: {control_rate} must be a positive rate in Hz")
+        if trajectory is not None and start_pose is None:
+            pose0, twist0, _ = trajectory.task(0.0)
+            start_pose = pose0
+            start_twist = twist0 if start_twist is None else start_twist
+        ticks = None
+        if duration is not None:
+            if not (math.isfinite(duration) and duration > 0):
+                raise InputError(f"invalid `duration`: {duration} must be positive (s)")
+            ticks = int(round(duration * rate))
+        self.platform = platform
+        self.trajectory = trajectory
+        self.mode = mode
+        self.control_rate = rate
+        self._kwargs: dict[str, Any] = dict(
+            bind=bind,
+            mode=mode,
+            command=command,
+            control_period=1.0 / rate,
+            substeps=substeps,
+            disturbance=disturbance,
+            sensors=sensors,
+            kappa_max=1e3 if kappa_max is None else kappa_max,
+            current_bandwidth=current_bandwidth,
+            watchdog_periods=int(watchdog_periods),
+            safe_action=safe_action,
+            command_limit=command_limit,
+            spin=float(spin),
+            ticks=ticks,
+            start_pose=start_pose,
+            start_twist=start_twist,
+            trajectory=trajectory,
+            idle_timeout=idle_timeout,
+            allow_remote=allow_remote,
+        )
+        if watchdog_periods < 0:
+            raise InputError(f"invalid `watchdog_periods`: {watchdog_periods} must be ≥ 0")
+        self._server: Any = None
+        self.session: Session | None = None
+
+    def start(self) -> Server:
+        """Binds the socket and starts the plant's thread; returns self. A port in use
+        raises :class:`HilError`."""
+        if self._server is not None:
+            raise HilError("the server is already running")
+        if self.session is not None:
+            raise HilError("a server runs one session; make a new one")
+        self._server = _core.HilServer(self.platform, **self._kwargs)
+        return self
+
+    @property
+    def address(self) -> tuple[str, int]:
+        """``(host, port)`` bound."""
+        host, port = self._running().address.rsplit(":", 1)
+        return host.strip("[]"), int(port)
+
+    @property
+    def port(self) -> int:
+        """The port bound (the system's choice for port 0)."""
+        return int(self._running().port)
+
+    @property
+    def finished(self) -> bool:
+        """Whether the session ended on its own (bye, duration, event, idle timeout)."""
+        return self._server is None or bool(self._server.finished)
+
+    def wait(self, timeout: float | None = None, poll: float = 0.02) -> bool:
+        """Waits until the session ends on its own, at most ``timeout`` s; returns whether it
+        did. Ctrl-C interrupts the wait (then :meth:`stop` saves what was recorded)."""
+        end = None if timeout is None else time.monotonic() + timeout
+        while not self.finished:
+            if end is not None and time.monotonic() >= end:
+                return False
+            time.sleep(poll)
+        return True
+
+    def stop(self) -> Session:
+        """Ends the session (if still running) and returns it."""
+        if self.session is not None:
+            return self.session
+        if self._server is None:
+            raise HilError("the server was never started")
+        arrays, (status, t, leg, reason), stats = self._server.stop()
+        self._server = None
+        result = SimulationResult(
+            arrays=arrays,
+            status=status,
+            stop_time=None if status == "completed" else t,
+            stop_leg=leg,
+            stop_reason=reason,
+            metadata={
+                "hil": True,
+                "mode": self.mode,
+                "source": self.name,
+                "control_rate": self.control_rate,
+                "actuator": self.platform.actuator_kind,
+            },
+        )
+        self.session = Session(result=result, stats=json.loads(stats))
+        return self.session
+
+    def _running(self) -> Any:
+        if self._server is None:
+            raise HilError("the server is not running: call start() first")
+        return self._server
+
+    def __enter__(self) -> Server:
+        return self.start()
+
+    def __exit__(self, *exc: object) -> None:
+        if self._server is not None:
+            self.stop()
+
+
+def _scenario(source: Any) -> Any:
+    """The scenario ``source`` names (a Scenario, a built-in name, a scenario file), or None
+    for a platform parameter file or a Platform."""
+    from stewart.scenarios import Scenario, load_scenario
+
+    if isinstance(source, Scenario):
+        return source
+    if isinstance(source, (str, Path)):
+        path = Path(source)
+        if path.suffix == ".toml" and path.is_file():
+            try:
+                import tomllib
+            except ImportError:  # pragma: no cover - Python 3.10
+                import tomli as tomllib  # type: ignore[no-redef]
+            with path.open("rb") as fh:
+                if "scenario" not in tomllib.load(fh):
+                    return None
+        return load_scenario(source)
+    return None
+
+
+def load_source(source: Any) -> Any:
+    """A Scenario for a built-in name or a scenario file, a Platform for a platform
+    parameter file (a TOML file without a ``[scenario]`` table)."""
+    if isinstance(source, _core.Platform):
+        return source
+    scenario = _scenario(source)
+    if scenario is not None:
+        return scenario
+    return _core.Platform.from_toml(str(source))
+
+
+# ---------------------------------------------------------------------------------------------
+# Client
+
+
+class Client:
+    """A HIL client over UDP; a context manager.
+
+    ``hello()`` starts the session and returns the first measurement; ``send(seq, values)``
+    sends a command; ``receive()`` the next packet; ``step(values)`` (lockstep) answers the
+    last measurement and returns the next, sending again when a datagram is lost. Every read
+    waits at most ``timeout`` seconds.
+    """
+
+    def __init__(self, address: tuple[str, int] | str, *, timeout: float = 1.0) -> None:
+        if isinstance(address, str):
+            host, port = address.rsplit(":", 1)
+            address = (host, int(port))
+        self.address = (address[0], int(address[1]))
+        self.timeout = float(timeout)
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.connect(self.address)
+        self.sock.settimeout(self.timeout)
+        self.welcome: dict[str, Any] | None = None
+        self.last: MeasurementPacket | None = None
+        self.kind = "force"
+        self.closed_by_server = False
+
+    def hello(
+        self, pose: Any = None, twist: Any = None, *, attempts: int = 5
+    ) -> MeasurementPacket:
+        """Starts the session at ``pose``/``twist`` (default: the server's start state) and
+        returns measurement 0. A refusal raises :class:`HilError` with the reason."""
+        data = encode({"type": "hello", "pose": pose, "twist": twist})
+        for _ in range(attempts):
+            self.sock.send(data)
+            deadline = time.monotonic() + self.timeout
+            while time.monotonic() < deadline:
+                p = self.receive(max(deadline - time.monotonic(), 1e-3))
+                if p is None:
+                    break
+                if p["type"] == "refuse":
+                    why = REFUSALS.get(p["reason"], str(p["reason"]))
+                    raise HilError(f"the server at {self.address} refused the hello: {why}")
+                if p["type"] == "welcome":
+                    self.welcome = p
+                    self.kind = p["command"]
+                elif p["type"] == "measurement" and self.welcome is not None:
+                    self.last = _measurement(p)
+                    return self.last
+        raise HilError(f"no answer from {self.address} to {attempts} hellos")
+
+    def receive(self, timeout: float | None = None) -> dict[str, Any] | None:
+        """The next valid packet as a dict, or None after ``timeout`` (default the client's)
+        seconds; invalid datagrams are skipped."""
+        t = self.timeout if timeout is None else timeout
+        if t <= 0:
+            self.sock.setblocking(False)
+        else:
+            self.sock.settimeout(t)
+        try:
+            while True:
+                data = self.sock.recv(2048)
+                try:
+                    p = decode(data)
+                except InputError:
+                    continue
+                if p["type"] == "bye":
+                    self.closed_by_server = True
+                return p
+        except (TimeoutError, socket.timeout, BlockingIOError):
+            return None
+        except ConnectionRefusedError:
+            return None
+
+    def measurement(self, timeout: float | None = None) -> MeasurementPacket | None:
+        """The next measurement (None after ``timeout``, or at the server's bye)."""
+        # Fast path: the next datagram is a measurement.
+        self.sock.settimeout(self.timeout if timeout is None else timeout)
+        try:
+            data = self.sock.recv(2048)
+        except (TimeoutError, socket.timeout, ConnectionRefusedError):
+            return None
+        m = _fast_measurement(data)
+        if m is not None:
+            self.last = m
+            return m
+        try:
+            if decode(data)["type"] == "bye":
+                self.closed_by_server = True
+                return None
+        except InputError:
+            pass
+        end = time.monotonic() + (self.timeout if timeout is None else timeout)
+        while True:
+            left = end - time.monotonic()
+            if left <= 0:
+                return None
+            p = self.receive(left)
+            if p is None or p["type"] == "bye":
+                return None
+            if p["type"] == "measurement":
+                self.last = _measurement(p)
+                return self.last
+
+    def send(self, seq: int, values: Any, kind: str | None = None) -> None:
+        """Sends a command answering measurement ``seq``."""
+        v = np.asarray(values, dtype=float).reshape(-1)
+        if v.shape != (6,):
+            raise InputError(f"invalid `values`: {v.size} values, not 6")
+        code = _kind_code(kind or self.kind)
+        self.sock.send(_CMD.pack(MAGIC, VERSION, _TYPES["command"], seq, code, 0, *v.tolist()))
+
+    def step(self, values: Any, *, attempts: int = 5) -> MeasurementPacket | None:
+        """Lockstep: answers the last measurement with ``values`` and returns the next one
+        (None when the session ends), sending again if nothing comes within the timeout."""
+        if self.last is None:
+            raise HilError("no measurement to answer: call hello() first")
+        seq = self.last.seq
+        for _ in range(attempts):
+            self.send(seq, values)
+            while True:
+                p = self.measurement()
+                if p is None:
+                    if self.closed_by_server:
+                        return None
+                    break
+                if p.seq > seq:
+                    return p
+        raise HilError(f"no measurement from {self.address} after {attempts} tries")
+
+    def run(
+        self,
+        platform: _core.Platform,
+        trajectory: _core.Trajectory,
+        controller: _core.Controller,
+        *,
+        ticks: int | None = None,
+        pose: Any = None,
+        twist: Any = None,
+        on_tick: Callable[[MeasurementPacket, np.ndarray], None] | None = None,
+    ) -> list[MeasurementPacket]:
+        """Runs ``controller`` along ``trajectory`` against the server, answering each
+        measurement with ``controller.update``, until the session ends (or ``ticks``
+        measurements, then a bye). Starts at the trajectory's start unless given. Returns
+        the measurements received."""
+        if pose is None:
+            p0, t0, _ = trajectory.task(0.0)
+            pose = p0
+            twist = t0 if twist is None else twist
+        m: MeasurementPacket | None = self.hello(pose, twist)
+        got: list[MeasurementPacket] = []
+        realtime = self.welcome is not None and self.welcome["mode"] == 1
+        while m is not None:
+            got.append(m)
+            if m.stopped:
+                break
+            u = controller.update(
+                m.to_measurement(platform), trajectory.joint_reference(platform, m.time)
+            )
+            if on_tick is not None:
+                on_tick(m, u)
+            if ticks is not None and len(got) > ticks:
+                self.bye()
+                break
+            if realtime:
+                self.send(m.seq, u)
+                m = self.measurement()
+                # Answer the newest: skip measurements that queued up meanwhile.
+                while m is not None and not m.final and not m.stopped:
+                    newer = self.receive(0)
+                    if newer is None or newer["type"] != "measurement":
+                        if newer is not None and newer["type"] == "bye":
+                            m = None
+                        break
+                    m = _measurement(newer)
+            else:
+                m = self.step(u)
+        return got
+
+    def bye(self) -> None:
+        """Ends the session."""
+        try:
+            self.sock.send(encode({"type": "bye"}))
+        except OSError:
+            pass
+
+    def close(self) -> None:
+        self.sock.close()
+
+    def __enter__(self) -> Client:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
