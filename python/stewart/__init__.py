@@ -33,6 +33,9 @@ from stewart.errors import (
 from stewart.results import SimulationResult, load
 from stewart.simulation import simulate
 
+# Hardware-in-the-loop serving: stewart.hil.Server, stewart.hil.Client.
+from stewart import hil  # noqa: E402
+
 __all__ = [
     "ConvergenceError",
     "Controller",
@@ -57,4 +60,5 @@ __all__ = [
     "load",
     "rotation_matrix",
     "simulate",
+    "hil",
 ]

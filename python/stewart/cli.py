@@ -1,7 +1,8 @@
 """Command-line entry point: ``stewart``.
 
 ``stewart list`` names the built-in scenarios; ``stewart run SCENARIO|FILE`` runs one and writes
-its result; ``stewart report`` runs the seed paper's scenarios and writes ``report.md``.
+its result; ``stewart serve SCENARIO|PLATFORM`` serves the plant to a HIL client over UDP;
+``stewart report`` runs the seed paper's scenarios and writes ``report.md``.
 
 Exit codes: 0 success; 1 a scenario's ``[expect]`` not met, or another failure; 2 a usage error,
 a missing scenario or a bad key in a scenario file; 3 an unreachable (or singular) pose; 4 a run
@@ -64,6 +65,11 @@ def _parser() -> argparse.ArgumentParser:
     report.add_argument("--no-figures", action="store_true", help="write no figures")
     report.add_argument("--no-animation", action="store_true", help="write no animation")
     report.add_argument("--no-progress", action="store_true", help="draw no progress bar")
+
+    # Hardware-in-the-loop serving (stewart.hil).
+    from stewart.hil import add_serve_parser
+
+    add_serve_parser(sub)
     return parser
 
 
@@ -98,6 +104,10 @@ def main(argv: list[str] | None = None) -> int:
             return _run(args)
         if args.command == "report":
             return _report(args)
+        if args.command == "serve":
+            from stewart.hil import serve_command
+
+            return serve_command(args)
     except SimulationError as exc:
         _error(_stopped(exc))
         return EXIT_STOPPED
