@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 import re
 import socket
+import struct
 import subprocess
 import sys
 import threading
@@ -115,8 +116,6 @@ def test_malformed_datagrams_are_refused_alike() -> None:
         good[:20] + (1).to_bytes(4, "little") + good[24:],
     ]
     for x in (math.nan, math.inf, -math.inf):
-        import struct
-
         bad.append(good[:40] + struct.pack("<d", x) + good[48:])
     for data in bad:
         with pytest.raises(stewart.InputError):
@@ -128,7 +127,9 @@ def test_malformed_datagrams_are_refused_alike() -> None:
 def test_docs_table_is_the_layout() -> None:
     """docs/hil.md's table has one row per field, with the layout's offset, type and unit."""
     text = (ROOT / "docs" / "hil.md").read_text()
-    rows = re.findall(r"^\| `(\w+)` \| (\d+) \| `(\w+)` \| `(\w+(?:\[\d+\])?)` \| ([^|]*) \|", text, re.M)
+    rows = re.findall(
+        r"^\| `(\w+)` \| (\d+) \| `(\w+)` \| `(\w+(?:\[\d+\])?)` \| ([^|]*) \|", text, re.M
+    )
     table = {(p, n): (int(o), t, u.strip()) for p, o, n, t, u in rows}
     expected = {}
     for f in hil.layout():
@@ -199,8 +200,6 @@ def test_malformed_packets_are_counted_and_the_session_survives() -> None:
             m = c.hello()
             u = p.gravity_forces(p.home_pose)
             good = hil.encode({"type": "command", "seq": 0, "kind": "force", "values": u})
-            import struct
-
             bad = [
                 good[:-3],  # size
                 b"\0" * 72,  # magic
@@ -319,8 +318,12 @@ def test_realtime_session_keeps_the_wall_clock() -> None:
     c = stats["commands"]
     assert c["accepted"] == c["on_time"] + c["late"]
     assert c["received"] == (
-        c["accepted"] + c["duplicate"] + c["out_of_order"] + c["future"]
-        + c["wrong_kind"] + c["out_of_limits"]
+        c["accepted"]
+        + c["duplicate"]
+        + c["out_of_order"]
+        + c["future"]
+        + c["wrong_kind"]
+        + c["out_of_limits"]
     )
     answered = np.isfinite(r.arrays["latency"])
     assert answered.sum() == c["accepted"] + c["out_of_order"]
@@ -389,8 +392,18 @@ def test_watchdog_applies_the_safe_action_when_the_client_goes_silent() -> None:
 def test_stewart_serve_runs_a_session_and_writes_it(tmp_path: Path) -> None:
     out = tmp_path / "hil"
     proc = subprocess.Popen(
-        [sys.executable, "-m", "stewart", "serve", "case2", "--duration", "0.1", "--out",
-         str(out), "--no-plot"],
+        [
+            sys.executable,
+            "-m",
+            "stewart",
+            "serve",
+            "case2",
+            "--duration",
+            "0.1",
+            "--out",
+            str(out),
+            "--no-plot",
+        ],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,

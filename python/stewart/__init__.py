@@ -6,6 +6,8 @@ origin and the angular velocity, both in the base frame; joint space is the six 
 ``q`` and the axial leg forces ``u``.
 """
 
+# Hardware-in-the-loop serving: stewart.hil.Server, stewart.hil.Client.
+from stewart import hil  # noqa: E402
 from stewart._core import (
     Controller,
     Disturbance,
@@ -33,9 +35,6 @@ from stewart.errors import (
 )
 from stewart.results import SimulationResult, load
 from stewart.simulation import simulate
-
-# Hardware-in-the-loop serving: stewart.hil.Server, stewart.hil.Client.
-from stewart import hil  # noqa: E402
 
 __all__ = [
     "ConvergenceError",

@@ -429,3 +429,65 @@ def simulate(
 
     Returns ``(arrays, (kind, time, leg, reason))``: a dict of numpy arrays and the run status.
     """
+
+# Hardware-in-the-loop server (see stewart.hil, which wraps these).
+@final
+class HilServer:
+    def __init__(
+        self,
+        platform: Platform,
+        bind: str = "127.0.0.1:0",
+        mode: str = "lockstep",
+        command: str = "force",
+        control_rate: float = 1000.0,
+        substeps: int | None = None,
+        disturbance: Disturbance | None = None,
+        sensors: Sensors | None = None,
+        kappa_max: float = 1000.0,
+        kappa_check_every: int = 1,
+        current_bandwidth: float | None = None,
+        watchdog_periods: int = 20,
+        safe_action: str = "gravity",
+        command_limit: float | None = None,
+        spin: float = 1e-4,
+        ticks: int | None = None,
+        start_pose: ArrayLike | None = None,
+        start_twist: ArrayLike | None = None,
+        trajectory: Trajectory | None = None,
+        idle_timeout: float | None = None,
+        allow_remote: bool = False,
+    ) -> None:
+        """Binds and starts serving one session on a Rust thread."""
+    @property
+    def address(self) -> str: ...
+    @property
+    def port(self) -> int: ...
+    @property
+    def finished(self) -> bool: ...
+    @property
+    def actuator(self) -> str: ...
+    def stop(
+        self,
+    ) -> tuple[dict[str, NDArray[Any]], tuple[str, float, int | None, str], str] | None:
+        """Ends the session: ``(arrays, (status, time, leg, reason), stats_json)``."""
+
+def hil_layout() -> dict[str, Any]:
+    """The protocol's version, magic, packet sizes and types, and its fields."""
+
+def hil_encode(packet: dict[str, Any]) -> bytes:
+    """A packet dict encoded by the Rust codec."""
+
+def hil_decode(data: bytes) -> dict[str, Any]:
+    """A datagram decoded by the Rust codec (``InputError`` if malformed)."""
+
+def hil_measurement(
+    platform: Platform,
+    time: float,
+    q: ArrayLike,
+    qd: ArrayLike,
+    position: ArrayLike,
+    rotation: ArrayLike,
+    current: ArrayLike,
+    fk_iterations: int = 0,
+) -> Measurement:
+    """A Measurement from a measurement packet's fields, bit for bit."""

@@ -321,6 +321,7 @@ def _measurement(d: dict[str, Any]) -> MeasurementPacket:
 # ---------------------------------------------------------------------------------------------
 # Server
 
+
 @dataclass
 class Session:
     """What a session leaves: ``result`` (a :class:`~stewart.SimulationResult`, one row per
@@ -350,10 +351,7 @@ class Session:
             lines.append(f"  period error  {pct('period_error_us')}")
             lines.append(f"  lateness      {pct('lateness_us')}; overruns {s['overruns']}")
         lines.append(f"  latency       {pct('latency_us')}")
-        lines.append(
-            "  commands: "
-            + ", ".join(f"{v} {k.replace('_', ' ')}" for k, v in c.items())
-        )
+        lines.append("  commands: " + ", ".join(f"{v} {k.replace('_', ' ')}" for k, v in c.items()))
         m = s["malformed"]
         lines.append(
             f"  malformed {m['total']}, refused {s['refused']}, socket errors "
@@ -474,7 +472,9 @@ class Server:
             self.name = "platform"
         rate = 1000.0 if control_rate is None else float(control_rate)
         if not math.isfinite(rate) or rate <= 0:
-            raise InputError(f"invalid `control_rate`: {control_rate} must be a positive rate in Hz")
+            raise InputError(
+                f"invalid `control_rate`: {control_rate} must be a positive rate in Hz"
+            )
         if trajectory is not None and start_pose is None:
             pose0, twist0, _ = trajectory.task(0.0)
             start_pose = pose0
@@ -492,7 +492,7 @@ class Server:
             bind=bind,
             mode=mode,
             command=command,
-            control_period=1.0 / rate,
+            control_rate=rate,
             substeps=substeps,
             disturbance=disturbance,
             sensors=sensors,
@@ -647,9 +647,7 @@ class Client:
         self.kind = "force"
         self.closed_by_server = False
 
-    def hello(
-        self, pose: Any = None, twist: Any = None, *, attempts: int = 5
-    ) -> MeasurementPacket:
+    def hello(self, pose: Any = None, twist: Any = None, *, attempts: int = 5) -> MeasurementPacket:
         """Starts the session at ``pose``/``twist`` (default: the server's start state) and
         returns measurement 0. A refusal raises :class:`HilError` with the reason."""
         data = encode({"type": "hello", "pose": pose, "twist": twist})
@@ -689,7 +687,7 @@ class Client:
                 if p["type"] == "bye":
                     self.closed_by_server = True
                 return p
-        except (TimeoutError, socket.timeout, BlockingIOError):
+        except (TimeoutError, BlockingIOError):
             return None
         except ConnectionRefusedError:
             return None
@@ -700,7 +698,7 @@ class Client:
         self.sock.settimeout(self.timeout if timeout is None else timeout)
         try:
             data = self.sock.recv(2048)
-        except (TimeoutError, socket.timeout, ConnectionRefusedError):
+        except (TimeoutError, ConnectionRefusedError):
             return None
         m = _fast_measurement(data)
         if m is not None:
@@ -830,9 +828,13 @@ def add_serve_parser(sub: Any) -> None:
         "Ctrl-C; then prints the statistics and writes the record.",
     )
     serve.add_argument(
-        "source", metavar="SCENARIO|PLATFORM", help="a built-in scenario, a scenario or platform .toml"
+        "source",
+        metavar="SCENARIO|PLATFORM",
+        help="a built-in scenario, a scenario or platform .toml",
     )
-    serve.add_argument("--bind", default="127.0.0.1:0", help="HOST:PORT (default 127.0.0.1:0, any free port)")
+    serve.add_argument(
+        "--bind", default="127.0.0.1:0", help="HOST:PORT (default 127.0.0.1:0, any free port)"
+    )
     serve.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep")
     serve.add_argument(
         "--command", dest="command_kind", choices=KINDS, default="force", help="what commands mean"
@@ -844,9 +846,16 @@ def add_serve_parser(sub: Any) -> None:
         help="session length (s); default the scenario's, unlimited for a platform; 0 unlimited",
     )
     serve.add_argument("--rate", type=float, default=None, help="control rate (Hz)")
-    serve.add_argument("--watchdog", type=int, default=20, help="realtime: periods without a command before the safe action (0 never)")
+    serve.add_argument(
+        "--watchdog",
+        type=int,
+        default=20,
+        help="realtime: periods without a command before the safe action (0 never)",
+    )
     serve.add_argument("--safe-action", choices=("hold", "gravity", "zero"), default="gravity")
-    serve.add_argument("--out", type=Path, default=None, help="output directory (default out/hil-NAME)")
+    serve.add_argument(
+        "--out", type=Path, default=None, help="output directory (default out/hil-NAME)"
+    )
     serve.add_argument("--no-plot", action="store_true", help="write no latency histogram")
     serve.add_argument(
         "--allow-remote", action="store_true", help="allow a non-loopback --bind address"

@@ -49,7 +49,10 @@ fn parse() -> Result<Args, String> {
             }
             "--json" => json = true,
             s if addr.is_none() => {
-                addr = Some(s.parse().map_err(|e| format!("address `{s}`: {e}; {usage}"))?)
+                addr = Some(
+                    s.parse()
+                        .map_err(|e| format!("address `{s}`: {e}; {usage}"))?,
+                )
             }
             s => return Err(format!("unexpected `{s}`; {usage}")),
         }
@@ -111,7 +114,10 @@ fn run(a: Args) -> Result<(), String> {
     }
     let w = welcome.ok_or("no welcome from the server within 2 s")?;
     if w.command != CommandKind::Force {
-        return Err(format!("this client sends forces; the server wants {:?}", w.command));
+        return Err(format!(
+            "this client sends forces; the server wants {:?}",
+            w.command
+        ));
     }
     let mut law = PdPlus::new(
         nalgebra::Vector6::repeat(4000.0),

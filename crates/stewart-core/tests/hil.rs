@@ -59,9 +59,15 @@ fn lockstep_session_is_bit_identical_to_simulate_and_survives_bad_input() {
         bind: addr,
         ..ServerConfig::default()
     };
-    match Server::bind(Plant::new(p.clone(), PlantOptions::default()).unwrap(), again) {
+    match Server::bind(
+        Plant::new(p.clone(), PlantOptions::default()).unwrap(),
+        again,
+    ) {
         Err(HilError::Bind { in_use, .. }) => assert!(in_use),
-        other => panic!("expected a bind error, got {:?}", other.map(|s| s.local_addr())),
+        other => panic!(
+            "expected a bind error, got {:?}",
+            other.map(|s| s.local_addr())
+        ),
     }
     let handle = server.spawn().unwrap();
     let c = client(addr);

@@ -70,7 +70,7 @@ pub struct PyHilServer {
 #[pymethods]
 impl PyHilServer {
     #[new]
-    #[pyo3(signature = (platform, bind="127.0.0.1:0", mode="lockstep", command="force", control_period=1e-3, substeps=None, disturbance=None, sensors=None, kappa_max=1e3, kappa_check_every=1, current_bandwidth=None, watchdog_periods=20, safe_action="gravity", command_limit=None, spin=1e-4, ticks=None, start_pose=None, start_twist=None, trajectory=None, idle_timeout=None, allow_remote=false))]
+    #[pyo3(signature = (platform, bind="127.0.0.1:0", mode="lockstep", command="force", control_rate=1000.0, substeps=None, disturbance=None, sensors=None, kappa_max=1e3, kappa_check_every=1, current_bandwidth=None, watchdog_periods=20, safe_action="gravity", command_limit=None, spin=1e-4, ticks=None, start_pose=None, start_twist=None, trajectory=None, idle_timeout=None, allow_remote=false))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -78,7 +78,7 @@ impl PyHilServer {
         bind: &str,
         mode: &str,
         command: &str,
-        control_period: f64,
+        control_rate: f64,
         substeps: Option<usize>,
         disturbance: Option<PyRef<'_, PyDisturbance>>,
         sensors: Option<PyRef<'_, PySensors>>,
@@ -140,6 +140,14 @@ impl PyHilServer {
                 ))
             }
         };
+        if !(control_rate.is_finite() && control_rate > 0.0) {
+            return Err(input_error(
+                py,
+                "control_rate",
+                format!("{control_rate} must be a positive rate in Hz"),
+            ));
+        }
+        let control_period = 1.0 / control_rate;
         let d = PlantOptions::default();
         let opts = PlantOptions {
             control_period,
@@ -204,7 +212,13 @@ impl PyHilServer {
     fn stop<'py>(
         &mut self,
         py: Python<'py>,
-    ) -> PyResult<Option<(Bound<'py, PyDict>, (String, f64, Option<usize>, String), String)>> {
+    ) -> PyResult<
+        Option<(
+            Bound<'py, PyDict>,
+            (String, f64, Option<usize>, String),
+            String,
+        )>,
+    > {
         let Some(handle) = self.handle.take() else {
             return Ok(None);
         };
@@ -327,7 +341,11 @@ fn get<'py, T: FromPyObjectOwned<'py>>(d: &Bound<'py, PyDict>, key: &str) -> PyR
 fn raw6(d: &Bound<'_, PyDict>, key: &str) -> PyResult<Vector6<f64>> {
     let v: Vec<f64> = get(d, key)?;
     if v.len() != 6 {
-        return Err(input_error(d.py(), key, format!("{} values, not 6", v.len())));
+        return Err(input_error(
+            d.py(),
+            key,
+            format!("{} values, not 6", v.len()),
+        ));
     }
     Ok(Vector6::from_column_slice(&v))
 }
@@ -335,13 +353,19 @@ fn raw6(d: &Bound<'_, PyDict>, key: &str) -> PyResult<Vector6<f64>> {
 /// Encodes a packet given as a dict (as [`hil_decode`] returns it) with the Rust codec; values
 /// are written as given (NaN included), for testing other codecs against this one.
 #[pyfunction]
-pub fn hil_encode<'py>(py: Python<'py>, packet: &Bound<'py, PyDict>) -> PyResult<Bound<'py, PyBytes>> {
+pub fn hil_encode<'py>(
+    py: Python<'py>,
+    packet: &Bound<'py, PyDict>,
+) -> PyResult<Bound<'py, PyBytes>> {
     let ty: String = get(packet, "type")?;
     let p = match ty.as_str() {
         "hello" => {
             let pose: Option<Vec<f64>> = get(packet, "pose")?;
             let twist: Option<Vec<f64>> = get(packet, "twist")?;
-            let v6 = |v: Option<Vec<f64>>| v.filter(|x| x.len() == 6).map(|x| Vector6::from_column_slice(&x));
+            let v6 = |v: Option<Vec<f64>>| {
+                v.filter(|x| x.len() == 6)
+                    .map(|x| Vector6::from_column_slice(&x))
+            };
             Packet::Hello(Hello {
                 pose: v6(pose),
                 twist: v6(twist),
@@ -384,7 +408,13 @@ pub fn hil_encode<'py>(py: Python<'py>, packet: &Bound<'py, PyDict>) -> PyResult
         }),
         "refuse" => Packet::Refuse(get(packet, "reason")?),
         "bye" => Packet::Bye,
-        other => return Err(input_error(py, "type", format!("unknown packet type {other:?}"))),
+        other => {
+            return Err(input_error(
+                py,
+                "type",
+                format!("unknown packet type {other:?}"),
+            ))
+        }
     };
     let mut buf = [0u8; protocol::size::MAX];
     let n = protocol::encode(&p, &mut buf);
@@ -466,7 +496,11 @@ pub fn hil_measurement(
         return Err(input_error(
             py,
             "position",
-            format!("{} position and {} rotation values; need 3 and 9", pos.len(), rot.len()),
+            format!(
+                "{} position and {} rotation values; need 3 and 9",
+                pos.len(),
+                rot.len()
+            ),
         ));
     }
     Ok(PyMeasurement {

@@ -312,7 +312,9 @@ impl std::fmt::Display for DecodeError {
                 write!(f, "{got} bytes where {expected} were expected")
             }
             DecodeError::Magic => f.write_str("not a stewart HIL packet (bad magic)"),
-            DecodeError::Version(v) => write!(f, "protocol version {v}, this server speaks {VERSION}"),
+            DecodeError::Version(v) => {
+                write!(f, "protocol version {v}, this server speaks {VERSION}")
+            }
             DecodeError::Type(t) => write!(f, "unknown packet type {t}"),
             DecodeError::Kind(k) => write!(f, "unknown kind {k}"),
             DecodeError::Reserved => f.write_str("a reserved field is not zero"),
@@ -683,7 +685,10 @@ mod tests {
         let mut b = buf;
         put_u32(&mut b, O_CMD_RESERVED, 1);
         assert_eq!(decode(&b[..n]), Err(DecodeError::Reserved));
-        for (i, bad) in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY].into_iter().enumerate() {
+        for (i, bad) in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY]
+            .into_iter()
+            .enumerate()
+        {
             let mut b = buf;
             put_f64s(&mut b, O_CMD_VALUES + 8 * (i + 2), &[bad]);
             assert_eq!(

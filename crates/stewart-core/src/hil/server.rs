@@ -272,7 +272,11 @@ enum Incoming {
 /// How the session ended.
 enum End {
     Completed(String),
-    Stopped { time: f64, leg: Option<usize>, reason: String },
+    Stopped {
+        time: f64,
+        leg: Option<usize>,
+        reason: String,
+    },
     Interrupted(String),
 }
 
@@ -318,17 +322,20 @@ struct Core {
 impl Core {
     fn new(s: Server) -> Core {
         let kind = s.plant.options().command;
-        let limit = s.config.command_limit.unwrap_or(match s.plant.platform().actuator {
-            Actuator::Ideal => f64::INFINITY,
-            Actuator::DcMotor(m) => {
-                let stall = m.max_voltage / m.armature_resistance;
-                match kind {
-                    CommandKind::Voltage => m.max_voltage,
-                    CommandKind::Current => stall,
-                    CommandKind::Force => stall * m.force_constant(),
+        let limit = s
+            .config
+            .command_limit
+            .unwrap_or(match s.plant.platform().actuator {
+                Actuator::Ideal => f64::INFINITY,
+                Actuator::DcMotor(m) => {
+                    let stall = m.max_voltage / m.armature_resistance;
+                    match kind {
+                        CommandKind::Voltage => m.max_voltage,
+                        CommandKind::Current => stall,
+                        CommandKind::Force => stall * m.force_constant(),
+                    }
                 }
-            }
-        });
+            });
         let period = s.plant.options().control_period;
         let stats = Stats {
             mode: s.config.mode.name().into(),
@@ -589,7 +596,11 @@ impl Core {
 
     fn resend(&mut self) {
         if let Some(c) = self.client {
-            if self.socket.send_to(&self.last_packet[..self.last_len], c).is_err() {
+            if self
+                .socket
+                .send_to(&self.last_packet[..self.last_len], c)
+                .is_err()
+            {
                 self.stats.io_errors += 1;
             }
         }
@@ -653,12 +664,11 @@ impl Core {
         let d = self.plant.state_dynamics().clone();
         let (energy, stored) = self.plant.energy_from(&d);
         let nan = Vector6::repeat(f64::NAN);
-        let reference = self.cfg.reference.as_ref().and_then(|tr| {
-            self.plant
-                .platform()
-                .joint_reference(&tr.sample(t))
-                .ok()
-        });
+        let reference = self
+            .cfg
+            .reference
+            .as_ref()
+            .and_then(|tr| self.plant.platform().joint_reference(&tr.sample(t)).ok());
         let r = &mut self.record;
         r.time.push(t);
         r.pose.push(state.pose().to_vector());
@@ -687,7 +697,8 @@ impl Core {
         h.command_seq.push(seq.map_or(-1, |s| s as i64));
         h.watchdog.push(watchdog);
         let k = self.tick as usize;
-        h.wall_time.push(self.sent.get(k).copied().unwrap_or(f64::NAN));
+        h.wall_time
+            .push(self.sent.get(k).copied().unwrap_or(f64::NAN));
     }
 
     /// Advances one period under `u`; false (and the session's end) at an event.
@@ -845,7 +856,9 @@ impl Core {
                     None => std::hint::spin_loop(),
                 }
             }
-            let late = Instant::now().saturating_duration_since(deadline).as_secs_f64();
+            let late = Instant::now()
+                .saturating_duration_since(deadline)
+                .as_secs_f64();
             // The command over period `tick`.
             if self.fresh {
                 self.silent = 0;
@@ -893,7 +906,8 @@ impl Core {
             self.send_measurement(None);
             let sent = self.sent[self.tick as usize];
             if self.tick > 1 {
-                self.intervals.push((sent - last_send - self.period).abs() * 1e6);
+                self.intervals
+                    .push((sent - last_send - self.period).abs() * 1e6);
             }
             last_send = sent;
             self.lateness.push(late * 1e6);
@@ -931,7 +945,11 @@ impl Core {
         let s = &mut self.stats;
         s.commands.missing = sent.saturating_sub(got);
         s.plant_time = t;
-        s.wall_time = if self.started { self.t0.elapsed().as_secs_f64() } else { 0.0 };
+        s.wall_time = if self.started {
+            self.t0.elapsed().as_secs_f64()
+        } else {
+            0.0
+        };
         s.wall_span = self.sent.last().copied().unwrap_or(0.0);
         let lat_us: Vec<f64> = self.hil.latency.iter().map(|x| x * 1e6).collect();
         s.latency_us = Percentiles::of(&lat_us);
