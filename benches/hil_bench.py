@@ -157,7 +157,12 @@ def realtime(seconds: float) -> dict:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--ticks", type=int, default=3000)
+    ap.add_argument(
+        "--ticks",
+        type=int,
+        default=2000,
+        help="lockstep ticks (≤ 2500: Case 2 leaves the stroke later)",
+    )
     ap.add_argument("--realtime", type=float, default=3.0)
     ap.add_argument("--json", type=Path, default=None)
     args = ap.parse_args()

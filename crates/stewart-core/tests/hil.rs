@@ -154,3 +154,64 @@ fn non_loopback_addresses_need_permission() {
         Err(HilError::NotLoopback { .. })
     ));
 }
+
+#[test]
+fn realtime_watchdog_holds_gravity_from_its_period_on_and_never_runs_early() {
+    let p = Platform::default();
+    let plant = Plant::new(p.clone(), PlantOptions::default()).unwrap();
+    let watchdog = 15u32;
+    let config = ServerConfig {
+        mode: Mode::Realtime,
+        ticks: Some(200),
+        watchdog_periods: watchdog,
+        idle_timeout: Some(Duration::from_secs(5)),
+        ..ServerConfig::default()
+    };
+    let server = Server::bind(plant, config).unwrap();
+    let addr = server.local_addr();
+    let handle = server.spawn().unwrap();
+    let c = client(addr);
+    send(&c, &Packet::Hello(Hello::default()));
+    // A client that never commands: read until the bye (bounded by count and timeout).
+    let mut flagged = Vec::new();
+    for _ in 0..1000 {
+        match recv(&c) {
+            Packet::Measurement(m) => {
+                flagged.push((m.seq, m.flags & protocol::flags::WATCHDOG != 0))
+            }
+            Packet::Bye => break,
+            _ => {}
+        }
+    }
+    let s = handle.stop();
+    assert_eq!(s.stats.status, "completed");
+    assert_eq!(s.stats.ticks, 200);
+    let w = &s.hil.wall_time;
+    for (k, t) in w.iter().enumerate() {
+        assert!(
+            *t >= k as f64 * 1e-3 - 1e-6,
+            "measurement {k} left early at {t} s"
+        );
+    }
+    // Periods 0..watchdog-2 hold the start's gravity command unflagged; the watchdog acts
+    // at the `watchdog`-th silent period (row watchdog - 1) and stays.
+    let first = s.hil.watchdog.iter().position(|&x| x).unwrap();
+    assert_eq!(first, watchdog as usize - 1);
+    assert!(s.hil.watchdog[first..].iter().all(|&x| x));
+    assert_eq!(s.stats.watchdog.trips, 1);
+    for (k, u) in s.hil.command.iter().enumerate() {
+        let pose = Pose::from_vector(&s.record.pose[k]);
+        let g = p.joint_dynamics(&pose).unwrap().gravity;
+        assert!((u - g).abs().max() < 1e-9 * g.abs().max());
+    }
+    for (seq, flag) in flagged {
+        if seq > 0 {
+            assert_eq!(
+                flag,
+                s.hil.watchdog[seq as usize - 1],
+                "flag of measurement {seq}"
+            );
+        }
+    }
+    eprintln!("{}", s.stats.summary());
+}

@@ -3,7 +3,7 @@
 use std::io::ErrorKind;
 use std::net::{SocketAddr, UdpSocket};
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
+use std::sync::{mpsc, Arc};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
@@ -261,6 +261,43 @@ impl Drop for ServerHandle {
     }
 }
 
+/// A datagram as the receiver thread got it.
+struct Datagram {
+    /// Its length (more than `data` holds when it was too big for any packet).
+    len: usize,
+    data: [u8; protocol::size::MAX],
+    from: SocketAddr,
+    at: Instant,
+}
+
+/// The receiver thread of realtime mode: forwards datagrams with their arrival time.
+fn receive_into(sock: &UdpSocket, tx: &mpsc::Sender<Datagram>, done: &AtomicBool) {
+    let mut buf = [0u8; 2048];
+    while !done.load(Ordering::SeqCst) {
+        match sock.recv_from(&mut buf) {
+            Ok((n, from)) => {
+                let at = Instant::now();
+                let mut data = [0u8; protocol::size::MAX];
+                let k = n.min(data.len());
+                data[..k].copy_from_slice(&buf[..k]);
+                if tx
+                    .send(Datagram {
+                        len: n,
+                        data,
+                        from,
+                        at,
+                    })
+                    .is_err()
+                {
+                    return;
+                }
+            }
+            Err(e) if matches!(e.kind(), ErrorKind::WouldBlock | ErrorKind::TimedOut) => {}
+            Err(_) => std::thread::sleep(Duration::from_micros(200)),
+        }
+    }
+}
+
 /// What a datagram turned out to be.
 enum Incoming {
     Nothing,
@@ -315,7 +352,6 @@ struct Core {
     end: Option<End>,
     buf: [u8; 2048],
     out: [u8; protocol::size::MAX],
-    nonblocking: bool,
     timeout: Option<Duration>,
 }
 
@@ -373,7 +409,6 @@ impl Core {
             end: None,
             buf: [0; 2048],
             out: [0; protocol::size::MAX],
-            nonblocking: false,
             timeout: None,
         }
     }
@@ -390,12 +425,6 @@ impl Core {
     }
 
     fn set_blocking(&mut self, timeout: Duration) {
-        if self.nonblocking {
-            if self.socket.set_nonblocking(false).is_err() {
-                self.stats.io_errors += 1;
-            }
-            self.nonblocking = false;
-        }
         let t = Some(timeout.max(Duration::from_micros(1)));
         // Re-set only when it changes noticeably: each call is a system call.
         let differs = match (self.timeout, t) {
@@ -407,15 +436,6 @@ impl Core {
                 self.stats.io_errors += 1;
             }
             self.timeout = t;
-        }
-    }
-
-    fn set_nonblocking(&mut self) {
-        if !self.nonblocking {
-            if self.socket.set_nonblocking(true).is_err() {
-                self.stats.io_errors += 1;
-            }
-            self.nonblocking = true;
         }
     }
 
@@ -433,13 +453,24 @@ impl Core {
             }
         };
         let at = Instant::now();
+        Some(self.classify(n, from, at))
+    }
+
+    /// Classifies the datagram of `n` bytes in `self.buf` (counting and answering as due).
+    fn classify(&mut self, n: usize, from: SocketAddr, at: Instant) -> Incoming {
+        if n > self.buf.len() {
+            // Truncated on the way in: too big for any packet.
+            self.stats.malformed.total += 1;
+            self.stats.malformed.size += 1;
+            return Incoming::Nothing;
+        }
         if let Some(c) = self.client {
             if from != c {
                 self.stats.refused += 1;
                 if protocol::peek_type(&self.buf[..n]) == Ok(protocol::kind::HELLO) {
                     self.send_to(&Packet::Refuse(reason::BUSY), from);
                 }
-                return Some(Incoming::Nothing);
+                return Incoming::Nothing;
             }
         }
         let packet = match protocol::decode(&self.buf[..n]) {
@@ -461,20 +492,20 @@ impl Core {
                     DecodeError::Reserved => m.reserved += 1,
                     DecodeError::NonFinite(..) => m.non_finite += 1,
                 }
-                return Some(Incoming::Nothing);
+                return Incoming::Nothing;
             }
         };
-        Some(match packet {
+        match packet {
             Packet::Hello(h) => Incoming::Hello(h, from),
             Packet::Command(c) if self.client.is_some() => {
                 self.stats.commands.received += 1;
                 if c.kind != self.kind {
                     self.stats.commands.wrong_kind += 1;
-                    return Some(Incoming::Nothing);
+                    return Incoming::Nothing;
                 }
                 if c.values.iter().any(|v| v.abs() > self.limit) {
                     self.stats.commands.out_of_limits += 1;
-                    return Some(Incoming::Nothing);
+                    return Incoming::Nothing;
                 }
                 self.last_valid = at;
                 Incoming::Command(c, at)
@@ -491,7 +522,7 @@ impl Core {
                 self.stats.malformed.unexpected += 1;
                 Incoming::Nothing
             }
-        })
+        }
     }
 
     /// Starts the session at the hello's state: welcome, then measurement 0.
@@ -824,12 +855,59 @@ impl Core {
         self.fresh = true;
     }
 
+    /// Handles one datagram from the receiver thread; false at the client's bye.
+    fn take_datagram(&mut self, d: &Datagram) -> bool {
+        let n = d.len.min(d.data.len());
+        self.buf[..n].copy_from_slice(&d.data[..n]);
+        let len = if d.len > d.data.len() { usize::MAX } else { n };
+        match self.classify(len, d.from, d.at) {
+            Incoming::Command(c, at) => self.take_realtime(c, at),
+            Incoming::Hello(h, from) => self.hello(h, from),
+            Incoming::Bye => {
+                self.end = Some(End::Completed("the client's bye".into()));
+                return false;
+            }
+            Incoming::Nothing => {}
+        }
+        true
+    }
+
     fn realtime(&mut self, stop: &AtomicBool) {
+        // A receiver thread blocks in the socket and stamps each datagram as it arrives; this
+        // thread sleeps on the channel with a precise timeout (a socket's own receive timeout
+        // is rounded up to the kernel's tick, up to 4 ms), then spins until the deadline.
+        let (tx, rx) = mpsc::channel::<Datagram>();
+        let done = Arc::new(AtomicBool::new(false));
+        let receiver = match self.socket.try_clone() {
+            Ok(sock) => {
+                let done = done.clone();
+                let _ = sock.set_nonblocking(false);
+                let _ = sock.set_read_timeout(Some(Duration::from_millis(20)));
+                std::thread::Builder::new()
+                    .name("stewart-hil-rx".into())
+                    .spawn(move || receive_into(&sock, &tx, &done))
+                    .ok()
+            }
+            Err(_) => None,
+        };
+        if receiver.is_none() {
+            self.stats.io_errors += 1;
+            self.end = Some(End::Interrupted("cannot start the receiver thread".into()));
+            return;
+        }
+        self.realtime_loop(stop, &rx);
+        done.store(true, Ordering::SeqCst);
+        if let Some(t) = receiver {
+            let _ = t.join();
+        }
+    }
+
+    fn realtime_loop(&mut self, stop: &AtomicBool, rx: &mpsc::Receiver<Datagram>) {
         let period = Duration::from_secs_f64(self.period);
         let mut deadline = self.t0 + period;
         let mut last_send = 0.0;
         'session: loop {
-            // Wait for the deadline, taking packets: sleep in the socket, then spin.
+            // Wait for the deadline, taking packets: sleep on the channel, then spin.
             loop {
                 if stop.load(Ordering::SeqCst) {
                     self.end = Some(End::Interrupted("stopped".into()));
@@ -840,20 +918,23 @@ impl Core {
                     break;
                 }
                 let left = deadline - now;
-                if left > self.cfg.spin {
-                    self.set_blocking(left - self.cfg.spin);
+                let got = if left > self.cfg.spin {
+                    rx.recv_timeout((left - self.cfg.spin).min(Duration::from_millis(20)))
+                        .ok()
                 } else {
-                    self.set_nonblocking();
-                }
-                match self.receive() {
-                    Some(Incoming::Command(c, at)) => self.take_realtime(c, at),
-                    Some(Incoming::Hello(h, from)) => self.hello(h, from),
-                    Some(Incoming::Bye) => {
-                        self.end = Some(End::Completed("the client's bye".into()));
+                    std::hint::spin_loop();
+                    rx.try_recv().ok()
+                };
+                if let Some(d) = got {
+                    if !self.take_datagram(&d) {
                         break 'session;
                     }
-                    Some(Incoming::Nothing) => {}
-                    None => std::hint::spin_loop(),
+                }
+            }
+            // Whatever arrived up to the deadline.
+            while let Ok(d) = rx.try_recv() {
+                if !self.take_datagram(&d) {
+                    break 'session;
                 }
             }
             let late = Instant::now()
