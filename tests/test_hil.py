@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import math
 import re
-import socket
 import struct
 import subprocess
 import sys
@@ -32,13 +31,6 @@ six = st.lists(finite, min_size=6, max_size=6)
 
 def pdplus() -> stewart.Controller:
     return stewart.Controller.pd_plus(kp=4000.0, kd=150.0)
-
-
-def raw_socket(port: int) -> socket.socket:
-    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    s.connect(("127.0.0.1", port))
-    s.settimeout(2.0)
-    return s
 
 
 # ---------------------------------------------------------------------------------------------

@@ -30,16 +30,14 @@ ARRAYS: dict[str, tuple[str, str]] = {
     "lyapunov": ("J", "the controller's Lyapunov function"),
 }
 
-# The per-tick columns a hardware-in-the-loop session adds (stewart.hil).
-ARRAYS.update(
-    {
-        "command": ("N, A or V", "command values held over [t_k, t_k+1)"),
-        "command_seq": ("", "sequence number of that command; -1 for the safe action"),
-        "watchdog": ("", "whether the watchdog's safe action was held"),
-        "wall_time": ("s", "wall time at which measurement k was sent, from the hello"),
-        "latency": ("s", "measurement k sent -> command k received (NaN: never)"),
-    }
-)
+#: The per-tick arrays a hardware-in-the-loop session adds (stewart.hil), as :data:`ARRAYS`.
+HIL_ARRAYS: dict[str, tuple[str, str]] = {
+    "command": ("N, A or V", "command values held over [t_k, t_k+1)"),
+    "command_seq": ("", "sequence number of that command; -1 for the safe action"),
+    "watchdog": ("", "whether the watchdog's safe action was held"),
+    "wall_time": ("s", "wall time at which measurement k was sent, from the hello"),
+    "latency": ("s", "measurement k sent -> command k received (NaN: never)"),
+}
 
 
 @dataclass
@@ -143,10 +141,10 @@ class SimulationResult:
 def _components(name: str, arr: np.ndarray) -> list[tuple[str, str]]:
     """Column labels and units of one array: ``pose_px [m]``, ``q_3 [m]``, ``energy [J]``."""
     if arr.ndim == 1:
-        return [(name, ARRAYS.get(name, ("", ""))[0])]
+        return [(name, ARRAYS.get(name, HIL_ARRAYS.get(name, ("", "")))[0])]
     if name in _LABELS:
         return [(f"{name}_{lab}", unit) for lab, unit in _LABELS[name]]
-    unit = ARRAYS.get(name, ("", ""))[0]
+    unit = ARRAYS.get(name, HIL_ARRAYS.get(name, ("", "")))[0]
     return [(f"{name}_{i + 1}", unit) for i in range(arr.shape[1])]
 
 
