@@ -177,7 +177,7 @@ impl Server {
             return Err(HilError::NotLoopback { addr });
         }
         if let Some(l) = config.command_limit {
-            if !(l > 0.0) {
+            if l.is_nan() || l <= 0.0 {
                 return Err(Error::input("command_limit", format!("{l} must be positive")).into());
             }
         }
