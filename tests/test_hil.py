@@ -422,3 +422,24 @@ def test_stewart_serve_runs_a_session_and_writes_it(tmp_path: Path) -> None:
     r = stewart.load(out / "result.npz")
     sc.duration = 0.1
     assert np.array_equal(r.q, sc.run().q)
+
+
+def test_an_event_ends_the_session_with_the_stopped_status() -> None:
+    """Pushing the legs out of their stroke stops the plant: a measurement with status 1 and
+    the leg, then the bye; the record says so as a simulation's does."""
+    p = stewart.Platform.default().with_ideal_actuators()
+    push = p.gravity_forces(p.home_pose) + 200.0
+    with hil.Server(p, idle_timeout=5.0) as server, hil.Client(server.address) as c:
+        m = c.hello()
+        for _ in range(1000):
+            if m is None or m.stopped:
+                break
+            m = c.step(push)
+        assert m is not None and m.stopped and m.leg in range(1, 7)
+        assert c.measurement() is None and c.closed_by_server
+        assert server.wait(5.0)
+    r = server.session.result
+    assert r.status == "stopped" and r.stop_leg == m.leg
+    assert r.event is not None and r.event.kind == "stroke_exceeded"
+    assert r.stop_time == pytest.approx(m.time + 1e-3)
+    assert (r.q.max(axis=1) <= p.stroke[1]).all()

@@ -9,6 +9,16 @@ origin and the angular velocity, both in the base frame; joint space is the six 
 # Hardware-in-the-loop serving: stewart.hil.Server, stewart.hil.Client.
 from stewart import hil  # noqa: E402
 from stewart._core import (
+    DEFAULT_CONTROL_PERIOD,
+    DEFAULT_CONTROL_RATE,
+    DEFAULT_CURRENT_BANDWIDTH,
+    DEFAULT_FK_MAX_ITERATIONS,
+    DEFAULT_FK_TOLERANCE,
+    DEFAULT_KAPPA_CHECK_EVERY,
+    DEFAULT_KAPPA_MAX,
+    DEFAULT_MAX_SUBSTEPS,
+    DEFAULT_SUBSTEPS_DC_MOTOR,
+    DEFAULT_SUBSTEPS_IDEAL,
     Controller,
     Disturbance,
     JointReference,
@@ -28,22 +38,37 @@ from stewart.errors import (
     ConvergenceError,
     InputError,
     ParameterError,
+    ParameterWarning,
     SimulationError,
     SingularityError,
     StewartError,
+    StewartWarning,
     UnreachablePoseError,
 )
+from stewart.events import Event
 from stewart.results import SimulationResult, load
 from stewart.simulation import simulate
 
 __all__ = [
+    "DEFAULT_CONTROL_PERIOD",
+    "DEFAULT_CONTROL_RATE",
+    "DEFAULT_CURRENT_BANDWIDTH",
+    "DEFAULT_FK_MAX_ITERATIONS",
+    "DEFAULT_FK_TOLERANCE",
+    "DEFAULT_KAPPA_CHECK_EVERY",
+    "DEFAULT_KAPPA_MAX",
+    "DEFAULT_MAX_SUBSTEPS",
+    "DEFAULT_SUBSTEPS_DC_MOTOR",
+    "DEFAULT_SUBSTEPS_IDEAL",
     "ConvergenceError",
     "Controller",
     "Disturbance",
+    "Event",
     "InputError",
     "JointReference",
     "Measurement",
     "ParameterError",
+    "ParameterWarning",
     "Plant",
     "PlantState",
     "Platform",
@@ -52,6 +77,7 @@ __all__ = [
     "SimulationResult",
     "SingularityError",
     "StewartError",
+    "StewartWarning",
     "Trajectory",
     "UnreachablePoseError",
     "__version__",

@@ -556,14 +556,15 @@ class Server:
             return self.session
         if self._server is None:
             raise HilError("the server was never started")
-        arrays, (status, t, leg, reason), stats = self._server.stop()
+        arrays, (status, t, event, message), stats = self._server.stop()
         self._server = None
         result = SimulationResult(
             arrays=arrays,
             status=status,
             stop_time=None if status == "completed" else t,
-            stop_leg=leg,
-            stop_reason=reason,
+            stop_leg=None if event is None else event.leg,
+            stop_reason=event.message if event is not None else message,
+            event=event,
             metadata={
                 "hil": True,
                 "mode": self.mode,

@@ -207,7 +207,8 @@ impl PyHilServer {
         self.handle.as_ref().is_none_or(|h| h.is_finished())
     }
 
-    /// Ends the session and returns `(arrays, status, stats_json)`; `None` once stopped.
+    /// Ends the session and returns `(arrays, (kind, time, event, message), stats_json)`
+    /// (`event` a `stewart.events.Event` when an event stopped the plant); `None` once stopped.
     #[allow(clippy::type_complexity)]
     fn stop<'py>(
         &mut self,
@@ -215,7 +216,7 @@ impl PyHilServer {
     ) -> PyResult<
         Option<(
             Bound<'py, PyDict>,
-            (String, f64, Option<usize>, String),
+            (String, f64, Option<Bound<'py, PyAny>>, String),
             String,
         )>,
     > {
@@ -271,7 +272,15 @@ impl PyHilServer {
         let t_end = s.stats.plant_time;
         let status = match r.status.clone().unwrap_or(RunStatus::Completed) {
             RunStatus::Completed => ("completed".to_string(), t_end, None, String::new()),
-            RunStatus::Stopped { time, leg, reason } => ("stopped".to_string(), time, leg, reason),
+            RunStatus::Stopped { time, event } => {
+                let message = stewart_core::Error::Simulation {
+                    time,
+                    event: event.clone(),
+                }
+                .to_string();
+                let object = crate::errors::event_object(py, time, &event)?;
+                ("stopped".to_string(), time, Some(object), message)
+            }
             RunStatus::Interrupted { time } => (
                 "interrupted".to_string(),
                 time,

@@ -15,7 +15,7 @@ use super::protocol::{
 use super::stats::{Histogram, Percentiles, Stats, WatchdogEvent};
 use crate::error::Error;
 use crate::kinematics::Pose;
-use crate::plant::{CommandKind, Measurement, Plant};
+use crate::plant::{CommandKind, Event, Measurement, Plant};
 use crate::platform::Actuator;
 use crate::simulator::{RunStatus, SimResult};
 use crate::trajectory::Trajectory;
@@ -309,11 +309,7 @@ enum Incoming {
 /// How the session ended.
 enum End {
     Completed(String),
-    Stopped {
-        time: f64,
-        leg: Option<usize>,
-        reason: String,
-    },
+    Stopped { time: f64, event: Event },
     Interrupted(String),
 }
 
@@ -742,18 +738,15 @@ impl Core {
                 true
             }
             Err(e) => {
-                let (time, leg, why) = match e {
-                    Error::Simulation { time, leg, reason } => (time, leg, reason),
-                    other => (self.plant.time() + self.period, None, other.to_string()),
+                let time = match &e {
+                    Error::Simulation { time, .. } => *time,
+                    _ => self.plant.time() + self.period,
                 };
+                let event = Event::from_error(e);
                 // The plant kept its last valid state: send it, flagged, then the bye.
                 self.tick += 1;
-                self.send_measurement(Some(leg));
-                self.end = Some(End::Stopped {
-                    time,
-                    leg,
-                    reason: why,
-                });
+                self.send_measurement(Some(event.leg()));
+                self.end = Some(End::Stopped { time, event });
                 false
             }
         }
@@ -1012,10 +1005,10 @@ impl Core {
         let (status, reason, run) = match end {
             End::Completed(r) => ("completed", r, RunStatus::Completed),
             End::Interrupted(r) => ("interrupted", r, RunStatus::Interrupted { time: t }),
-            End::Stopped { time, leg, reason } => (
+            End::Stopped { time, event } => (
                 "stopped",
-                reason.clone(),
-                RunStatus::Stopped { time, leg, reason },
+                event.to_string(),
+                RunStatus::Stopped { time, event },
             ),
         };
         self.record.status = Some(run);
