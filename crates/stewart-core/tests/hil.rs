@@ -215,3 +215,26 @@ fn realtime_watchdog_holds_gravity_from_its_period_on_and_never_runs_early() {
     }
     eprintln!("{}", s.stats.summary());
 }
+
+#[test]
+fn a_silent_client_ends_a_realtime_session_after_the_idle_timeout() {
+    let plant = Plant::new(Platform::default(), PlantOptions::default()).unwrap();
+    let config = ServerConfig {
+        mode: Mode::Realtime,
+        idle_timeout: Some(Duration::from_millis(50)),
+        ..ServerConfig::default()
+    };
+    let server = Server::bind(plant, config).unwrap();
+    let handle = server.spawn().unwrap();
+    let c = client(handle.local_addr());
+    send(&c, &Packet::Hello(Hello::default()));
+    let t0 = std::time::Instant::now();
+    while !handle.is_finished() && t0.elapsed() < Duration::from_secs(5) {
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    assert!(handle.is_finished(), "the session did not end within 5 s");
+    let s = handle.stop();
+    assert_eq!(s.stats.status, "interrupted");
+    assert_eq!(s.stats.end_reason, "the client went silent");
+    assert!(s.stats.ticks >= 40, "{} ticks", s.stats.ticks);
+}

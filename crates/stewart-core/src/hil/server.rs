@@ -930,6 +930,10 @@ impl Core {
                     break 'session;
                 }
             }
+            if self.idle() {
+                self.end = Some(End::Interrupted("the client went silent".into()));
+                break;
+            }
             let late = Instant::now()
                 .saturating_duration_since(deadline)
                 .as_secs_f64();
