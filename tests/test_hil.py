@@ -443,3 +443,52 @@ def test_an_event_ends_the_session_with_the_stopped_status() -> None:
     assert r.event is not None and r.event.kind == "stroke_exceeded"
     assert r.stop_time == pytest.approx(m.time + 1e-3)
     assert (r.q.max(axis=1) <= p.stroke[1]).all()
+
+
+def test_ctrl_c_ends_stewart_serve_cleanly_and_writes_the_record(tmp_path: Path) -> None:
+    import signal
+
+    out = tmp_path / "rt"
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "stewart",
+            "serve",
+            "case2",
+            "--mode",
+            "realtime",
+            "--duration",
+            "0",
+            "--out",
+            str(out),
+            "--no-plot",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        line: list[str] = []
+        reader = threading.Thread(target=lambda: line.append(proc.stdout.readline()))
+        reader.start()
+        reader.join(30.0)
+        assert line, "no `listening on` line within 30 s"
+        port = int(re.search(r"listening on 127\.0\.0\.1:(\d+)", line[0]).group(1))
+        p = stewart.Platform.default()
+        with hil.Client(("127.0.0.1", port), timeout=2.0) as c:
+            m = c.hello()
+            for _ in range(100):
+                c.send(m.seq, p.gravity_forces(p.home_pose))
+                m = c.measurement()
+                assert m is not None
+        proc.send_signal(signal.SIGINT)
+        stdout, stderr = proc.communicate(timeout=30.0)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    assert proc.returncode == 0, stderr
+    assert "interrupted" in stderr and "realtime session" in stdout
+    r = stewart.load(out / "result.npz")
+    assert r.status == "interrupted" and len(r) >= 100
