@@ -71,16 +71,17 @@ impl PyMeasurement {
     /// (6,) if known; without it the pose comes from forward kinematics of `q`, started from
     /// `guess` (default home).
     #[new]
-    #[pyo3(signature = (platform, q, qd, pose=None, time=0.0, guess=None))]
+    #[pyo3(signature = (platform, q, qd, pose=None, time=None, guess=None))]
     fn new(
         py: Python<'_>,
         platform: Py<PyPlatform>,
         q: &Bound<'_, PyAny>,
         qd: &Bound<'_, PyAny>,
         pose: Option<&Bound<'_, PyAny>>,
-        time: f64,
+        time: Option<&Bound<'_, PyAny>>,
         guess: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
+        let time = opt_finite(time, "time")?.unwrap_or(0.0);
         let qv = vec6(q, "q")?;
         let qd = vec6(qd, "qd")?;
         let p = &platform.get().inner;
@@ -159,9 +160,14 @@ impl PyController {
         py: Python<'_>,
         kp: &Bound<'_, PyAny>,
         kd: &Bound<'_, PyAny>,
-        force_limit: Option<f64>,
+        force_limit: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
-        let c = PdGravity::new(per_leg(kp, "kp")?, per_leg(kd, "kd")?, force_limit).py_err(py)?;
+        let c = PdGravity::new(
+            per_leg(kp, "kp")?,
+            per_leg(kd, "kd")?,
+            opt_real(force_limit, "force_limit")?,
+        )
+        .py_err(py)?;
         Ok(PyController {
             law: Law::PdGravity(c),
         })
@@ -175,9 +181,14 @@ impl PyController {
         py: Python<'_>,
         kp: &Bound<'_, PyAny>,
         kd: &Bound<'_, PyAny>,
-        force_limit: Option<f64>,
+        force_limit: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
-        let c = PdPlus::new(per_leg(kp, "kp")?, per_leg(kd, "kd")?, force_limit).py_err(py)?;
+        let c = PdPlus::new(
+            per_leg(kp, "kp")?,
+            per_leg(kd, "kd")?,
+            opt_real(force_limit, "force_limit")?,
+        )
+        .py_err(py)?;
         Ok(PyController {
             law: Law::PdPlus(c),
         })
@@ -191,10 +202,14 @@ impl PyController {
         py: Python<'_>,
         lambda_: &Bound<'_, PyAny>,
         kd: &Bound<'_, PyAny>,
-        force_limit: Option<f64>,
+        force_limit: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
-        let c = SlotineLi::new(per_leg(lambda_, "lambda")?, per_leg(kd, "kd")?, force_limit)
-            .py_err(py)?;
+        let c = SlotineLi::new(
+            per_leg(lambda_, "lambda")?,
+            per_leg(kd, "kd")?,
+            opt_real(force_limit, "force_limit")?,
+        )
+        .py_err(py)?;
         Ok(PyController {
             law: Law::SlotineLi(c),
         })
@@ -207,10 +222,14 @@ impl PyController {
         py: Python<'_>,
         kp: &Bound<'_, PyAny>,
         kd: &Bound<'_, PyAny>,
-        force_limit: Option<f64>,
+        force_limit: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
-        let c =
-            ComputedTorque::new(per_leg(kp, "kp")?, per_leg(kd, "kd")?, force_limit).py_err(py)?;
+        let c = ComputedTorque::new(
+            per_leg(kp, "kp")?,
+            per_leg(kd, "kd")?,
+            opt_real(force_limit, "force_limit")?,
+        )
+        .py_err(py)?;
         Ok(PyController {
             law: Law::ComputedTorque(c),
         })

@@ -7,7 +7,7 @@ use pyo3::types::PyDict;
 use stewart_core::{Design, FkOptions, FkStatus, ParameterWarning, Platform, Pose};
 
 use crate::convert::*;
-use crate::errors::{raise, IntoPy};
+use crate::errors::{raise, Exc, IntoPy};
 
 /// A Stewart platform: geometry, bodies, legs, actuators and gravity (SI units).
 ///
@@ -30,6 +30,7 @@ impl PyPlatform {
     fn map_rows<F, const K: usize>(
         &self,
         py: Python<'_>,
+        function: &str,
         args: [(&Bound<'_, PyAny>, &str); K],
         f: F,
     ) -> PyResult<(Vec<Vector6<f64>>, bool)>
@@ -54,12 +55,32 @@ impl PyPlatform {
                 })
                 .collect()
         });
-        Ok((out.py_err(py)?, batched))
+        let out = out.py_err(py)?;
+        // Finite inputs can still overflow: refuse the row, naming the function and inputs.
+        if let Some(k) = out.iter().position(|r| !r.iter().all(|x| x.is_finite())) {
+            let inputs: Vec<String> = batches
+                .iter()
+                .map(|(name, rows)| format!("`{name}` = {:?}", row(rows, k).as_slice()))
+                .collect();
+            let at = if n > 1 {
+                format!(" (row {k})")
+            } else {
+                String::new()
+            };
+            finite_output(py, out[k].as_slice(), || {
+                (
+                    format!("Platform.{function}"),
+                    format!("{}{at}", inputs.join(", ")),
+                )
+            })?;
+        }
+        Ok((out, batched))
     }
 
     fn mats<'py, F>(
         &self,
         py: Python<'py>,
+        function: &str,
         arg: &Bound<'py, PyAny>,
         f: F,
     ) -> PyResult<Bound<'py, PyAny>>
@@ -69,7 +90,16 @@ impl PyPlatform {
         let (a, batched) = batch6(arg, "pose")?;
         let out: stewart_core::Result<Vec<_>> =
             a.iter().map(|x| f(&self.inner, &pose_of(x))).collect();
-        Ok(py_mats6(py, &out.py_err(py)?, batched))
+        let out = out.py_err(py)?;
+        for (k, m) in out.iter().enumerate() {
+            finite_output(py, m.as_slice(), || {
+                (
+                    format!("Platform.{function}"),
+                    format!("`pose` = {:?}", a[k].as_slice()),
+                )
+            })?;
+        }
+        Ok(py_mats6(py, &out, batched))
     }
 }
 
@@ -90,7 +120,7 @@ impl PyPlatform {
         if !d.is_instance_of::<PyDict>() {
             return Err(raise(
                 py,
-                "ParameterError",
+                Exc::Parameter,
                 format!(
                     "parameter `(root)`: expected a dict, got {}",
                     d.get_type().name()?
@@ -120,12 +150,12 @@ impl PyPlatform {
         let text = std::fs::read_to_string(&path).map_err(|e| {
             raise(
                 py,
-                "ParameterError",
+                Exc::Parameter,
                 format!("cannot read parameter file {}: {e}", path.display()),
             )
         })?;
         let (inner, warnings) = Platform::from_toml_str_with_warnings(&text)
-            .map_err(|e| raise(py, "ParameterError", format!("{}: {e}", path.display())))?;
+            .map_err(|e| raise(py, Exc::Parameter, format!("{}: {e}", path.display())))?;
         warn_parameters_in(py, &warnings, Some(&path))?;
         Ok(PyPlatform { inner })
     }
@@ -135,7 +165,7 @@ impl PyPlatform {
         std::fs::write(&path, self.inner.to_toml_string()).map_err(|e| {
             raise(
                 py,
-                "StewartError",
+                Exc::Stewart,
                 format!("cannot write {}: {e}", path.display()),
             )
         })
@@ -350,7 +380,9 @@ impl PyPlatform {
         py: Python<'py>,
         qd: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let (out, b) = self.map_rows(py, [(qd, "qd")], |p, _, [v]| Ok(p.friction_forces(v)))?;
+        let (out, b) = self.map_rows(py, "friction_forces", [(qd, "qd")], |p, _, [v]| {
+            Ok(p.friction_forces(v))
+        })?;
         Ok(py_batch(py, &out, b))
     }
 
@@ -361,7 +393,9 @@ impl PyPlatform {
         py: Python<'py>,
         qd: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let (out, b) = self.map_rows(py, [(qd, "qd")], |p, _, [v]| Ok(p.friction_slopes(v)))?;
+        let (out, b) = self.map_rows(py, "friction_slopes", [(qd, "qd")], |p, _, [v]| {
+            Ok(p.friction_slopes(v))
+        })?;
         Ok(py_batch(py, &out, b))
     }
 
@@ -375,9 +409,12 @@ impl PyPlatform {
         q: &Bound<'py, PyAny>,
         qd: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let (out, b) = self.map_rows(py, [(q, "q"), (qd, "qd")], |p, _, [q, v]| {
-            Ok(p.end_stop_forces(q, v))
-        })?;
+        let (out, b) = self.map_rows(
+            py,
+            "end_stop_forces",
+            [(q, "q"), (qd, "qd")],
+            |p, _, [q, v]| Ok(p.end_stop_forces(q, v)),
+        )?;
         Ok(py_batch(py, &out, b))
     }
 
@@ -456,7 +493,9 @@ impl PyPlatform {
         py: Python<'py>,
         pose: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let (out, b) = self.map_rows(py, [(pose, "pose")], |p, x, _| p.leg_lengths(x))?;
+        let (out, b) = self.map_rows(py, "inverse_kinematics", [(pose, "pose")], |p, x, _| {
+            p.leg_lengths(x)
+        })?;
         Ok(py_batch(py, &out, b))
     }
 
@@ -489,7 +528,9 @@ impl PyPlatform {
         py: Python<'py>,
         pose: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        self.mats(py, pose, |p, x| Ok(p.inverse_kinematics(x)?.jacobian))
+        self.mats(py, "jacobian", pose, |p, x| {
+            Ok(p.inverse_kinematics(x)?.jacobian)
+        })
     }
 
     /// Leg rates `dL/dt = J t` (m/s).
@@ -499,9 +540,12 @@ impl PyPlatform {
         pose: &Bound<'py, PyAny>,
         twist: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let (out, b) = self.map_rows(py, [(pose, "pose"), (twist, "twist")], |p, x, [_, t]| {
-            Ok(p.inverse_kinematics(x)?.rates(t))
-        })?;
+        let (out, b) = self.map_rows(
+            py,
+            "leg_rates",
+            [(pose, "pose"), (twist, "twist")],
+            |p, x, [_, t]| Ok(p.inverse_kinematics(x)?.rates(t)),
+        )?;
         Ok(py_batch(py, &out, b))
     }
 
@@ -515,6 +559,7 @@ impl PyPlatform {
     ) -> PyResult<Bound<'py, PyAny>> {
         let (out, b) = self.map_rows(
             py,
+            "leg_accelerations",
             [(pose, "pose"), (twist, "twist"), (accel, "accel")],
             |p, x, [_, t, a]| Ok(p.inverse_kinematics(x)?.accelerations(t, a)),
         )?;
@@ -525,18 +570,23 @@ impl PyPlatform {
     ///
     /// Returns `(pose, converged, iterations, residual)`; with `raise_on_failure` (default)
     /// a failure raises `ConvergenceError` instead. `guess` defaults to the home pose.
-    #[pyo3(signature = (lengths, guess=None, tolerance=stewart_core::defaults::FK_TOLERANCE, max_iterations=stewart_core::defaults::FK_MAX_ITERATIONS as i64, kappa_max=stewart_core::defaults::KAPPA_MAX, raise_on_failure=true))]
+    #[pyo3(signature = (lengths, guess=None, tolerance=None, max_iterations=None, kappa_max=None, raise_on_failure=None))]
     #[allow(clippy::too_many_arguments)]
     fn forward_kinematics<'py>(
         &self,
         py: Python<'py>,
         lengths: &Bound<'py, PyAny>,
         guess: Option<&Bound<'py, PyAny>>,
-        tolerance: f64,
-        max_iterations: i64,
-        kappa_max: f64,
-        raise_on_failure: bool,
+        tolerance: Option<&Bound<'py, PyAny>>,
+        max_iterations: Option<&Bound<'py, PyAny>>,
+        kappa_max: Option<&Bound<'py, PyAny>>,
+        raise_on_failure: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<(Bound<'py, PyArray1<f64>>, bool, usize, f64)> {
+        let raise_on_failure = opt_flag(raise_on_failure, "raise_on_failure", true)?;
+        let tolerance =
+            opt_real(tolerance, "tolerance")?.unwrap_or(stewart_core::defaults::FK_TOLERANCE);
+        let max_iterations = opt_count(max_iterations, "max_iterations", 0)?
+            .unwrap_or(stewart_core::defaults::FK_MAX_ITERATIONS as u64);
         if !(tolerance.is_finite() && tolerance > 0.0) {
             return Err(input_error(
                 py,
@@ -544,14 +594,9 @@ impl PyPlatform {
                 format!("{tolerance} must be positive"),
             ));
         }
+        let kappa_max = kappa_of(kappa_max)?;
         check_kappa_max(py, kappa_max)?;
-        let max_iterations = usize::try_from(max_iterations).map_err(|_| {
-            input_error(
-                py,
-                "max_iterations",
-                format!("{max_iterations} must be >= 0"),
-            )
-        })?;
+        let max_iterations = max_iterations as usize;
         let q = vec6(lengths, "lengths")?;
         let g = opt_vec6(guess, "guess")?.unwrap_or(self.inner.home_pose);
         let opts = FkOptions {
@@ -592,13 +637,14 @@ impl PyPlatform {
 
     /// Refuses a pose outside the stroke (`UnreachablePoseError`) or beyond `kappa_max`
     /// (`SingularityError`); returns the leg lengths otherwise.
-    #[pyo3(signature = (pose, kappa_max=stewart_core::defaults::KAPPA_MAX))]
+    #[pyo3(signature = (pose, kappa_max=None))]
     fn check_pose<'py>(
         &self,
         py: Python<'py>,
         pose: &Bound<'py, PyAny>,
-        kappa_max: f64,
+        kappa_max: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let kappa_max = kappa_of(kappa_max)?;
         check_kappa_max(py, kappa_max)?;
         let x = vec6(pose, "pose")?;
         let legs = self
@@ -616,19 +662,22 @@ impl PyPlatform {
     ///
     /// With `check` (default) a pose outside the stroke raises `UnreachablePoseError` and one
     /// whose scaled condition number exceeds `kappa_max` raises `SingularityError`.
-    #[pyo3(signature = (pose, twist, leg_forces, check=true, kappa_max=stewart_core::defaults::KAPPA_MAX))]
+    #[pyo3(signature = (pose, twist, leg_forces, check=None, kappa_max=None))]
     fn forward_dynamics<'py>(
         &self,
         py: Python<'py>,
         pose: &Bound<'py, PyAny>,
         twist: &Bound<'py, PyAny>,
         leg_forces: &Bound<'py, PyAny>,
-        check: bool,
-        kappa_max: f64,
+        check: Option<&Bound<'py, PyAny>>,
+        kappa_max: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
+        let check = opt_flag(check, "check", true)?;
+        let kappa_max = kappa_of(kappa_max)?;
         check_kappa_max(py, kappa_max)?;
         let (out, b) = self.map_rows(
             py,
+            "forward_dynamics",
             [(pose, "pose"), (twist, "twist"), (leg_forces, "leg_forces")],
             |p, x, [_, t, u]| {
                 if check {
@@ -644,19 +693,22 @@ impl PyPlatform {
     /// `u = J⁻ᵀ (M_x ṫ + h_x + g_x) + c_v q̇`: it includes the viscous friction `c_v q̇`, so it
     /// inverts `forward_dynamics` exactly, and, like it, leaves out rotor inertia, dry friction
     /// and end stops. `check` and `kappa_max` as in `forward_dynamics`.
-    #[pyo3(signature = (pose, twist, accel, check=true, kappa_max=stewart_core::defaults::KAPPA_MAX))]
+    #[pyo3(signature = (pose, twist, accel, check=None, kappa_max=None))]
     fn inverse_dynamics<'py>(
         &self,
         py: Python<'py>,
         pose: &Bound<'py, PyAny>,
         twist: &Bound<'py, PyAny>,
         accel: &Bound<'py, PyAny>,
-        check: bool,
-        kappa_max: f64,
+        check: Option<&Bound<'py, PyAny>>,
+        kappa_max: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
+        let check = opt_flag(check, "check", true)?;
+        let kappa_max = kappa_of(kappa_max)?;
         check_kappa_max(py, kappa_max)?;
         let (out, b) = self.map_rows(
             py,
+            "inverse_dynamics",
             [(pose, "pose"), (twist, "twist"), (accel, "accel")],
             |p, x, [_, t, a]| {
                 if check {
@@ -680,7 +732,19 @@ impl PyPlatform {
         let t = vec6(twist, "twist")?;
         let u = vec6(leg_forces, "leg_forces")?;
         let legs = self.inner.inverse_kinematics(&pose_of(&x)).py_err(py)?;
-        Ok(u.dot(&legs.rates(&t)))
+        let power = u.dot(&legs.rates(&t));
+        finite_output(py, &[power], || {
+            (
+                "Platform.actuator_power".to_string(),
+                format!(
+                    "`pose` = {:?}, `twist` = {:?}, `leg_forces` = {:?}",
+                    x.as_slice(),
+                    t.as_slice(),
+                    u.as_slice()
+                ),
+            )
+        })?;
+        Ok(power)
     }
 
     /// Task-space mass matrix `M_x` (6×6; kg, kg·m, kg·m²).
@@ -689,7 +753,9 @@ impl PyPlatform {
         py: Python<'py>,
         pose: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        self.mats(py, pose, |p, x| Ok(p.pose_dynamics(x)?.mass_matrix))
+        self.mats(py, "mass_matrix", pose, |p, x| {
+            Ok(p.pose_dynamics(x)?.mass_matrix)
+        })
     }
 
     /// Joint-space mass matrix `M_q = J⁻ᵀ M_x J⁻¹` (6×6, kg), without rotor inertia. No friction
@@ -700,7 +766,9 @@ impl PyPlatform {
         py: Python<'py>,
         pose: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        self.mats(py, pose, |p, x| Ok(p.joint_dynamics(x)?.mass_matrix()))
+        self.mats(py, "joint_mass_matrix", pose, |p, x| {
+            Ok(p.joint_dynamics(x)?.mass_matrix())
+        })
     }
 
     /// Task-space gravity wrench `g_x` (N, N·m).
@@ -709,7 +777,7 @@ impl PyPlatform {
         py: Python<'py>,
         pose: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let (out, b) = self.map_rows(py, [(pose, "pose")], |p, x, _| {
+        let (out, b) = self.map_rows(py, "gravity_wrench", [(pose, "pose")], |p, x, _| {
             Ok(p.pose_dynamics(x)?.gravity)
         })?;
         Ok(py_batch(py, &out, b))
@@ -722,7 +790,7 @@ impl PyPlatform {
         py: Python<'py>,
         pose: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let (out, b) = self.map_rows(py, [(pose, "pose")], |p, x, _| {
+        let (out, b) = self.map_rows(py, "gravity_forces", [(pose, "pose")], |p, x, _| {
             Ok(p.joint_dynamics(x)?.gravity)
         })?;
         Ok(py_batch(py, &out, b))
@@ -735,9 +803,12 @@ impl PyPlatform {
         pose: &Bound<'py, PyAny>,
         twist: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let (out, b) = self.map_rows(py, [(pose, "pose"), (twist, "twist")], |p, x, [_, t]| {
-            Ok(p.pose_dynamics(x)?.bias(p, t))
-        })?;
+        let (out, b) = self.map_rows(
+            py,
+            "bias_wrench",
+            [(pose, "pose"), (twist, "twist")],
+            |p, x, [_, t]| Ok(p.pose_dynamics(x)?.bias(p, t)),
+        )?;
         Ok(py_batch(py, &out, b))
     }
 
@@ -751,6 +822,7 @@ impl PyPlatform {
     ) -> PyResult<Bound<'py, PyAny>> {
         let (out, b) = self.map_rows(
             py,
+            "coriolis_forces",
             [(pose, "pose"), (leg_rates, "leg_rates")],
             |p, x, [_, qd]| Ok(p.joint_dynamics(x)?.coriolis(p, qd)),
         )?;
@@ -767,6 +839,7 @@ impl PyPlatform {
     ) -> PyResult<Bound<'py, PyAny>> {
         let (out, b) = self.map_rows(
             py,
+            "christoffel_product",
             [(pose, "pose"), (leg_rates, "leg_rates"), (y, "y")],
             |p, x, [_, qd, y]| Ok(p.joint_dynamics(x)?.christoffel_product(p, qd, y)),
         )?;
@@ -783,7 +856,18 @@ impl PyPlatform {
         let x = vec6(pose, "pose")?;
         let qd = vec6(leg_rates, "leg_rates")?;
         let jd = self.inner.joint_dynamics(&pose_of(&x)).py_err(py)?;
-        Ok(py_mat6(py, &jd.christoffel_matrix(&self.inner, &qd)))
+        let c = jd.christoffel_matrix(&self.inner, &qd);
+        finite_output(py, c.as_slice(), || {
+            (
+                "Platform.christoffel_matrix".to_string(),
+                format!(
+                    "`pose` = {:?}, `leg_rates` = {:?}",
+                    x.as_slice(),
+                    qd.as_slice()
+                ),
+            )
+        })?;
+        Ok(py_mat6(py, &c))
     }
 
     /// Energy of platform and legs: `{"kinetic", "potential", "total"}` (J).
@@ -796,6 +880,12 @@ impl PyPlatform {
         let x = vec6(pose, "pose")?;
         let t = vec6(twist, "twist")?;
         let e = self.inner.energy(&pose_of(&x), &t).py_err(py)?;
+        finite_output(py, &[e.kinetic, e.potential], || {
+            (
+                "Platform.energy".to_string(),
+                format!("`pose` = {:?}, `twist` = {:?}", x.as_slice(), t.as_slice()),
+            )
+        })?;
         let d = PyDict::new(py);
         d.set_item("kinetic", e.kinetic)?;
         d.set_item("potential", e.potential)?;
@@ -833,7 +923,7 @@ pub fn euler_angles<'py>(
         ));
     }
     let r = nalgebra::Matrix3::from_row_slice(&v);
-    let e = stewart_core::rotation::euler_zyx(&r);
+    let e = stewart_core::rotation::euler_zyx_checked(&r, "rotation", 1e-9).py_err(py)?;
     Ok(numpy::ndarray::Array1::from_iter(e.iter().copied()).into_pyarray(py))
 }
 
@@ -862,11 +952,16 @@ pub fn angular_velocity_to_euler_rates<'py>(
     let r = stewart_core::rotation::omega_to_euler_rates(&a, &w).ok_or_else(|| {
         raise(
             py,
-            "SingularityError",
+            Exc::Singularity,
             format!("pitch {} rad is ±90°: Euler rates are undefined", a[1]),
         )
     })?;
     Ok(numpy::ndarray::Array1::from_iter(r.iter().copied()).into_pyarray(py))
+}
+
+/// The `kappa_max` argument, 1e3 by default.
+fn kappa_of(obj: Option<&Bound<'_, PyAny>>) -> PyResult<f64> {
+    Ok(opt_real(obj, "kappa_max")?.unwrap_or(stewart_core::defaults::KAPPA_MAX))
 }
 
 /// `kappa_max` must be a number above 1 (the smallest condition number); NaN would switch the
