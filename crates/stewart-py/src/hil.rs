@@ -16,7 +16,7 @@ use stewart_core::{CommandKind, Measurement, Plant, PlantOptions, Pose, RunStatu
 
 use crate::control::PyMeasurement;
 use crate::convert::*;
-use crate::errors::{raise, IntoPy};
+use crate::errors::{raise, Exc, IntoPy};
 use crate::platform::PyPlatform;
 use crate::sim::{PyDisturbance, PySensors};
 use crate::trajectory::PyTrajectory;
@@ -53,7 +53,7 @@ fn hil_error(py: Python<'_>, e: HilError) -> PyErr {
                 .and_then(|m| m.getattr("HilError"))
                 .and_then(|c| c.call1((msg.as_str(),)))
                 .map(PyErr::from_value)
-                .unwrap_or_else(|_| raise(py, "StewartError", msg))
+                .unwrap_or_else(|_| raise(py, Exc::Stewart, msg))
         }
     }
 }
