@@ -1,7 +1,8 @@
 """Command-line entry point: ``stewart``.
 
 ``stewart list`` names the built-in scenarios; ``stewart run SCENARIO|FILE`` runs one and writes
-its result; ``stewart report`` runs the seed paper's scenarios and writes ``report.md``.
+its result; ``stewart serve SCENARIO|PLATFORM`` serves the plant to a HIL client over UDP;
+``stewart report`` runs the seed paper's scenarios and writes ``report.md``.
 
 Exit codes: 0 success; 1 a scenario's ``[expect]`` not met, or another failure; 2 a usage error,
 a missing scenario or a bad key in a scenario file; 3 an unreachable (or singular) pose; 4 a run
@@ -80,6 +81,10 @@ def _parser() -> argparse.ArgumentParser:
     work.add_argument("--resolution", type=int, default=121, help="grid points per slice axis")
     work.add_argument("--kappa-max", type=float, default=None, help="conditioning limit")
     work.add_argument("--no-figures", action="store_true", help="write the travel table only")
+    # Hardware-in-the-loop serving (stewart.hil).
+    from stewart.hil import add_serve_parser
+
+    add_serve_parser(sub)
     return parser
 
 
@@ -116,6 +121,10 @@ def main(argv: list[str] | None = None) -> int:
             return _report(args)
         if args.command == "workspace":
             return _workspace(args)
+        if args.command == "serve":
+            from stewart.hil import serve_command
+
+            return serve_command(args)
     except SimulationError as exc:
         _error(_stopped(exc))
         return EXIT_STOPPED

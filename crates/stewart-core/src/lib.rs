@@ -10,6 +10,8 @@ pub mod defaults;
 pub mod dynamics;
 pub mod error;
 pub mod friction;
+// Hardware-in-the-loop server (UDP).
+pub mod hil;
 pub mod kinematics;
 pub mod lu6;
 pub mod perturb;

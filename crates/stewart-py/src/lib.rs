@@ -6,6 +6,8 @@
 mod control;
 mod convert;
 pub mod errors;
+// Hardware-in-the-loop server.
+mod hil;
 mod platform;
 mod sim;
 mod trajectory;
@@ -66,5 +68,11 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     )?)?;
     // Workspace: pose and trajectory checks, maps.
     workspace::register(m)?;
+    // Hardware-in-the-loop server and protocol.
+    m.add_class::<hil::PyHilServer>()?;
+    m.add_function(wrap_pyfunction!(hil::hil_layout, m)?)?;
+    m.add_function(wrap_pyfunction!(hil::hil_encode, m)?)?;
+    m.add_function(wrap_pyfunction!(hil::hil_decode, m)?)?;
+    m.add_function(wrap_pyfunction!(hil::hil_measurement, m)?)?;
     Ok(())
 }
