@@ -7,7 +7,11 @@ origin and the angular velocity, both in the base frame; joint space is the six 
 """
 
 # Workspace: pose checks, maps, travel ranges (stewart.workspace).
-from stewart import workspace  # noqa: E402
+# Hardware-in-the-loop serving: stewart.hil.Server, stewart.hil.Client.
+from stewart import (
+    hil,  # noqa: E402
+    workspace,  # noqa: E402
+)
 from stewart._core import (
     DEFAULT_CONTROL_PERIOD,
     DEFAULT_CONTROL_RATE,
@@ -93,4 +97,5 @@ __all__ = [
     "simulate",
     "static_stiffness",
     "workspace",
+    "hil",
 ]
