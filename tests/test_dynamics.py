@@ -241,7 +241,9 @@ def test_without_gravity_nothing_needs_holding():
 @given(platform_names, workspace_poses, twists)
 def test_mass_matrix_derivative_minus_twice_christoffel_is_skew_symmetric(name, pose, twist):
     platform = PLATFORMS[name]
-    h = 1e-6
+    # The pose moves by 1e-6 whatever the twist's size: a fixed time step would leave a tiny
+    # twist's difference quotient to rounding alone.
+    h = 1e-6 / max(float(np.linalg.norm(twist)), 1e-6)
     zero = np.zeros(6)
     m_dot = (
         platform.joint_mass_matrix(along(pose, twist, zero, h)[0])
