@@ -10,6 +10,11 @@ import stewart
 import stewart._core
 import stewart.cli
 
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10: the backport, a dependency there
+    import tomli as tomllib
+
 REPO = Path(__file__).resolve().parent.parent
 
 BUILTIN_BASE = {
@@ -27,7 +32,6 @@ def test_the_extension_module_is_loaded_and_answers():
 
 
 def test_the_version_is_the_cargo_workspace_version_everywhere():
-    tomllib = pytest.importorskip("tomllib")  # standard library from Python 3.11
     with open(REPO / "Cargo.toml", "rb") as f:
         cargo_version = tomllib.load(f)["workspace"]["package"]["version"]
     assert stewart.__version__ == cargo_version

@@ -15,6 +15,11 @@ from hypothesis import strategies as st
 
 import stewart
 
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10: the backport, a dependency there
+    import tomli as tomllib
+
 Platform = stewart.Platform
 
 # The schema of model.md §5, table by table.
@@ -192,7 +197,6 @@ def test_dict_round_trip_gives_an_equal_platform(name):
 
 
 def test_the_toml_text_holds_the_same_keys_and_values_as_the_dict():
-    tomllib = pytest.importorskip("tomllib")  # standard library from Python 3.11
     for platform in PLATFORMS.values():
         assert tomllib.loads(platform.to_toml_string()) == platform.to_dict()
 

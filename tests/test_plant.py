@@ -43,6 +43,8 @@ def loop_of_steps(platform, controller, trajectory, ticks, *, pose, substeps, **
             "time": t,
             "pose": state.pose,
             "twist": state.twist,
+            "pose_desired": trajectory.sample(t)[0],
+            "pose_measured": m.pose,
             "q_desired": ref.q,
             "qd_desired": ref.qd,
             "qdd_desired": ref.qdd,
@@ -65,6 +67,18 @@ def loop_of_steps(platform, controller, trajectory, ticks, *, pose, substeps, **
         assert plant.time == t
         m = plant.step(u)
     return {name: np.array(v) for name, v in rows.items()}
+
+
+def record_loop(platform, controller, trajectory, ticks, pose, substeps, plant_kw):
+    plant = stewart.Plant(platform, substeps=substeps, **plant_kw)
+    rec = stewart.Recorder(plant, controller=controller, trajectory=trajectory)
+    m = plant.reset(pose)
+    for _ in range(ticks):
+        u = controller.update(m, trajectory.joint_reference(platform, m.time))
+        rec.record(m, u)
+        m = plant.step(u)
+    rec.record(m, controller.update(m, trajectory.joint_reference(platform, m.time)))
+    return rec.result()
 
 
 @pytest.mark.parametrize(
@@ -102,6 +116,12 @@ def test_a_python_loop_of_plant_steps_is_the_batch_run_exactly(platform, plant_k
     assert set(loop) == set(batch.arrays)
     for name, value in loop.items():
         assert np.array_equal(value, batch.arrays[name]), name
+    # The Recorder does the same bookkeeping, and saves the same metadata.
+    recorded = record_loop(platform, pd_plus(), CASE2, ticks, START_2MM, substeps, plant_kw)
+    assert set(recorded.arrays) == set(batch.arrays)
+    for name, value in recorded.arrays.items():
+        assert np.array_equal(value, batch.arrays[name]), name
+    assert recorded.metadata == batch.metadata
     if "sensors" in plant_kw:
         # The noise really was there: measured and true leg states differ.
         assert not np.array_equal(batch.qd_measured, batch.qd)

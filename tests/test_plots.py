@@ -1,4 +1,5 @@
-"""Each figure of `stewart.plotting` is written as a non-empty image; matplotlib stays optional."""
+"""Each figure of `stewart.plotting` is returned and written as a non-empty image; matplotlib
+stays optional."""
 
 from __future__ import annotations
 
@@ -40,32 +41,33 @@ def assert_png(path, min_bytes=10_000):
 )
 def test_each_time_history_figure_is_written_as_a_png(figure, run, tmp_path):
     _, result = run
-    path = figure(result, tmp_path / "sub" / f"{figure.__name__}.png")
-    assert path == tmp_path / "sub" / f"{figure.__name__}.png"
+    path = tmp_path / "sub" / f"{figure.__name__}.png"
+    fig = figure(result, path)
+    assert fig.axes
     assert_png(path)
 
 
 def test_leg_speeds_mark_published_values(run, tmp_path):
     _, result = run
     claimed = [0.43, 0.49, 0.48, 0.50, 0.50, 0.49]
-    assert_png(plotting.leg_speeds(result, tmp_path / "s.png", claimed=claimed, claimed_time=0.6))
+    plotting.leg_speeds(result, tmp_path / "s.png", claimed=claimed, claimed_time=0.6)
+    assert_png(tmp_path / "s.png")
     with pytest.raises(ValueError, match="six speeds"):
         plotting.leg_speeds(result, tmp_path / "bad.png", claimed=[0.4])
 
 
 def test_error_comparison_is_written(run, tmp_path):
     _, result = run
-    path = plotting.error_comparison(
-        {"disturbed": result}, tmp_path / "cmp.png", reference_lines={"seed": 0.006}
-    )
+    path = tmp_path / "cmp.png"
+    plotting.error_comparison({"disturbed": result}, path, reference_lines={"paper": 0.006})
     assert_png(path)
 
 
 def test_the_platform_is_drawn_at_chosen_instants(run, tmp_path):
     scenario, result = run
-    path = plotting.platform_drawing(
-        result, scenario.platform, tmp_path / "platform.png", times=(0.0, 0.25, 0.5, 1.0)
-    )
+    path = tmp_path / "platform.png"
+    fig = plotting.platform_drawing(result, scenario.platform, path, times=(0.0, 0.25, 0.5, 1.0))
+    assert len(fig.axes) == 4
     assert_png(path)
 
 

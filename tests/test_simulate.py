@@ -327,8 +327,9 @@ def test_a_duration_that_is_not_finite_and_non_negative_is_refused(duration):
 
 
 def test_a_result_survives_save_and_load_unchanged(zoh_run, tmp_path):
-    path = zoh_run.save(tmp_path / "run")
-    assert path.exists() and path.suffix == ".npz"
+    path = zoh_run.save(tmp_path / "run.dat")
+    assert path == tmp_path / "run.dat" and path.exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run.dat"]
     back = stewart.load(path)
     assert set(back.arrays) == set(zoh_run.arrays) == set(stewart.results.ARRAYS)
     for name, arr in zoh_run.arrays.items():
@@ -339,16 +340,23 @@ def test_a_result_survives_save_and_load_unchanged(zoh_run, tmp_path):
         None,
         "",
     )
-    assert (
-        back.metadata
-        == zoh_run.metadata
-        == {
-            "controller": "pd_plus",
-            "control_rate": 1000.0,
-            "duration": 1.0,
-            "actuator": "ideal",
-        }
+    assert back.metadata == zoh_run.metadata
+    meta = back.metadata
+    assert meta["stewart_version"] == stewart.__version__
+    assert meta["controller"] == {
+        "kind": "pd_plus",
+        "gains": {"kp": [KP] * 6, "kd": [KD] * 6},
+        "force_limit": None,
+    }
+    assert stewart.Platform.from_dict(meta["platform"]) == IDEAL
+    assert meta["trajectory"] == CASE2.description
+    assert (meta["control_rate"], meta["duration"], meta["substeps"], meta["actuator"]) == (
+        1000.0,
+        1.0,
+        10,
+        "ideal",
     )
+    assert meta["sensors"]["estimate_pose"] is False
 
 
 def test_a_stopped_result_keeps_where_and_why_through_save_and_load(tmp_path):
@@ -386,15 +394,33 @@ def test_the_csv_holds_every_component_of_every_array_in_order(zoh_run, tmp_path
 
 
 def test_the_csv_header_names_each_column_with_its_unit(zoh_run, tmp_path):
-    pd = pytest.importorskip("pandas")
     path = zoh_run.to_csv(tmp_path / "run.csv")
     with open(path, newline="") as f:
         header = next(csv.reader(f))
     data = np.loadtxt(path, delimiter=",", skiprows=1)
     assert len(header) == data.shape[1]
-    df = pd.read_csv(path)
-    np.testing.assert_array_equal(df["q_3 [m]"].to_numpy(), zoh_run.q[:, 2])
-    np.testing.assert_array_equal(df["pose_pz [m]"].to_numpy(), zoh_run.pose[:, 2])
+    assert header[:2] == ["time [s]", "pose_px [m]"]
+    assert "q_3 [m]" in header and "twist_wz [rad/s]" in header and "lyapunov [J]" in header
+
+
+def test_the_csv_reads_back_bit_for_bit_with_a_correctly_rounding_reader(zoh_run, tmp_path):
+    """Each value is the shortest decimal that names its double, so Python's `float` and
+    pandas' exact parser give every bit back; pandas 2's default fast parser keeps all but
+    the last unit in the last place."""
+    path = zoh_run.to_csv(tmp_path / "run.csv")
+    expected = np.column_stack([a.reshape(len(zoh_run), -1) for a in zoh_run.arrays.values()])
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))[1:]
+    np.testing.assert_array_equal(np.array([[float(v) for v in row] for row in rows]), expected)
+    # Shortest: no value has more digits than repr gives.
+    assert rows[0][0] == "0.0" and all(v == repr(float(v)) for v in rows[-1])
+    pd = pytest.importorskip("pandas")
+    pandas_2 = int(pd.__version__.split(".")[0]) < 3
+    exact = pd.read_csv(path, **({"float_precision": "round_trip"} if pandas_2 else {}))
+    np.testing.assert_array_equal(exact.to_numpy(), expected)
+    if pandas_2:
+        fast = pd.read_csv(path).to_numpy()
+        np.testing.assert_array_max_ulp(fast, expected, maxulp=1)
 
 
 # --- threads and signals ----------------------------------------------------------------

@@ -31,7 +31,7 @@ from stewart.errors import (
     StewartError,
     UnreachablePoseError,
 )
-from stewart.results import SimulationResult, load
+from stewart.results import Recorder, SimulationResult, load
 from stewart.simulation import simulate
 
 __all__ = [
@@ -45,6 +45,7 @@ __all__ = [
     "Plant",
     "PlantState",
     "Platform",
+    "Recorder",
     "Sensors",
     "SimulationError",
     "SimulationResult",

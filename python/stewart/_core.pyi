@@ -209,14 +209,20 @@ class Trajectory:
     def hold(pose: ArrayLike) -> Trajectory:
         """A constant pose (a set point)."""
     @staticmethod
-    def ramp_sine(base: ArrayLike, a: ArrayLike, b: ArrayLike, omega: float = ...) -> Trajectory:
-        """``x(t) = base + a t − b sin(omega t)`` per pose coordinate (``omega`` defaults to π)."""
+    def ramp_sine(
+        base: ArrayLike, a: ArrayLike, b: ArrayLike, omega: float = 3.141592653589793
+    ) -> Trajectory:
+        """``x(t) = base + a t − b sin(omega t)`` per pose coordinate (m, rad; ``omega`` rad/s).
+
+        Mind the minus sign: a heave starting upwards by 2 cm, ``z0 + 0.02 sin(omega t)``,
+        needs ``b = [0, 0, -0.02, 0, 0, 0]``. With ``a = b omega`` it starts at rest.
+        """
     @staticmethod
     def sampled(times: ArrayLike, poses: ArrayLike) -> Trajectory:
         """Poses at strictly increasing ``times``, interpolated by a natural cubic spline."""
     @staticmethod
     def case2_printed(home: ArrayLike | None = None) -> Trajectory:
-        """The seed's Case 2 time law as printed, as offsets from ``home``."""
+        """The paper's Case 2 time law as printed, as offsets from ``home``."""
     @staticmethod
     def case2_kane(home: ArrayLike | None = None) -> Trajectory:
         """The exact Kane law that Case 2 rounds: a transition to ``home + 2A`` over 2 s."""
@@ -230,6 +236,9 @@ class Trajectory:
         self, platform: Platform, times: ArrayLike
     ) -> tuple[_Array, _Array, _Array]:
         """``(q, qd, qdd)`` as ``(N, 6)`` arrays at the times ``(N,)``."""
+    @property
+    def description(self) -> dict[str, Any]:
+        """``kind`` and the constructor's arguments as plain values (saved in metadata)."""
 
 _Reference = JointReference | tuple[ArrayLike, ArrayLike, ArrayLike]
 
@@ -267,6 +276,10 @@ class Measurement:
     @property
     def platform(self) -> Platform:
         """The platform measured."""
+    @property
+    def twist(self) -> _Array:
+        """``J(pose)⁻¹ qd``: the twist ``[v; w]`` (base frame) the measured rates give at the
+        measurement's pose; raises ``SingularityError`` where ``J`` is singular."""
 
 @final
 class Controller:
@@ -277,7 +290,7 @@ class Controller:
         """PD with gravity compensation for a set point: ``u = G_q − K_p (q − q*) − K_d q̇``."""
     @staticmethod
     def pd_plus(kp: ArrayLike, kd: ArrayLike, force_limit: float | None = None) -> Controller:
-        """PD+ (Paden & Panja), the seed's tracking law."""
+        """PD+ (Paden & Panja), the paper's tracking law."""
     @staticmethod
     def slotine_li(
         lambda_: ArrayLike, kd: ArrayLike, force_limit: float | None = None
@@ -372,6 +385,12 @@ class Plant:
     @property
     def platform(self) -> Platform:
         """The platform."""
+    @property
+    def disturbance(self) -> Disturbance:
+        """The disturbance added to the leg forces (zero if none was given)."""
+    @property
+    def sensors(self) -> Sensors:
+        """The sensor models."""
     @property
     def state(self) -> PlantState:
         """The true state now, as a snapshot."""

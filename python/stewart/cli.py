@@ -1,7 +1,7 @@
 """Command-line entry point: ``stewart``.
 
 ``stewart list`` names the built-in scenarios; ``stewart run SCENARIO|FILE`` runs one and writes
-its result; ``stewart report`` runs the seed paper's scenarios and writes ``report.md``.
+its result; ``stewart report`` runs the paper's scenarios and writes ``report.md``.
 
 Exit codes: 0 success; 1 a scenario's ``[expect]`` not met, or another failure; 2 a usage error,
 a missing scenario or a bad key in a scenario file; 3 an unreachable (or singular) pose; 4 a run
@@ -195,7 +195,8 @@ def _plots(
         ]
         for name, job in jobs:
             bar.start(name)
-            written.append(job(out / name))
+            job(out / name)  # each returns its Figure and writes the file
+            written.append(out / name)
             bar.advance()
     if animate:
         if pl.animation_writer() is None:

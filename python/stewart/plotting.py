@@ -1,21 +1,29 @@
-"""Figures of a run, in the layout of the seed's figures (needs matplotlib: ``pip install
+"""Figures of a run, in the layout of the paper's figures (needs matplotlib: ``pip install
 'stewart[plot]'``).
 
-Every function takes a :class:`~stewart.SimulationResult` (and, for drawings of the mechanism,
-the :class:`~stewart.Platform`), writes one file and returns its path. matplotlib is imported
-inside the functions, with the non-interactive Agg canvas, so importing this module never needs
-it and never opens a window.
+Every figure function takes a :class:`~stewart.SimulationResult` (and, for drawings of the
+mechanism, the :class:`~stewart.Platform`) and returns the matplotlib ``Figure``, which a
+notebook displays. With ``path`` it also writes the figure to that file (PNG, SVG, PDF, ... by
+the suffix). With ``ax`` it draws into axes you made, e.g. ``fig, ax = plt.subplots()``, and
+returns their figure: one ``Axes`` for a one-panel figure, a sequence of them for the
+multi-panel ones (the number is given in each function). Without ``ax`` the figure is a bare
+``Figure`` on the non-interactive Agg canvas: importing this module never imports matplotlib,
+and no function opens a window.
+:func:`animation` is the exception: it writes a file and returns its path.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from stewart.results import SimulationResult
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 __all__ = [
     "actuator_forces",
@@ -29,7 +37,7 @@ __all__ = [
     "tracking_errors",
 ]
 
-#: Legs drawn together, as in the seed's Figs. 7–9 (a) legs 1–2, (b) 3–4, (c) 5–6.
+#: Legs drawn together, as in the paper's Figs. 7–9 (a) legs 1–2, (b) 3–4, (c) 5–6.
 LEG_PAIRS = ((0, 1), (2, 3), (4, 5))
 _COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")
 _DPI = 110
@@ -53,6 +61,31 @@ def _save(fig: Any, path: str | Path) -> Path:
     return path
 
 
+def _panels(
+    ax: Any, n: int, width: float, height: float, *, sharex: bool = True
+) -> tuple[Any, list[Any], bool]:
+    """``(figure, n axes, made)``: new axes on a new figure, or the ``n`` axes given as ``ax``."""
+    if ax is None:
+        fig = _figure(width, height, layout="constrained")
+        axes = list(np.atleast_1d(fig.subplots(n, 1, sharex=sharex)))
+        return fig, axes, True
+    if isinstance(ax, np.ndarray):
+        axes = list(ax.ravel())
+    elif isinstance(ax, (list, tuple)):
+        axes = list(ax)
+    else:
+        axes = [ax]
+    if len(axes) != n:
+        raise ValueError(f"ax: this figure draws {n} panel(s); got {len(axes)} axes")
+    return axes[0].figure, axes, False
+
+
+def _done(fig: Any, path: str | Path | None) -> Any:
+    if path is not None:
+        _save(fig, path)
+    return fig
+
+
 def _title(result: SimulationResult, what: str, title: str | None) -> str:
     if title is not None:
         return title
@@ -62,7 +95,8 @@ def _title(result: SimulationResult, what: str, title: str | None) -> str:
 
 def _by_pairs(
     result: SimulationResult,
-    path: str | Path,
+    path: str | Path | None,
+    ax: Any,
     desired: str,
     actual: str,
     ylabel: str,
@@ -70,10 +104,9 @@ def _by_pairs(
     scale: float = 1.0,
     marks: Sequence[tuple[float, float]] | None = None,
     marks_label: str = "",
-) -> Path:
+) -> Figure:
     t = result.arrays["time"]
-    fig = _figure(7.0, 7.5, layout="constrained")
-    axes = fig.subplots(3, 1, sharex=True)
+    fig, axes, made = _panels(ax, 3, 7.0, 7.5)
     for ax, (i, j), letter in zip(axes, LEG_PAIRS, "abc", strict=True):
         for leg in (i, j):
             c = _COLORS[leg]
@@ -108,16 +141,24 @@ def _by_pairs(
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=7, ncol=2 if marks is None else 3, loc="best")
     axes[-1].set_xlabel("time t (s)")
-    fig.suptitle(title)
-    return _save(fig, path)
+    if made:
+        fig.suptitle(title)
+    return _done(fig, path)
 
 
-def leg_lengths(result: SimulationResult, path: str | Path, *, title: str | None = None) -> Path:
+def leg_lengths(
+    result: SimulationResult,
+    path: str | Path | None = None,
+    *,
+    ax: Any = None,
+    title: str | None = None,
+) -> Figure:
     """Desired (dashed) and actual (solid) leg lengths in three panels, legs 1–2, 3–4 and 5–6
-    (the seed's Figs. 7 and 8)."""
+    (the paper's Figs. 7 and 8); ``ax``: three axes."""
     return _by_pairs(
         result,
         path,
+        ax,
         "q_desired",
         "q",
         "leg length L (m)",
@@ -127,14 +168,16 @@ def leg_lengths(result: SimulationResult, path: str | Path, *, title: str | None
 
 def leg_speeds(
     result: SimulationResult,
-    path: str | Path,
+    path: str | Path | None = None,
     *,
+    ax: Any = None,
     title: str | None = None,
     claimed: Sequence[float] | None = None,
     claimed_time: float | None = None,
-    claimed_label: str = "seed's claim",
-) -> Path:
-    """Desired and actual leg speeds dL/dt by pairs of legs (the seed's Figs. 9 and 13).
+    claimed_label: str = "paper's claim",
+) -> Figure:
+    """Desired and actual leg speeds dL/dt by pairs of legs (the paper's Figs. 9 and 13);
+    ``ax``: three axes.
 
     ``claimed`` (six speeds, m/s) at ``claimed_time`` (s) are marked with crosses, to set
     published values beside the computed curves.
@@ -147,6 +190,7 @@ def leg_speeds(
     return _by_pairs(
         result,
         path,
+        ax,
         "qd_desired",
         "qd",
         "leg speed dL/dt (m/s)",
@@ -157,13 +201,17 @@ def leg_speeds(
 
 
 def tracking_errors(
-    result: SimulationResult, path: str | Path, *, title: str | None = None
-) -> Path:
-    """The tracking error e = L − L_desired of the six legs (mm; the seed's Fig. 12)."""
+    result: SimulationResult,
+    path: str | Path | None = None,
+    *,
+    ax: Any = None,
+    title: str | None = None,
+) -> Figure:
+    """The tracking error e = L − L_desired of the six legs (mm; the paper's Fig. 12);
+    ``ax``: one axes."""
     t = result.arrays["time"]
     e = result.error * 1e3
-    fig = _figure(7.0, 4.0, layout="constrained")
-    ax = fig.subplots()
+    fig, (ax,), _ = _panels(ax, 1, 7.0, 4.0)
     for leg in range(6):
         ax.plot(t, e[:, leg], color=_COLORS[leg], lw=1.0, label=f"leg {leg + 1}")
     ax.axhline(0.0, color="k", lw=0.5)
@@ -172,20 +220,20 @@ def tracking_errors(
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8, ncol=3)
     ax.set_title(_title(result, "Tracking errors", title))
-    return _save(fig, path)
+    return _done(fig, path)
 
 
 def error_comparison(
     results: Mapping[str, SimulationResult],
-    path: str | Path,
+    path: str | Path | None = None,
     *,
+    ax: Any = None,
     title: str = "Largest tracking error over the six legs",
     reference_lines: Mapping[str, float] | None = None,
-) -> Path:
+) -> Figure:
     """``max_i |e_i(t)|`` (m, log scale) of several runs, labelled by the mapping's keys, with
-    optional horizontal lines (label → value in m), e.g. a published error."""
-    fig = _figure(7.0, 4.0, layout="constrained")
-    ax = fig.subplots()
+    optional horizontal lines (label → value in m), e.g. a published error; ``ax``: one axes."""
+    fig, (ax,), _ = _panels(ax, 1, 7.0, 4.0)
     for k, (label, result) in enumerate(results.items()):
         err = np.abs(result.error).max(axis=1)
         ax.semilogy(
@@ -202,20 +250,23 @@ def error_comparison(
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
     ax.set_title(title)
-    return _save(fig, path)
+    return _done(fig, path)
 
 
 def actuator_forces(
-    result: SimulationResult, path: str | Path, *, title: str | None = None
-) -> Path:
-    """The commanded leg forces (N; the seed's Fig. 14) and, with DC motors, the armature
-    voltages (V) and currents (A)."""
+    result: SimulationResult,
+    path: str | Path | None = None,
+    *,
+    ax: Any = None,
+    title: str | None = None,
+) -> Figure:
+    """The commanded leg forces (N; the paper's Fig. 14) and, with DC motors, the armature
+    voltages (V) and currents (A); ``ax``: three axes with DC motors, else one."""
     t = result.arrays["time"]
     motors = result.metadata.get("actuator", "") != "ideal" and bool(
         np.any(result.arrays["current"])
     )
-    fig = _figure(7.0, 7.5 if motors else 4.0, layout="constrained")
-    axes = np.atleast_1d(fig.subplots(3 if motors else 1, 1, sharex=True))
+    fig, axes, _ = _panels(ax, 3 if motors else 1, 7.0, 7.5 if motors else 4.0)
     for leg in range(6):
         axes[0].plot(
             t, result.arrays["force"][:, leg], color=_COLORS[leg], lw=1.0, label=f"leg {leg + 1}"
@@ -232,17 +283,21 @@ def actuator_forces(
         ax.grid(True, alpha=0.3)
     axes[-1].set_xlabel("time t (s)")
     axes[0].set_title(_title(result, "Actuator forces", title))
-    return _save(fig, path)
+    return _done(fig, path)
 
 
 def lyapunov_energy(
-    result: SimulationResult, path: str | Path, *, title: str | None = None
-) -> Path:
-    """The controller's Lyapunov function V (J, log scale) and the stored energies (J)."""
+    result: SimulationResult,
+    path: str | Path | None = None,
+    *,
+    ax: Any = None,
+    title: str | None = None,
+) -> Figure:
+    """The controller's Lyapunov function V (J, log scale) and the stored energies (J);
+    ``ax``: two axes."""
     t = result.arrays["time"]
     v = result.arrays["lyapunov"]
-    fig = _figure(7.0, 6.0, layout="constrained")
-    top, bottom = fig.subplots(2, 1, sharex=True)
+    fig, (top, bottom), _ = _panels(ax, 2, 7.0, 6.0)
     positive = v[v > 0]
     floor = positive.min() if positive.size else 1e-30
     top.semilogy(t, np.maximum(v, floor), color="tab:blue", lw=1.1)
@@ -257,7 +312,7 @@ def lyapunov_energy(
     bottom.set_xlabel("time t (s)")
     bottom.grid(True, alpha=0.3)
     bottom.legend(fontsize=8)
-    return _save(fig, path)
+    return _done(fig, path)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -328,30 +383,37 @@ def _pose_at(result: SimulationResult, t: float) -> tuple[float, np.ndarray]:
 def platform_drawing(
     result: SimulationResult,
     platform: Any,
-    path: str | Path,
+    path: str | Path | None = None,
     *,
+    ax: Any = None,
     times: Sequence[float] | None = None,
     title: str | None = None,
-) -> Path:
+) -> Figure:
     """3D drawings of the platform (base joints, platform joints, legs) at chosen instants
-    (s; default start, middle and end of the run), one panel each, from the result's poses."""
+    (s; default start, middle and end of the run), one panel each, from the result's poses;
+    ``ax``: one 3D axes (``projection="3d"``) per instant."""
     t = result.arrays["time"]
     if times is None:
         times = (float(t[0]), float(t[len(t) // 2]), float(t[-1]))
     samples = [_pose_at(result, s) for s in times]
-    fig = _figure(3.6 * len(samples), 4.4)
-    fig.subplots_adjust(left=0.02, right=0.96, bottom=0.04, top=0.80, wspace=0.15)
     poses = np.array([p for _, p in samples])
-    for k, (tk, pose) in enumerate(samples):
-        ax = fig.add_subplot(1, len(samples), k + 1, projection="3d")
+    if ax is None:
+        fig = _figure(3.6 * len(samples), 4.4)
+        fig.subplots_adjust(left=0.02, right=0.96, bottom=0.04, top=0.80, wspace=0.15)
+        axes = [
+            fig.add_subplot(1, len(samples), k + 1, projection="3d") for k in range(len(samples))
+        ]
+        fig.suptitle(_title(result, "Platform", title), y=0.97)
+    else:
+        fig, axes, _ = _panels(ax, len(samples), 0.0, 0.0)
+    for ax, (tk, pose) in zip(axes, samples, strict=True):
         _draw(ax, platform, pose)
         _frame_axes(ax, platform, poses)
         ax.view_init(elev=22, azim=-60)
         ax.set_title(
             f"t = {tk:.2f} s\nP = ({pose[0]:.3f}, {pose[1]:.3f}, {pose[2]:.3f}) m", fontsize=9
         )
-    fig.suptitle(_title(result, "Platform", title), y=0.97)
-    return _save(fig, path)
+    return _done(fig, path)
 
 
 def animation_writer() -> tuple[str, str] | None:

@@ -1,8 +1,8 @@
-"""``stewart report``: the seed paper's scenarios run, and its numbers set beside ours.
+"""``stewart report``: the paper's scenarios run, and its numbers set beside ours.
 
 :func:`write_report` runs the built-in paper scenarios, writes ``report.md`` with a table of the
 paper's claims and our values, the scenario checks, and (with matplotlib) the figures in the
-layout of the seed's, plus the results as ``.npz`` files.
+layout of the paper's, plus the results as ``.npz`` files.
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ __all__ = [
 #: The built-in scenarios the report runs, in this order.
 SCENARIOS = ("case1", "case1_disturbed", "case1_fast", "case2", "case2_disturbed", "case2_kane")
 
-#: The seed's numbers (the paper's §VIII and abstract).
+#: The paper's numbers (its §VIII and abstract).
 PAPER: dict[str, Any] = {
     "case1_track_time": 0.4,  # s, "tracks the set point value at 0.4 sec" (Fig. 7)
     "case2_error": 0.006,  # m, 0.3–0.8 s (Fig. 8) and after 0.8 s with the disturbance
@@ -234,7 +234,7 @@ def _table_rows(runs: dict[str, Run], n: dict[str, Any]) -> list[tuple[str, str,
             )
         rows.append(
             (
-                f"Case 1 with the seed's timing (transition over 0–{c1f['tf']} s)",
+                f"Case 1 with the paper's timing (transition over 0–{c1f['tf']} s)",
                 f"{PAPER['case1_track_time']} s",
                 f"{_s(c1f['settling'])}, max |e| {_sci(c1f['max_error'])}{sat_text}",
                 "case1_fast",
@@ -354,12 +354,12 @@ def render(
     )
     add(
         f"- PD+ (Paden & Panja, dynamics.md §4.2) with K_p = {kp:g} N/m and K_d = {kd:g} N·s/m "
-        "on every leg (the seed states no gains), at "
+        "on every leg (the paper states no gains), at "
         f"{sc.control_rate:g} Hz with {sc.substeps} RK4 substeps per period;"
     )
     if t_d is not None:
         add(
-            "- the seed's unit step disturbance: d(t) = d₀ H(t − t_d) on every leg in the plant "
+            "- the paper's unit step disturbance: d(t) = d₀ H(t − t_d) on every leg in the plant "
             f"only, d₀ = 1 N, t_d = {t_d:g} s (so the figures show the step on its own);"
         )
     add(
@@ -367,7 +367,7 @@ def render(
         "reached through Kane's transition, because PD+ needs a C² reference;"
     )
     add(
-        "- Case 2: the seed's printed time law (`Trajectory.case2_printed`), and the exact "
+        "- Case 2: the paper's printed time law (`Trajectory.case2_printed`), and the exact "
         "Kane law it rounds (`case2_kane`)."
     )
     add("")
@@ -380,12 +380,12 @@ def render(
     add("")
     sp = numbers.get("speeds")
     if sp:
-        add("## The leg speeds: the seed's values do not follow from its trajectory")
+        add("## The leg speeds: the paper's values do not follow from its trajectory")
         add("")
         claim = np.asarray(PAPER["leg_speeds"])
         ratio = claim / sp["desired_max"]
         add(
-            f"The seed reports maximum leg speeds of {_vec(claim, '{:.2f}')} m/s, reached at "
+            f"The paper reports maximum leg speeds of {_vec(claim, '{:.2f}')} m/s, reached at "
             f"{PAPER['leg_speed_time']} s. The speeds its stated Case 2 trajectory demands are "
             "computed exactly from the inverse kinematics (`q̇_d = J t_d`, dynamics.md §5): their "
             f"maxima are {_vec(sp['desired_max'])} m/s, all at the end of the window (t = "
@@ -400,12 +400,12 @@ def render(
             add(
                 "The exact Kane law (`case2_kane`) does not explain them either (maxima "
                 f"{_vec(sp['kane_max'])} m/s), nor does reading z as absolute (dynamics.md §5: "
-                "max 0.113 m/s, and legs of 0.015–0.12 m, outside any stroke). The seed's number "
+                "max 0.113 m/s, and legs of 0.015–0.12 m, outside any stroke). The paper's number "
                 "is unverified; no test targets it."
             )
             add("")
         add(
-            "The seed also blames the non-zero start and end speeds on the modelling. They are "
+            "The paper also blames the non-zero start and end speeds on the modelling. They are "
             "in the reference itself: the printed law is the first half of a Kane transition "
             "with rounded sine coefficients, so it starts with non-zero rates (desired leg rates "
             f"at t = 0: {_vec(sp['start'], '{:+.4f}')} m/s) and ends at its peak speed."
@@ -421,7 +421,7 @@ def render(
             "- **Tracking error.** With the exact model, PD+ tracks Case 2 to a few micrometres "
             "(what remains is of the order of the 1 kHz zero-order hold and the current loop). A "
             f"constant 1 N disturbance leaves the offset d₀/K_p = {_sci(offset)} (PD+ has no "
-            "integral action), which is what we measure. The seed's 0.006 m would, by the same "
+            "integral action), which is what we measure. The paper's 0.006 m would, by the same "
             f"law, need K_p ≈ {kp_needed:.0f} N/m, but it states no gains, so the two cannot be "
             "compared beyond that."
         )
@@ -439,7 +439,7 @@ def render(
             else ""
         )
         add(
-            "- **Case 1 timing.** The seed does not say how the set point is approached. A Kane "
+            "- **Case 1 timing.** The paper does not say how the set point is approached. A Kane "
             f"transition over {c1f['tf']} s asks leg {leg + 1} for {peak[leg]:.3f} m/s{limit}. "
             f"The `case1` scenarios use {numbers.get('case1', {}).get('tf', '?')} s, the "
             "shortest transition in steps of 0.1 s that keeps the drives below their voltage "
@@ -451,7 +451,7 @@ def render(
         lo, hi = PAPER["force_range"]
         ours = "; ".join(f"{k}: {_forces(v)}" for k, v in ranges.items())
         add(
-            f"- **Forces.** The seed's {lo:g} to {hi:g} N (Fig. 14) come from its ADAMS model "
+            f"- **Forces.** The paper's {lo:g} to {hi:g} N (Fig. 14) come from its ADAMS model "
             f"under Case 2, with gains it does not state. Ours are {ours}. The Case 2 forces are "
             "mostly the gravity and inertia feed-forward of PD+ (about 4.1 N per leg to hold the "
             "platform at home) and depend little on the gains, since the errors stay tiny."
@@ -495,14 +495,14 @@ def render(
 # Figures and the whole report
 
 
-def _figure_plan(runs: dict[str, Run]) -> list[tuple[str, str, str, Callable[[Path], Path]]]:
+def _figure_plan(runs: dict[str, Run]) -> list[tuple[str, str, str, Callable[[Path], object]]]:
     """(section, caption, file name, writer) for each figure of the report."""
     from stewart import plotting as pl
 
     claim = {"claimed": PAPER["leg_speeds"], "claimed_time": PAPER["leg_speed_time"]}
-    plan: list[tuple[str, str, str, Callable[[Path], Path]]] = []
+    plan: list[tuple[str, str, str, Callable[[Path], object]]] = []
 
-    def add(section: str, caption: str, fname: str, fn: Callable[[Path], Path]) -> None:
+    def add(section: str, caption: str, fname: str, fn: Callable[[Path], object]) -> None:
         plan.append((section, caption, fname, fn))
 
     def res(name: str) -> SimulationResult:
@@ -512,7 +512,7 @@ def _figure_plan(runs: dict[str, Run]) -> list[tuple[str, str, str, Callable[[Pa
         r = res("case1_disturbed")
         add(
             "Case 1: static reference",
-            "Desired and actual leg lengths with the unit step disturbance (seed Fig. 7)",
+            "Desired and actual leg lengths with the unit step disturbance (the paper's Fig. 7)",
             "case1_disturbed_leg_lengths.png",
             lambda p: pl.leg_lengths(r, p),
         )
@@ -547,13 +547,13 @@ def _figure_plan(runs: dict[str, Run]) -> list[tuple[str, str, str, Callable[[Pa
         rf = res("case1_fast")
         add(
             "Case 1: static reference",
-            "With the seed's 0.4 s transition: leg lengths lag while the drives saturate",
+            "With the paper's 0.4 s transition: leg lengths lag while the drives saturate",
             "case1_fast_leg_lengths.png",
             lambda p: pl.leg_lengths(rf, p),
         )
         add(
             "Case 1: static reference",
-            "With the seed's 0.4 s transition: forces, and voltages at the 24 V limit",
+            "With the paper's 0.4 s transition: forces, and voltages at the 24 V limit",
             "case1_fast_forces.png",
             lambda p: pl.actuator_forces(rf, p),
         )
@@ -561,14 +561,14 @@ def _figure_plan(runs: dict[str, Run]) -> list[tuple[str, str, str, Callable[[Pa
         rd = res("case2_disturbed")
         add(
             "Case 2: trajectory reference",
-            "Desired and actual leg lengths with the unit step disturbance (seed Fig. 8)",
+            "Desired and actual leg lengths with the unit step disturbance (the paper's Fig. 8)",
             "case2_disturbed_leg_lengths.png",
             lambda p: pl.leg_lengths(rd, p),
         )
         add(
             "Case 2: trajectory reference",
-            "Leg speeds with the disturbance (seed Fig. 9); "
-            "crosses: the seed's claimed maxima at 0.6 s",
+            "Leg speeds with the disturbance (the paper's Fig. 9); "
+            "crosses: the paper's claimed maxima at 0.6 s",
             "case2_disturbed_leg_speeds.png",
             lambda p: pl.leg_speeds(rd, p, **claim),
         )
@@ -583,19 +583,20 @@ def _figure_plan(runs: dict[str, Run]) -> list[tuple[str, str, str, Callable[[Pa
         plat2 = runs["case2"].scenario.platform
         add(
             "Case 2: trajectory reference",
-            "Leg speeds without disturbance (seed Fig. 13); crosses: the seed's claimed maxima",
+            "Leg speeds without disturbance (the paper's Fig. 13); "
+            "crosses: the paper's claimed maxima",
             "case2_leg_speeds.png",
             lambda p: pl.leg_speeds(r2, p, **claim),
         )
         add(
             "Case 2: trajectory reference",
-            "Tracking errors without disturbance (seed Fig. 12)",
+            "Tracking errors without disturbance (the paper's Fig. 12)",
             "case2_errors.png",
             lambda p: pl.tracking_errors(r2, p),
         )
         add(
             "Case 2: trajectory reference",
-            "Actuator forces (seed Fig. 14), voltages and currents",
+            "Actuator forces (the paper's Fig. 14), voltages and currents",
             "case2_forces.png",
             lambda p: pl.actuator_forces(r2, p),
         )
@@ -619,7 +620,7 @@ def _figure_plan(runs: dict[str, Run]) -> list[tuple[str, str, str, Callable[[Pa
             lines["d₀/K_p"] = offset
         add(
             "Case 2: trajectory reference",
-            "Largest tracking error of the Case 2 runs, log scale, beside the seed's 0.006 m",
+            "Largest tracking error of the Case 2 runs, log scale, beside the paper's 0.006 m",
             "case2_error_comparison.png",
             lambda p: pl.error_comparison(group, p, reference_lines=lines),
         )
@@ -648,7 +649,7 @@ def write_report(
         if say is not None:
             say(text)
 
-    plan: list[tuple[str, str, str, Callable[[Path], Path]]] = []
+    plan: list[tuple[str, str, str, Callable[[Path], object]]] = []
     written: list[Path] = []
     can_plot = figures
     if figures:
@@ -678,7 +679,8 @@ def write_report(
             bar.total = len(SCENARIOS) + len(plan) + (1 if writer else 0) + 1
             for section, caption, fname, fn in plan:
                 bar.start(fname)
-                path = fn(out / "figures" / fname)
+                path = out / "figures" / fname
+                fn(path)  # draws the figure and writes it to path
                 written.append(path)
                 figure_index.setdefault(section, []).append((caption, f"figures/{path.name}"))
                 bar.advance()

@@ -1,19 +1,34 @@
-"""The record of a closed-loop run, with named arrays in SI units."""
+"""The record of a closed-loop run, with named arrays in SI units.
+
+:func:`stewart.simulate` returns a :class:`SimulationResult`; a :class:`Recorder` builds the
+same record from a Python loop of :meth:`stewart.Plant.step`. :meth:`SimulationResult.save`
+and :func:`load` keep the arrays, the status and the metadata (controller, gains, platform,
+trajectory, package version) in one ``.npz`` file.
+"""
 
 from __future__ import annotations
 
 import json
+import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+    from stewart import _core
 
 #: Per-tick arrays of a result: name -> (unit, description). Rows are control ticks.
 ARRAYS: dict[str, tuple[str, str]] = {
     "time": ("s", "time of the control tick t_k = k T_c"),
     "pose": ("m, rad", "true pose [px, py, pz, roll, pitch, yaw]"),
     "twist": ("m/s, rad/s", "true twist [v; w], both in the base frame"),
+    "pose_desired": ("m, rad", "the trajectory's pose at t_k"),
+    "pose_measured": ("m, rad", "the pose the controller used: true, or estimated by FK"),
     "q_desired": ("m", "desired leg lengths"),
     "qd_desired": ("m/s", "desired leg rates"),
     "qdd_desired": ("m/s^2", "desired leg accelerations"),
@@ -33,10 +48,15 @@ ARRAYS: dict[str, tuple[str, str]] = {
 
 @dataclass
 class SimulationResult:
-    """Arrays of a run (see :data:`ARRAYS` for units) and how it ended.
+    """Arrays of a run (see :data:`ARRAYS` for names and units) and how it ended.
 
-    ``status`` is ``"completed"``, ``"stopped"`` (an event; ``stop_time``, ``stop_leg`` 1–6 or
-    None, ``stop_reason`` say which) or ``"interrupted"``.
+    Each array is an attribute too: ``result.q`` is ``result.arrays["q"]``, one row per control
+    tick. ``status`` is ``"completed"``, ``"stopped"`` (an event; ``stop_time``, ``stop_leg``
+    1–6 or None, ``stop_reason`` say which) or ``"interrupted"``. ``metadata`` says what was
+    run: ``stewart_version``, ``controller`` (``kind``, ``gains``, ``force_limit``),
+    ``platform`` (the parameter file as a dict), ``actuator``, ``trajectory`` (its
+    ``description``), ``control_rate`` (Hz), ``substeps``, ``duration`` (s), ``sensors`` and,
+    for a scenario, ``scenario``; every value is plain JSON.
     """
 
     arrays: dict[str, np.ndarray]
@@ -92,7 +112,9 @@ class SimulationResult:
         return f"SimulationResult({len(t)} ticks to {end}, {self.status}{extra})"
 
     def save(self, path: str | Path) -> Path:
-        """Writes the arrays and status to a compressed ``.npz`` file; returns its path."""
+        """Writes the arrays, status and metadata to a compressed NumPy archive at exactly
+        ``path`` (whatever its suffix: ``load`` reads it back from the same name); returns it.
+        """
         path = Path(path)
         meta = {
             "status": self.status,
@@ -101,8 +123,38 @@ class SimulationResult:
             "stop_reason": self.stop_reason,
             "metadata": self.metadata,
         }
-        np.savez_compressed(path, __meta__=np.array(json.dumps(meta)), **self.arrays)
-        return path if path.suffix == ".npz" else path.with_name(path.name + ".npz")
+        # A file object, so that NumPy does not append ".npz" to another suffix.
+        with open(path, "wb") as f:
+            np.savez_compressed(f, __meta__=np.array(json.dumps(meta)), **self.arrays)
+        return path
+
+    def plot(self, kind: str = "tracking_errors", *, ax: Any = None, **kwargs: Any) -> Figure:
+        """A figure of the run (needs matplotlib), returned as a ``Figure`` (a notebook shows
+        it). ``kind`` names a function of :mod:`stewart.plotting`: ``"leg_lengths"``,
+        ``"leg_speeds"``, ``"tracking_errors"`` (default), ``"actuator_forces"``,
+        ``"lyapunov_energy"`` or ``"platform_drawing"`` (drawn on the platform saved in the
+        metadata). ``ax`` and the other keywords (``path``, ``title``, ...) go to that function.
+        """
+        from stewart import plotting
+
+        kinds = {
+            "leg_lengths": plotting.leg_lengths,
+            "leg_speeds": plotting.leg_speeds,
+            "tracking_errors": plotting.tracking_errors,
+            "actuator_forces": plotting.actuator_forces,
+            "lyapunov_energy": plotting.lyapunov_energy,
+        }
+        if kind == "platform_drawing":
+            from stewart import Platform
+
+            if "platform" not in self.metadata:
+                raise ValueError("this result's metadata has no platform to draw")
+            platform = Platform.from_dict(self.metadata["platform"])
+            return plotting.platform_drawing(self, platform, ax=ax, **kwargs)
+        if kind not in kinds:
+            names = ", ".join(repr(k) for k in [*kinds, "platform_drawing"])
+            raise ValueError(f"unknown plot kind {kind!r}; expected one of {names}")
+        return kinds[kind](self, ax=ax, **kwargs)
 
     def to_dataframe(self) -> Any:
         """The per-tick arrays as a pandas DataFrame (needs pandas), one column per component."""
@@ -117,7 +169,13 @@ class SimulationResult:
         return pd.DataFrame(cols).set_index("time")
 
     def to_csv(self, path: str | Path) -> Path:
-        """Writes the per-tick arrays as CSV: one column per component, named with its unit."""
+        """Writes the per-tick arrays as CSV: one column per component, named with its unit.
+
+        Each value is written as the shortest decimal that reads back as the same double, so
+        any correctly rounding reader gets every bit back: ``numpy.loadtxt``, Python's
+        ``float``, pandas 3, or pandas 2 with ``read_csv(path, float_precision="round_trip")``.
+        (pandas 2's default parser is faster but may be one unit in the last place off.)
+        """
         path = Path(path)
         header: list[str] = []
         columns: list[np.ndarray] = []
@@ -125,7 +183,11 @@ class SimulationResult:
             for label, unit in _components(name, arr):
                 header.append(f"{label} [{unit}]")
             columns.append(arr.reshape(len(arr), -1))
-        np.savetxt(path, np.hstack(columns), delimiter=",", header=",".join(header), comments="")
+        table = np.hstack(columns) if columns else np.zeros((0, 0))
+        with open(path, "w", encoding="utf-8", newline="\n") as f:
+            f.write(",".join(header) + "\n")
+            for row in table.tolist():
+                f.write(",".join(map(repr, row)) + "\n")
         return path
 
 
@@ -157,11 +219,12 @@ _LABELS = {
         ("wz", "rad/s"),
     ],
 }
+_LABELS["pose_desired"] = _LABELS["pose_measured"] = _LABELS["pose"]
 
 
 def load(path: str | Path) -> SimulationResult:
-    """Reads a result written by :meth:`SimulationResult.save`."""
-    with np.load(Path(path), allow_pickle=False) as data:
+    """Reads a result written by :meth:`SimulationResult.save`, from the same path."""
+    with open(Path(path), "rb") as f, np.load(f, allow_pickle=False) as data:
         meta = json.loads(str(data["__meta__"]))
         arrays = {k: data[k] for k in data.files if k != "__meta__"}
     return SimulationResult(
@@ -172,3 +235,173 @@ def load(path: str | Path) -> SimulationResult:
         stop_reason=meta["stop_reason"],
         metadata=meta.get("metadata", {}),
     )
+
+
+def plain(value: Any) -> Any:
+    """``value`` as plain JSON values: arrays and tuples become lists, NumPy scalars floats."""
+    if isinstance(value, Mapping):
+        return {str(k): plain(v) for k, v in value.items()}
+    if isinstance(value, np.ndarray):
+        return plain(value.tolist())
+    if isinstance(value, (list, tuple)):
+        return [plain(v) for v in value]
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
+def run_metadata(
+    platform: _core.Platform,
+    controller: _core.Controller | None,
+    trajectory: _core.Trajectory | None,
+    *,
+    control_rate: float,
+    substeps: int,
+    duration: float | None = None,
+    sensors: _core.Sensors | None = None,
+) -> dict[str, Any]:
+    """What a result saves about its run (see :class:`SimulationResult`), as plain JSON."""
+    from stewart import __version__
+
+    meta: dict[str, Any] = {
+        "stewart_version": __version__,
+        "controller": None
+        if controller is None
+        else {
+            "kind": controller.kind,
+            "gains": controller.gains,
+            "force_limit": controller.force_limit,
+        },
+        "platform": platform.to_dict(),
+        "actuator": platform.actuator_kind,
+        "trajectory": None if trajectory is None else trajectory.description,
+        "control_rate": float(control_rate),
+        "substeps": int(substeps),
+        "duration": None if duration is None else float(duration),
+    }
+    if sensors is None:
+        from stewart import Sensors
+
+        sensors = Sensors()
+    meta["sensors"] = {
+        name: getattr(sensors, name)
+        for name in ("quantization", "length_noise", "rate_noise", "seed", "estimate_pose")
+    }
+    return plain(meta)
+
+
+class Recorder:
+    """Turns a Python loop of :meth:`stewart.Plant.step` into a :class:`SimulationResult`, with
+    the arrays, units and metadata of :func:`stewart.simulate`::
+
+        plant = stewart.Plant(platform)
+        rec = stewart.Recorder(plant, controller=ctrl, trajectory=traj)
+        m = plant.reset(*traj.task(0.0)[:2])
+        for _ in range(1000):
+            ref = traj.joint_reference(platform, m.time)
+            u = ctrl.update(m, ref)
+            rec.record(m, u, ref)   # the tick's state, before u acts
+            m = plant.step(u)
+        rec.record(m, ctrl.update(m, traj.joint_reference(platform, m.time)))
+        result = rec.result()
+
+    Call :meth:`record` once per tick with the tick's measurement, before ``plant.step``.
+    ``reference`` defaults to ``trajectory``'s at the tick; ``pose_desired`` needs
+    ``trajectory`` and ``lyapunov`` needs ``controller`` (NaN without them). Such a loop gives
+    the arrays of ``simulate`` bit for bit.
+    """
+
+    def __init__(
+        self,
+        plant: _core.Plant,
+        *,
+        controller: _core.Controller | None = None,
+        trajectory: _core.Trajectory | None = None,
+        metadata: Mapping[str, Any] | None = None,
+    ) -> None:
+        self.plant = plant
+        self.controller = controller
+        self.trajectory = trajectory
+        self.extra = dict(metadata or {})
+        self._rows: dict[str, list[Any]] = {name: [] for name in ARRAYS}
+
+    def __len__(self) -> int:
+        return len(self._rows["time"])
+
+    def record(
+        self,
+        measurement: _core.Measurement,
+        command: Any,
+        reference: _core.JointReference | Sequence[Any] | None = None,
+    ) -> None:
+        """Records the tick of ``measurement`` (the plant's current tick) and the ``command``
+        about to be applied (N, or A or V for the plant's command kind)."""
+        from stewart import InputError, JointReference
+
+        plant = self.plant
+        t = measurement.time
+        if t != plant.time:
+            raise InputError(
+                f"invalid `measurement`: its time {t} s is not the plant's tick {plant.time} s; "
+                "record each tick before `plant.step`"
+            )
+        if reference is None:
+            if self.trajectory is None:
+                raise InputError("invalid `reference`: needed when the Recorder has no trajectory")
+            reference = self.trajectory.joint_reference(plant.platform, t)
+        if not isinstance(reference, JointReference):
+            reference = JointReference(*reference)
+        u = np.asarray(command, dtype=float)
+        if u.shape != (6,):
+            raise InputError(f"invalid `command`: expected 6 values, got shape {u.shape}")
+        state = plant.state
+        energy = plant.energy()
+        nan6 = np.full(6, math.nan)
+        row = {
+            "time": t,
+            "pose": state.pose,
+            "twist": state.twist,
+            "pose_desired": nan6 if self.trajectory is None else self.trajectory.sample(t)[0],
+            "pose_measured": measurement.pose,
+            "q_desired": reference.q,
+            "qd_desired": reference.qd,
+            "qdd_desired": reference.qdd,
+            "q": state.q,
+            "qd": state.qd,
+            "q_measured": measurement.q,
+            "qd_measured": measurement.qd,
+            "force": u,
+            "current": state.current,
+            "voltage": plant.last_voltage,
+            # As simulate: a step or sample on a tick counts from that tick on.
+            "disturbance": plant.disturbance.at(t + 1e-9 * (1.0 / plant.control_rate)),
+            "energy": energy["total"],
+            "actuator_energy": energy["actuator"],
+            "lyapunov": math.nan
+            if self.controller is None
+            else self.controller.lyapunov(measurement, reference),
+        }
+        for name, value in row.items():
+            self._rows[name].append(value)
+
+    def result(self, status: str = "completed") -> SimulationResult:
+        """The ticks recorded so far as a result (the Recorder can go on recording)."""
+        arrays = {}
+        for name, rows in self._rows.items():
+            shape = (len(rows),) if name in _SCALARS else (len(rows), 6)
+            arrays[name] = np.array(rows, dtype=float).reshape(shape)
+        t = arrays["time"]
+        meta = run_metadata(
+            self.plant.platform,
+            self.controller,
+            self.trajectory,
+            control_rate=self.plant.control_rate,
+            substeps=self.plant.substeps,
+            duration=max(len(t) - 1, 0) / self.plant.control_rate,
+            sensors=self.plant.sensors,
+        )
+        meta.update(plain(self.extra))
+        return SimulationResult(arrays=arrays, status=status, metadata=meta)
+
+
+_SCALARS = {"time", "energy", "actuator_energy", "lyapunov"}

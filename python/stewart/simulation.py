@@ -9,7 +9,7 @@ import numpy as np
 
 from stewart import _core
 from stewart.errors import SimulationError
-from stewart.results import SimulationResult
+from stewart.results import SimulationResult, run_metadata
 
 
 def simulate(
@@ -75,12 +75,15 @@ def simulate(
         stop_time=None if status == "completed" else time,
         stop_leg=leg,
         stop_reason=reason,
-        metadata={
-            "controller": controller.kind,
-            "control_rate": rate,
-            "duration": float(duration),
-            "actuator": platform.actuator_kind,
-        },
+        metadata=run_metadata(
+            platform,
+            controller,
+            trajectory,
+            control_rate=rate,
+            substeps=_core.Plant(platform, control_rate=rate, substeps=substeps).substeps,
+            duration=float(duration),
+            sensors=sensors,
+        ),
     )
     if status == "stopped" and on_event == "raise":
         err = SimulationError(

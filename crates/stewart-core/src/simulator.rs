@@ -130,6 +130,10 @@ pub struct SimResult {
     pub pose: Vec<Vector6<f64>>,
     /// True twist `[v; w]` in B (m/s, rad/s).
     pub twist: Vec<Vector6<f64>>,
+    /// The trajectory's pose at `t_k` (m, rad).
+    pub pose_desired: Vec<Vector6<f64>>,
+    /// The pose the controller used: the true pose, or its estimate from the measured legs.
+    pub pose_measured: Vec<Vector6<f64>>,
     /// Desired leg lengths (m), rates (m/s) and accelerations (m/s²).
     pub q_desired: Vec<Vector6<f64>>,
     pub qd_desired: Vec<Vector6<f64>>,
@@ -216,6 +220,8 @@ pub fn simulate(
     for v in [
         &mut r.pose,
         &mut r.twist,
+        &mut r.pose_desired,
+        &mut r.pose_measured,
         &mut r.q_desired,
         &mut r.qd_desired,
         &mut r.qdd_desired,
@@ -235,7 +241,8 @@ pub fn simulate(
     let estimating = options.plant.sensors.estimate_pose;
     for k in 0..n {
         let t = k as f64 * tc;
-        let reference = platform.joint_reference(&trajectory.sample(t))?;
+        let sample = trajectory.sample(t);
+        let reference = platform.joint_reference(&sample)?;
         let stop = |e: Error| match e {
             Error::Simulation { time, leg, reason } => RunStatus::Stopped { time, leg, reason },
             other => RunStatus::Stopped {
@@ -264,6 +271,8 @@ pub fn simulate(
         r.time.push(t);
         r.pose.push(state.pose().to_vector());
         r.twist.push(state.twist);
+        r.pose_desired.push(sample.pose);
+        r.pose_measured.push(meas.pose.to_vector());
         r.q_desired.push(reference.q);
         r.qd_desired.push(reference.qd);
         r.qdd_desired.push(reference.qdd);

@@ -140,6 +140,23 @@ impl PyMeasurement {
     fn platform(&self, py: Python<'_>) -> Py<PyPlatform> {
         self.platform.clone_ref(py)
     }
+    /// The twist `[v; w]` (base frame, m/s and rad/s) that the measured leg rates give at the
+    /// measurement's pose: `J(pose)⁻¹ qd`. With the true pose and exact rates it is the true
+    /// twist; with an estimated pose or noisy rates it carries their errors. Raises
+    /// `SingularityError` where `J` cannot be inverted.
+    #[getter]
+    fn twist<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let p = &self.platform.get().inner;
+        let legs = p.inverse_kinematics(&self.inner.pose).py_err(py)?;
+        match legs.jacobian.lu().solve(&self.inner.qdot) {
+            Some(t) if t.iter().all(|v| v.is_finite()) => Ok(py6(py, &t)),
+            _ => Err(crate::errors::raise(
+                py,
+                "SingularityError",
+                "the Jacobian is singular at the measurement's pose: no twist".to_string(),
+            )),
+        }
+    }
     fn __repr__(&self) -> String {
         format!(
             "Measurement(time={}, q={:?})",
@@ -151,7 +168,7 @@ impl PyMeasurement {
 
 #[pymethods]
 impl PyController {
-    /// PD with gravity compensation for a set point (seed eq. 14 corrected):
+    /// PD with gravity compensation for a set point (the paper's eq. 14, corrected):
     /// `u = G_q(q) − K_p (q − q*) − K_d q̇`, with `q*` the reference's `q`.
     #[staticmethod]
     #[pyo3(signature = (kp, kd, force_limit=None))]
@@ -167,7 +184,7 @@ impl PyController {
         })
     }
 
-    /// PD+ (Paden & Panja), the seed's tracking law:
+    /// PD+ (Paden & Panja), the paper's tracking law:
     /// `u = M q̈_d + C_q(q, q̇) q̇_d + G_q + (c_v + b_r) q̇ − K_p e − K_d ė`.
     #[staticmethod]
     #[pyo3(signature = (kp, kd, force_limit=None))]

@@ -25,7 +25,7 @@ pub struct PyDisturbance {
 
 #[pymethods]
 impl PyDisturbance {
-    /// A step `d(t) = amplitude` for `t ≥ time` (N per leg; a number for all legs). The seed's
+    /// A step `d(t) = amplitude` for `t ≥ time` (N per leg; a number for all legs). The paper's
     /// "unit step" is `step(0.0, 1.0)`. Put `time` on a control tick.
     #[staticmethod]
     #[pyo3(signature = (time=0.0, amplitude=None))]
@@ -315,6 +315,22 @@ impl PyPlant {
         self.platform.clone_ref(py)
     }
 
+    /// The disturbance the plant adds to the leg forces (zero if none was given).
+    #[getter]
+    fn disturbance(&self) -> PyDisturbance {
+        PyDisturbance {
+            inner: self.inner.options().disturbance.clone(),
+        }
+    }
+
+    /// The sensor models of the plant.
+    #[getter]
+    fn sensors(&self) -> PySensors {
+        PySensors {
+            inner: self.inner.options().sensors.clone(),
+        }
+    }
+
     /// The true state now, as a `PlantState` snapshot.
     #[getter]
     fn state(&self, py: Python<'_>) -> PyResult<PyPlantState> {
@@ -444,6 +460,8 @@ pub fn simulate<'py>(
     for (name, rows) in [
         ("pose", &r.pose),
         ("twist", &r.twist),
+        ("pose_desired", &r.pose_desired),
+        ("pose_measured", &r.pose_measured),
         ("q_desired", &r.q_desired),
         ("qd_desired", &r.qd_desired),
         ("qdd_desired", &r.qdd_desired),

@@ -86,7 +86,7 @@ fn home_or(p: Option<&Bound<'_, PyAny>>) -> PyResult<Vector6<f64>> {
 
 #[pymethods]
 impl PyTrajectory {
-    /// Kane's transition (seed eq. 5, cycloidal) from `start` at `t0` to `end` at `tf`.
+    /// Kane's transition (the paper's eq. 5, cycloidal) from `start` at `t0` to `end` at `tf`.
     #[staticmethod]
     #[pyo3(signature = (start, end, t0=0.0, tf=1.0))]
     fn kane(
@@ -108,9 +108,16 @@ impl PyTrajectory {
         })
     }
 
-    /// `x(t) = base + a t − b sin(omega t)` per pose coordinate.
+    /// `x(t) = base + a t − b sin(omega t)` per pose coordinate (m, rad; `omega` in rad/s,
+    /// default π). Mind the minus sign: for a heave that starts upwards by 2 cm,
+    /// `z = z0 + 0.02 sin(omega t)`, pass `b = [0, 0, -0.02, 0, 0, 0]`. With `a = b omega` the
+    /// trajectory starts at rest (the paper's Case 2 law); otherwise it starts at the rate
+    /// `a − b omega`, and the plant starts on the reference only if the run starts there.
     #[staticmethod]
-    #[pyo3(signature = (base, a, b, omega=std::f64::consts::PI))]
+    #[pyo3(
+        signature = (base, a, b, omega=std::f64::consts::PI),
+        text_signature = "(base, a, b, omega=3.141592653589793)"
+    )]
     fn ramp_sine(
         base: &Bound<'_, PyAny>,
         a: &Bound<'_, PyAny>,
@@ -153,7 +160,7 @@ impl PyTrajectory {
         })
     }
 
-    /// The seed's Case 2 time law as printed, as offsets from `home` (default home pose).
+    /// The paper's Case 2 time law as printed, as offsets from `home` (default home pose).
     #[staticmethod]
     #[pyo3(signature = (home=None))]
     fn case2_printed(home: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
@@ -253,5 +260,37 @@ impl PyTrajectory {
             }
             Trajectory::Sampled(_) => "Trajectory.sampled(...)".into(),
         }
+    }
+
+    /// What the trajectory is, as plain values: `kind` and the constructor's arguments
+    /// (poses as lists, times in s). Saved with a result's metadata.
+    #[getter]
+    fn description<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
+        let d = pyo3::types::PyDict::new(py);
+        let list = |v: &Vector6<f64>| v.as_slice().to_vec();
+        match &self.inner {
+            Trajectory::Hold(x) => {
+                d.set_item("kind", "hold")?;
+                d.set_item("pose", list(x))?;
+            }
+            Trajectory::Kane { start, end, t0, tf } => {
+                d.set_item("kind", "kane")?;
+                d.set_item("start", list(start))?;
+                d.set_item("end", list(end))?;
+                d.set_item("t0", *t0)?;
+                d.set_item("tf", *tf)?;
+            }
+            Trajectory::RampSine { base, a, b, omega } => {
+                d.set_item("kind", "ramp_sine")?;
+                d.set_item("base", list(base))?;
+                d.set_item("a", list(a))?;
+                d.set_item("b", list(b))?;
+                d.set_item("omega", *omega)?;
+            }
+            Trajectory::Sampled(_) => {
+                d.set_item("kind", "sampled")?;
+            }
+        }
+        Ok(d)
     }
 }
