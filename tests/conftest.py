@@ -1,7 +1,7 @@
 """Shared hypothesis settings and strategies for the property tests.
 
 The number of examples per property comes from ``STEWART_MAX_EXAMPLES`` (default 50). The
-random states of dynamics.md §7 lie within ±2 cm and ±0.15 rad of the default home pose, with
+random states of docs/equations.md §7 lie within ±2 cm and ±0.15 rad of the default home pose, with
 ``|v| ≤ 0.35 m/s`` and ``|w| ≤ 1.7 rad/s``.
 """
 
@@ -22,7 +22,7 @@ settings.register_profile(
 )
 settings.load_profile("stewart")
 
-#: The paper's home pose `[px, py, pz, roll, pitch, yaw]` (m, rad), as in model.md §1.
+#: The paper's home pose `[px, py, pz, roll, pitch, yaw]` (m, rad), as in docs/conventions.md.
 HOME = np.array([0.0, 0.0, 0.21, 0.0, 0.0, 0.0])
 
 POSITION_RANGE = 0.02  # m either side of home

@@ -1,9 +1,10 @@
 """The Stewart platform as a MuJoCo multibody model, for an independent check of the dynamics.
 
-:func:`build_model` turns a model.md §5 parameter dict into MJCF: a free platform body, and per
+:func:`build_model` turns a parameter dict (docs/parameters.md) into MJCF: a free platform body,
+and per
 leg a lower body hung from the world at ``b_i`` by a universal joint (two hinges), a slide joint
 along the leg axis to the upper body, and a ``connect`` equality that closes the loop at ``p_i``.
-MuJoCo then knows nothing of the closed-form model of dynamics.md §2: it has 24 generalised
+MuJoCo then knows nothing of the closed-form model of docs/equations.md §2: it has 24 generalised
 coordinates (6 free + 6 x (2 hinges + 1 slide)) and 18 constraint rows.
 
 :func:`rigid_forward_dynamics` solves the constrained dynamics exactly (a KKT system built from
@@ -206,7 +207,7 @@ def build_model(
     axial_inertia_ratio: float = AXIAL_INERTIA_RATIO,
     refsafe: bool = True,
 ) -> tuple[mujoco.MjModel, StewartMujoco]:
-    """MuJoCo model of the platform described by a model.md §5 parameter dict.
+    """MuJoCo model of the platform described by a docs/parameters.md parameter dict.
 
     Args:
         params: parameter dict (missing keys take :func:`numpy_reference.default_params`).

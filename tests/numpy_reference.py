@@ -1,16 +1,16 @@
 """A plain NumPy reference for the Stewart platform's kinematics and task-space dynamics.
 
-Written from `spec/dynamics.md` (§1.2-1.4, §2.1-2.3) and `spec/model.md` alone, independently
+Written from docs/equations.md (§1.2-1.4, §2.1-2.3) and docs/parameters.md alone, independently
 of the Rust core, so that it can check the core, be checked against MuJoCo, and serve as the
 baseline of the forward-dynamics benchmark.
 
-Conventions (model.md §1): pose ``x = [px, py, pz, roll, pitch, yaw]`` with
+Conventions (docs/conventions.md): pose ``x = [px, py, pz, roll, pitch, yaw]`` with
 ``R = Rz(yaw) Ry(pitch) Rx(roll)``; twist ``t = [v; w]`` with ``v`` the velocity of the
 platform frame's origin and ``w`` the angular velocity, both in the base frame; acceleration
 ``[dv/dt; dw/dt]`` in the base frame; ``q`` the six leg lengths and ``u`` the six axial leg
 forces (positive pushes the platform away from the base). SI units throughout.
 
-Parameters are a dict in the schema of model.md §5 (the ``actuator`` table is ignored: the
+Parameters are a dict in the schema of docs/parameters.md (the ``actuator`` table is ignored: the
 functions here take leg forces). Missing keys take the values of :func:`default_params`.
 
 Every per-leg quantity is an array with the leg as its first axis, so each step below is one
@@ -53,7 +53,7 @@ __all__ = [
 
 
 def _default_geometry() -> tuple[np.ndarray, np.ndarray]:
-    """The default symmetric 6-6 geometry of model.md §2, with legs of 0.22 m at home."""
+    """The default symmetric 6-6 geometry of docs/parameters.md §2, with legs of 0.22 m at home."""
     rb, rp, z_home, l_home = 0.10, 0.08, 0.21, 0.22
     # Base joint at 10 deg, platform joint at 60 deg - a_p: the chord between them, projected on
     # the base plane, has length sqrt(l^2 - z^2), which fixes the angle between them.
@@ -70,9 +70,9 @@ def _default_geometry() -> tuple[np.ndarray, np.ndarray]:
 
 
 def default_params() -> dict:
-    """The parameter dict (model.md §5 schema) of the default platform, for standalone use.
+    """The parameter dict (docs/parameters.md schema) of the default platform, for standalone use.
 
-    Geometry of model.md §2; a 1.5 kg platform modelled as a thin disc of radius 0.08 m
+    Geometry of docs/parameters.md §2; a 1.5 kg platform modelled as a thin disc of radius 0.08 m
     (inertia diag(m r²/4, m r²/4, m r²/2) about its centre); massive two-body legs; no friction.
     """
     base, plat = _default_geometry()
@@ -131,7 +131,7 @@ def demanding_params() -> dict:
 
 @dataclass(frozen=True)
 class Model:
-    """The parameter dict unpacked into arrays (SI units; see model.md §3 for the symbols)."""
+    """The parameter dict unpacked into arrays (SI units; the symbols of docs/parameters.md §3)."""
 
     gravity: np.ndarray  # (3,) m/s², in B
     base: np.ndarray  # (6, 3) b_i, in B
@@ -161,7 +161,7 @@ def complete_params(params: dict) -> dict:
 
 
 def parse(params: dict | Model) -> Model:
-    """Unpack a model.md §5 parameter dict (missing keys: the defaults) into a :class:`Model`."""
+    """Unpack a parameter dict (docs/parameters.md; missing keys: the defaults) into a Model."""
     if isinstance(params, Model):
         return params
     p = complete_params(params)
@@ -210,7 +210,7 @@ def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def rotation(roll: float, pitch: float, yaw: float) -> np.ndarray:
-    """``R = Rz(yaw) · Ry(pitch) · Rx(roll)`` (model.md §1, dynamics.md §1.1)."""
+    """``R = Rz(yaw) · Ry(pitch) · Rx(roll)`` (docs/conventions.md, docs/equations.md §1.1)."""
     ca, sa, cb, sb, cg, sg = cos(roll), sin(roll), cos(pitch), sin(pitch), cos(yaw), sin(yaw)
     return np.array(
         [
@@ -222,7 +222,7 @@ def rotation(roll: float, pitch: float, yaw: float) -> np.ndarray:
 
 
 def euler_from_rotation(R: np.ndarray) -> np.ndarray:
-    """``[roll, pitch, yaw]`` from ``R`` (dynamics.md §1.1); pitch in [-90°, 90°]."""
+    """``[roll, pitch, yaw]`` from ``R`` (docs/equations.md §1.1); pitch in [-90°, 90°]."""
     pitch = -np.arcsin(np.clip(R[2, 0], -1.0, 1.0))
     return np.array([np.arctan2(R[2, 1], R[2, 2]), pitch, np.arctan2(R[1, 0], R[0, 0])])
 
@@ -261,7 +261,7 @@ def quaternion_from_rotation(R: np.ndarray) -> np.ndarray:
 
 
 # --------------------------------------------------------------------------------------------
-# Kinematics (dynamics.md §1.2-1.3)
+# Kinematics (docs/equations.md §1.2-1.3)
 # --------------------------------------------------------------------------------------------
 
 
@@ -278,7 +278,7 @@ class Legs:
 
 
 def inverse_kinematics(params: dict | Model, pose: np.ndarray) -> Legs:
-    """Leg vectors, lengths, unit vectors and the Jacobian at ``pose`` (dynamics.md §1.2-1.3)."""
+    """Leg vectors, lengths, unit vectors and the Jacobian at ``pose`` (equations.md §1.2-1.3)."""
     mdl = parse(params)
     pose = np.asarray(pose, dtype=float)
     R = rotation(*pose[3:6])
@@ -292,12 +292,12 @@ def inverse_kinematics(params: dict | Model, pose: np.ndarray) -> Legs:
 
 
 def jacobian(params: dict | Model, pose: np.ndarray) -> np.ndarray:
-    """``J`` with ``q̇ = J t`` (dynamics.md §1.3)."""
+    """``J`` with ``q̇ = J t`` (docs/equations.md §1.3)."""
     return inverse_kinematics(params, pose).J
 
 
 # --------------------------------------------------------------------------------------------
-# Dynamics (dynamics.md §2.1-2.3)
+# Dynamics (docs/equations.md §2.1-2.3)
 # --------------------------------------------------------------------------------------------
 
 
@@ -309,7 +309,7 @@ def _sandwich(S: np.ndarray, M: np.ndarray) -> np.ndarray:
 def task_space_dynamics(
     params: dict | Model, pose: np.ndarray, twist: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, Legs]:
-    """``M_x``, ``h_x``, ``g_x`` of dynamics.md §2.3 and the leg kinematics, at one state.
+    """``M_x``, ``h_x``, ``g_x`` of docs/equations.md §2.3 and the leg kinematics, at one state.
 
     ``M_x ṫ + h_x + g_x = Jᵀ (u − c_v q̇)``: ``M_x`` (6, 6) is the task-space inertia about
     T's origin in B, ``h_x`` (6,) the velocity-quadratic terms and ``g_x`` (6,) the gravity
@@ -365,13 +365,13 @@ def forward_dynamics(
     leg_forces6: np.ndarray,
     disturbance6: np.ndarray | None = None,
 ) -> np.ndarray:
-    """Platform acceleration ``[dv/dt; dw/dt]`` (in B) under ideal leg forces (dynamics.md §2.3).
+    """Platform acceleration ``[dv/dt; dw/dt]`` (in B) under ideal leg forces (equations.md §2.3).
 
     Solves ``M_x ṫ = Jᵀ (u − c_v J t + d) − h_x − g_x`` for ``ṫ``, with the massive two-body
     legs of §2.1 and viscous friction ``c_v`` in every prismatic joint.
 
     Args:
-        params: a model.md §5 parameter dict, or a :class:`Model` from :func:`parse`. Parse
+        params: a docs/parameters.md parameter dict, or a :class:`Model` from :func:`parse`. Parse
             once when calling in a loop: parsing a dict costs about as much as the dynamics.
         pose6: ``[px, py, pz, roll, pitch, yaw]``, ``R = Rz(yaw) Ry(pitch) Rx(roll)``.
         twist6: ``[v; w]``, both in B; ``v`` is the velocity of T's origin.
@@ -392,7 +392,7 @@ def forward_dynamics(
 
 
 def energy(params: dict | Model, pose6: np.ndarray, twist6: np.ndarray) -> float:
-    """Total mechanical energy ``E = ½ tᵀ M_x t + V`` (dynamics.md §2.3), in J.
+    """Total mechanical energy ``E = ½ tᵀ M_x t + V`` (docs/equations.md §2.3), in J.
 
     ``V = −m_p gᵀ(P + R c_p) − Σ_i gᵀ(m1 c1_i + m2 c2_i)``, with the leg COMs
     ``c1 = b + e1 n`` and ``c2 = b + (L − e2) n`` (§2.1), zero at the base plane.

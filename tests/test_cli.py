@@ -81,7 +81,7 @@ def test_report_writes_the_table_and_says_the_leg_speeds_cannot_be_reproduced(tm
         assert claim in text, claim
     assert "not reproducible" in text
     assert "do not follow from its trajectory" in text
-    # The computed desired maxima (dynamics.md §5), at the end of the window.
+    # The computed desired maxima (docs/equations.md §5), at the end of the window.
     assert "0.030, 0.071, 0.076, 0.076, 0.089, 0.084 m/s at t = 1.00 s" in text
     assert "d₀/K_p = 2.5e-4 m" in text
     assert "**FAILED**" not in text

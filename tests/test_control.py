@@ -1,4 +1,4 @@
-"""The control laws of dynamics.md §4: gains are checked, limits clamp, every law is the
+"""The control laws of docs/equations.md §4: gains are checked, limits clamp, every law is the
 formula computed here from the platform's own model quantities, and its Lyapunov identity
 holds along the continuous closed-loop flow (§7.8), which the Coriolis pitfall breaks."""
 
@@ -82,7 +82,7 @@ def measure(platform, pose, twist, time=0.0):
 
 
 def law_by_hand(law, platform, pose, twist, ref, a, b):
-    """`(u, V)` of a law from dynamics.md §4, built from the Platform's model quantities."""
+    """`(u, V)` of a law from docs/equations.md §4, built from the Platform's model quantities."""
     j_r, friction = friction_coefficients(platform)
     q = platform.inverse_kinematics(pose)
     qd = platform.leg_rates(pose, twist)
@@ -208,7 +208,7 @@ def test_each_law_is_its_formula_computed_from_the_platform_model(
     law_gains, platform, pose, twist, t
 ):
     """PD+ is `M q̈_d + C_q(q, q̇) q̇_d + G_q + (c_v + b_r) q̇ − K_p e − K_d ė` with `M` including
-    the reflected rotor inertia `J_r I`; the other laws likewise (dynamics.md §3.4, §4)."""
+    the reflected rotor inertia `J_r I`; the other laws likewise (docs/equations.md §3.4, §4)."""
     law, a, b = law_gains
     if law == "pd_gravity":
         ref = stewart.JointReference(platform.inverse_kinematics(HOME), np.zeros(6), np.zeros(6))
@@ -289,7 +289,7 @@ def flow_rate_of_v(platform, controller, reference_at, pose, twist, t, law=None)
 
 
 def predicted_rate_of_v(law, platform, pose, twist, ref, a, b):
-    """The right-hand sides of the identities of dynamics.md §4 (diagonal gains)."""
+    """The right-hand sides of the identities of docs/equations.md §4 (diagonal gains)."""
     _, friction = friction_coefficients(platform)
     e = platform.inverse_kinematics(pose) - ref.q
     qd = platform.leg_rates(pose, twist)
@@ -339,7 +339,7 @@ def test_each_law_meets_its_lyapunov_identity_along_the_closed_loop_flow(
 
 
 def test_pd_plus_with_the_coriolis_vector_of_the_desired_rates_breaks_the_identity():
-    """Pitfall 1 of dynamics.md §2.4: `c_q(q, q̇_d)` is not `C_q(q, q̇) q̇_d`. With it in PD+ the
+    """Pitfall 1 of docs/equations.md §2.4: `c_q(q, q̇_d)` is not `C_q(q, q̇) q̇_d`. With it in PD+ the
     rate of V misses `−ėᵀK_dė` by exactly `ėᵀ(c_q(q, q̇_d) − C_q(q, q̇) q̇_d)` (prototype 9e-3),
     far beyond the accuracy with which the correct law meets the identity."""
     platform = IDEAL

@@ -1,7 +1,7 @@
-"""Task- and joint-space dynamics (dynamics.md §2, §7): structure, energy and round trips.
+"""Task- and joint-space dynamics (docs/equations.md §2, §7): structure, energy and round trips.
 
 Expected values are built independently here (per-body energies, the rigid-body Newton–Euler
-equations, finite differences) or quoted from dynamics.md.
+equations, finite differences) or quoted from docs/equations.md.
 """
 
 from __future__ import annotations
@@ -72,7 +72,7 @@ def params_of(platform: stewart.Platform) -> dict:
 
 
 def kinetic_energy(platform: stewart.Platform, pose: np.ndarray, twist: np.ndarray) -> float:
-    """Platform plus two bodies per leg, each body's ½ m |v_c|² + ½ ωᵀ I ω (model.md §3)."""
+    """Platform plus two bodies per leg, each body's ½ m |v_c|² + ½ ωᵀ I ω (parameters.md §3)."""
     d = params_of(platform)
     m, com, inertia = d["platform"]["mass"], d["platform"]["com"], d["platform"]["inertia"]
     legs = d["legs"]
@@ -160,7 +160,7 @@ def test_mass_matrices_are_symmetric_positive_definite_over_the_workspace(name, 
         assert np.abs(m - m.T).max() <= 1e-14 * np.abs(m).max()
         assert np.linalg.eigvalsh(m).min() > 0
     if name == "default":
-        assert np.linalg.eigvalsh(m_q).min() >= 0.29  # dynamics.md §7.2
+        assert np.linalg.eigvalsh(m_q).min() >= 0.29  # docs/equations.md §7.2
     # M_q = J⁻ᵀ M_x J⁻¹
     j_inv = np.linalg.inv(platform.jacobian(pose))
     np.testing.assert_allclose(m_q, j_inv.T @ m_x @ j_inv, rtol=1e-9, atol=1e-9)

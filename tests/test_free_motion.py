@@ -12,7 +12,7 @@ HOME = NO_GRAVITY.home_pose
 
 
 def test_free_motion_without_friction_or_control_conserves_energy_over_two_seconds():
-    """RK4 at the default 1 ms step (one substep): dynamics.md §7.5 reached 2e-14 over 1 s."""
+    """RK4 at the default 1 ms step (one substep): docs/equations.md §7.5 reached 2e-14 over 1 s."""
     plant = stewart.Plant(NO_GRAVITY)
     twist = np.array([0.01, -0.008, 0.005, 0.1, -0.15, 0.2])
     plant.reset(HOME, twist)

@@ -1,7 +1,8 @@
-"""Rotations, inverse and forward kinematics, the Jacobian and trajectories (dynamics.md §1, §5).
+"""Rotations, inverse and forward kinematics, the Jacobian and trajectories (docs/equations.md
+§1, §5).
 
 Every expected value is either built independently here (rotations, leg vectors, finite
-differences) or quoted from dynamics.md.
+differences) or quoted from docs/equations.md.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ PLATFORM = stewart.Platform.default()
 
 CASE1_TARGET = HOME + np.array([0.07, 0.06, 0.05, 0.0, 0.0, 0.0])
 CASE1_ABSOLUTE_Z = np.array([0.07, 0.06, 0.05, 0.0, 0.0, 0.0])
-CASE1_LEGS = np.array([0.2614, 0.2811, 0.2947, 0.2658, 0.2933, 0.3025])  # dynamics.md §5
+CASE1_LEGS = np.array([0.2614, 0.2811, 0.2947, 0.2658, 0.2933, 0.3025])  # docs/equations.md §5
 CASE2_A = np.array([0.035, 0.03, 0.025, 0.08, 0.13, 0.17])
 CASE2_B = np.array([0.01, 0.01, 0.01, 0.03, 0.04, 0.05])
 
@@ -70,7 +71,7 @@ def pose_of(position: np.ndarray, rotation: np.ndarray) -> np.ndarray:
 
 
 def leg_vectors(platform: stewart.Platform, pose: np.ndarray) -> np.ndarray:
-    """`l_i = R p_i + P − b_i` (model.md §2), one row per leg."""
+    """`l_i = R p_i + P − b_i` (docs/parameters.md §2), one row per leg."""
     r = zyx(pose[3:])
     return platform.platform_joints @ r.T + pose[:3] - platform.base_joints
 
@@ -234,7 +235,7 @@ def test_forward_kinematics_warm_started_along_case_2_takes_one_iteration_per_mi
         found, converged, iterations, _ = PLATFORM.forward_kinematics(lengths, advanced_guess)
         assert converged
         advanced.append(iterations)
-        # The previous pose advanced by the previous twist (dynamics.md §1.5).
+        # The previous pose advanced by the previous twist (docs/equations.md §1.5).
         r = exp_so3(dt * twist[k, 3:]) @ zyx(found[3:])
         advanced_guess = pose_of(found[:3] + dt * twist[k, :3], r)
         previous_guess, converged, iterations, _ = PLATFORM.forward_kinematics(

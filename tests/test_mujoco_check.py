@@ -1,7 +1,7 @@
-"""The dynamics agree with an independent multibody engine, MuJoCo (dynamics.md §7.11).
+"""The dynamics agree with an independent multibody engine, MuJoCo (docs/equations.md §7.11).
 
 MuJoCo sees the platform only as bodies, joints and loop-closure constraints (see
-``mujoco_model.py``); the closed-form task-space model of dynamics.md §2 is in
+``mujoco_model.py``); the closed-form task-space model of docs/equations.md §2 is in
 ``numpy_reference.py`` (NumPy, written from the spec) and in the project's Rust core (through
 ``stewart.Platform``). Accelerations are compared in the scaled norm ``‖D a‖∞`` with
 ``D = diag(1, 1, 1, ℓ, ℓ, ℓ)``, ``ℓ`` the platform radius, so that linear (m/s²) and angular
@@ -17,7 +17,7 @@ import pytest
 
 mujoco = pytest.importorskip(
     "mujoco",
-    reason="the independent multibody check (dynamics.md §7.11) needs MuJoCo: "
+    reason="the independent multibody check (docs/equations.md §7.11) needs MuJoCo: "
     "pip install mujoco (it is in the project's 'test' extra)",
 )
 

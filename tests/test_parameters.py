@@ -1,4 +1,4 @@
-"""The parameter file and dict of model.md §5: round trips, defaults and refusals."""
+"""The parameter file and dict of docs/parameters.md: round trips, defaults and refusals."""
 
 from __future__ import annotations
 
@@ -22,7 +22,7 @@ except ModuleNotFoundError:  # Python 3.10: the backport, a dependency there
 
 Platform = stewart.Platform
 
-# The schema of model.md §5, table by table.
+# The schema of docs/parameters.md, table by table.
 SCHEMA = {
     "gravity": None,
     "geometry": {"base_joints", "platform_joints", "home_pose"},
@@ -286,7 +286,7 @@ def test_getters_report_the_parameters():
     motor = CUSTOM["actuator"]
     ratio = 2 * math.pi / motor["screw_lead"]
     assert custom.reflected_inertia == pytest.approx(motor["rotor_inertia"] * ratio**2, rel=1e-14)
-    # dynamics.md §3.3: J_r = 2.467 kg per leg for the example numbers of model.md §5.
+    # docs/equations.md §3.3: J_r = 2.467 kg per leg for the example numbers of docs/parameters.md.
     assert PLATFORMS["default"].reflected_inertia == pytest.approx(2.467, abs=5e-4)
     assert PLATFORMS["ideal"].actuator_kind == "ideal"
     assert PLATFORMS["ideal"].reflected_inertia == 0.0

@@ -1,7 +1,7 @@
 """`stewart.Plant`, the sampled plant for hardware-in-the-loop style use: a Python loop of
 `Plant.step` is the batch `simulate` exactly, commands are checked, a held gravity command
 holds the platform, events leave the last valid state, and the DC motors keep their energy
-balance (dynamics.md §3.2, §6)."""
+balance (docs/equations.md §3.2, §6)."""
 
 import numpy as np
 import pytest
@@ -141,7 +141,7 @@ def test_the_same_seed_gives_the_same_noise_and_another_seed_does_not():
 
 
 def test_plant_defaults_follow_the_substep_rule():
-    """dynamics.md §3.3: ≥ 10 RK4 substeps per 1 ms period with motors, a few without."""
+    """docs/equations.md §3.3: ≥ 10 RK4 substeps per 1 ms period with motors, a few without."""
     assert stewart.Plant(DC).substeps == 10
     assert 1 <= stewart.Plant(IDEAL).substeps <= 4
     plant = stewart.Plant(IDEAL, control_rate=500.0, substeps=3)
@@ -221,8 +221,8 @@ def test_a_plant_reset_outside_the_stroke_or_near_a_singularity_is_refused():
 @pytest.mark.parametrize("pose", [HOME, POSE], ids=["home", "offset"])
 @pytest.mark.parametrize("platform", [IDEAL, DC], ids=["ideal", "dc_motor"])
 def test_a_plant_at_rest_held_by_its_gravity_forces_stays_put(platform, pose):
-    """`u = G_q` is the static balance (dynamics.md §2.4, §7.10). With DC motors the plant starts
-    with the holding currents `G_q/(N k_T)` and the drive's integrator at their voltage, so a
+    """`u = G_q` is the static balance (docs/equations.md §2.4, §7.10). With DC motors the plant
+    starts with the holding currents `G_q/(N k_T)` and the drive's integrator at their voltage, so a
     force command of `G_q` through the current loop holds as well. Over 1 s only round-off
     moves it."""
     plant = stewart.Plant(platform)
@@ -245,7 +245,7 @@ def test_a_plant_at_rest_held_by_its_gravity_forces_stays_put(platform, pose):
 
 
 def force_per_ampere(platform):
-    """`N k_T` (N/A), with `N = 2π/p_s` (dynamics.md §3.1)."""
+    """`N k_T` (N/A), with `N = 2π/p_s` (docs/equations.md §3.1)."""
     act = platform.to_dict()["actuator"]
     return 2 * np.pi / act["screw_lead"] * act["torque_constant"]
 
@@ -326,7 +326,7 @@ def test_a_plant_near_its_singularity_limit_stops_with_the_reason():
 
 
 def test_voltage_commands_are_clamped_to_the_supply():
-    """Raw voltage commands are clamped to ±V_max (dynamics.md §3.2)."""
+    """Raw voltage commands are clamped to ±V_max (docs/equations.md §3.2)."""
     v_max = DC.to_dict()["actuator"]["max_voltage"]
     plant = stewart.Plant(DC, command="voltage")
     plant.reset(HOME)
@@ -335,7 +335,7 @@ def test_voltage_commands_are_clamped_to_the_supply():
 
 
 def test_dc_motors_under_voltage_commands_keep_their_energy_balance():
-    """dynamics.md §3.2 with k_T = k_b: `d/dt(E + ½J_r|q̇|² + ½L_a|i|²) = Vᵀi − R_a|i|² −
+    """docs/equations.md §3.2 with k_T = k_b: `d/dt(E + ½J_r|q̇|² + ½L_a|i|²) = Vᵀi − R_a|i|² −
     (c_v + b_r)|q̇|²`. The power is sampled at the 20 µs ticks (one RK4 step each) and
     integrated by Simpson's rule, whose error dominates the check (prototype [6e-9])."""
     act = DC.to_dict()["actuator"]
@@ -382,7 +382,7 @@ def simpson(y, h):
 @pytest.mark.parametrize("platform", [IDEAL, DC], ids=["ideal", "dc_motor"])
 def test_plant_energy_has_the_keys_and_values_of_platform_energy(platform):
     """`Plant.energy()` is `Platform.energy` at the true state, plus the actuators' store:
-    `½ J_r |q̇|² + ½ L_a |i|²` with DC motors (dynamics.md §3.2), nothing with ideal ones."""
+    `½ J_r |q̇|² + ½ L_a |i|²` with DC motors (docs/equations.md §3.2), nothing with ideal ones."""
     plant = stewart.Plant(platform)
     twist = np.array([0.02, -0.01, 0.015, 0.2, -0.1, 0.3])
     plant.reset(POSE, twist)

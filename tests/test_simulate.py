@@ -1,5 +1,5 @@
 """Closed-loop runs through `stewart.simulate`: the stability and accuracy figures of
-dynamics.md §3.4, §4, §6 and §7.9, the events that stop a run, the result's files, and a run
+docs/equations.md §3.4, §4, §6 and §7.9, the events that stop a run, the result's files, and a run
 that leaves the GIL free and answers Ctrl-C."""
 
 import _thread
@@ -20,7 +20,7 @@ DC = stewart.Platform.default()
 CASE2 = stewart.Trajectory.case2_printed()
 HOME = IDEAL.home_pose
 START = CASE2.sample(0.0)[0]
-#: Case 2's start pose raised by 2 mm: the perturbed start of dynamics.md §7.9.
+#: Case 2's start pose raised by 2 mm: the perturbed start of docs/equations.md §7.9.
 START_2MM = START + np.array([0.0, 0.0, 2e-3, 0.0, 0.0, 0.0])
 KP, KD = 4000.0, 150.0
 
@@ -53,14 +53,14 @@ def dc_runs():
 
 
 def test_pd_plus_lyapunov_function_starts_at_the_reference_value(zoh_run):
-    """dynamics.md §7.9: V falls from 4.4e-2 J."""
+    """docs/equations.md §7.9: V falls from 4.4e-2 J."""
     assert zoh_run.completed and len(zoh_run) == 1001
     assert zoh_run.lyapunov[0] == pytest.approx(4.4e-2, rel=0.01)
     np.testing.assert_array_equal(zoh_run.time, np.arange(1001) * 1e-3)
 
 
 def test_pd_plus_with_zoh_lets_v_rise_by_at_most_1e_8_v0_per_tick_after_the_first(zoh_run):
-    """dynamics.md §7.9. With ZOH the closed loop gets the held `u_k` instead of the law's
+    """docs/equations.md §7.9. With ZOH the closed loop gets the held `u_k` instead of the law's
     `u(t)`, so `V̇ = −ėᵀK_dė + ėᵀ(u_k − u(t))`, with `u_k − u(t) ≈ (t − t_k)(K_p ė + K_d ë)`.
     Over the first period that lag term can beat the dissipation: the run starts at rest 2 mm
     off, so `ė` is only the start rate `−q̇_d(0)` (under 1 cm/s) while the spring force
@@ -75,7 +75,7 @@ def test_pd_plus_with_zoh_lets_v_rise_by_at_most_1e_8_v0_per_tick_after_the_firs
 
 
 def test_pd_plus_with_continuous_control_never_lets_v_rise():
-    """dynamics.md §7.9: with the law evaluated at every RK4 stage, V(t) is non-increasing;
+    """docs/equations.md §7.9: with the law evaluated at every RK4 stage, V(t) is non-increasing;
     V falls from 4.4e-2 to 4e-13 J in 1 s and |e| < 1.8e-6 m after 0.3 s."""
     r = run_case2(substeps=10, continuous_control=True)
     v = r.lyapunov
@@ -96,7 +96,7 @@ def test_pd_plus_with_continuous_control_never_lets_v_rise():
     kd=st.floats(50.0, 300.0),
 )
 def test_pd_plus_tracking_error_converges_from_a_perturbed_start(offset, kp, kd):
-    """GUAS of PD+ (dynamics.md §4.2). The start is at rest while Case 2 starts moving, so
+    """GUAS of PD+ (docs/equations.md §4.2). The start is at rest while Case 2 starts moving, so
     even a zero offset starts with ė ≠ 0. The slowest closed-loop rate here is about 3 s⁻¹
     (`K_d/2m` for the heaviest mode, 8.14 kg, at K_d = 50; `K_p/K_d` at K_p = 1000,
     K_d = 300), so within 1 s V falls below 1 % and the error to a fifth of its peak."""
@@ -112,7 +112,7 @@ KP6 = np.array([3000.0, 4000.0, 5000.0, 3500.0, 4500.0, 6000.0])
 
 
 def test_pd_gravity_brings_the_platform_to_its_set_point():
-    """dynamics.md §4.1: GAS of the set point (q*, 0) by LaSalle; V never rises."""
+    """docs/equations.md §4.1: GAS of the set point (q*, 0) by LaSalle; V never rises."""
     hold = stewart.Trajectory.hold(SET_POINT)
     c = stewart.Controller.pd_gravity(KP6, KD)
     r = stewart.simulate(IDEAL, hold, c, 3.0, initial_pose=HOME, continuous_control=True)
@@ -124,7 +124,7 @@ def test_pd_gravity_brings_the_platform_to_its_set_point():
 
 
 def test_pd_gravity_under_a_constant_disturbance_settles_at_kp_inverse_d():
-    """dynamics.md §4.1: at rest `G_q(q) − K_p e + d = G_q(q)`, so `e_ss = K_p⁻¹ d` exactly."""
+    """equations.md §4.1: at rest `G_q(q) − K_p e + d = G_q(q)`, so `e_ss = K_p⁻¹ d` exactly."""
     d = np.array([1.0, -2.0, 0.5, 3.0, -1.0, 2.0])
     hold = stewart.Trajectory.hold(SET_POINT)
     c = stewart.Controller.pd_gravity(KP6, KD)
@@ -138,7 +138,7 @@ def test_pd_gravity_under_a_constant_disturbance_settles_at_kp_inverse_d():
 
 @pytest.mark.parametrize("platform", [IDEAL, DC], ids=["ideal", "dc_motor"])
 def test_pd_plus_under_the_unit_step_disturbance_is_offset_by_kp_inverse_d0(platform):
-    """dynamics.md §6: d₀ = 1 N on every leg from t = 0.5 s; the predicted offset is
+    """docs/equations.md §6: d₀ = 1 N on every leg from t = 0.5 s; the predicted offset is
     `K_p⁻¹ d₀` = 2.5e-4 m (prototype: max |e| after 0.6 s is 2.52e-4 m). PD+ has no integral
     action, so the error sits at the offset instead of returning to zero."""
     dist = stewart.Disturbance.step(0.5, 1.0)
@@ -154,7 +154,7 @@ def test_pd_plus_under_the_unit_step_disturbance_is_offset_by_kp_inverse_d0(plat
 
 
 def test_dc_motor_runs_agree_when_the_substeps_are_doubled(dc_runs):
-    """dynamics.md §3.3: ≥ 10 RK4 substeps per period with the motor model; 20 changes no leg
+    """docs/equations.md §3.3: ≥ 10 RK4 substeps per period with the motor model; 20 changes no leg
     length by more than a micrometre over Case 2."""
     a, b = dc_runs[10], dc_runs[20]
     assert a.completed and b.completed
@@ -162,7 +162,7 @@ def test_dc_motor_runs_agree_when_the_substeps_are_doubled(dc_runs):
 
 
 def test_the_dc_motor_run_tracks_case2_within_the_reference_figures(dc_runs):
-    """dynamics.md §3.4, PD+ → current loop → plant on Case 2: max |e| 9.9e-5 m, largest
+    """docs/equations.md §3.4, PD+ → current loop → plant on Case 2: max |e| 9.9e-5 m, largest
     unsaturated voltage 7.0 V, within the 24 V limit."""
     r = dc_runs[10]
     v_max = DC.to_dict()["actuator"]["max_voltage"]
@@ -231,7 +231,7 @@ def test_a_run_refuses_an_unknown_on_event():
 
 def test_a_run_near_a_singularity_stops_when_kappa_passes_its_limit():
     """Case 2's κ dips below its start value, then rises past it: a limit just above the
-    start lets the run begin and stops it later (dynamics.md §1.6, §6)."""
+    start lets the run begin and stops it later (docs/equations.md §1.6, §6)."""
     kappa0 = IDEAL.condition_number(START)
     limit = 1.001 * kappa0
     with pytest.raises(stewart.SimulationError, match="singular") as info:

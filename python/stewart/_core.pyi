@@ -59,7 +59,7 @@ class Platform:
     # construction and the parameter file
     @staticmethod
     def default() -> Platform:
-        """The built-in default platform (model.md §2)."""
+        """The built-in default platform (every value in docs/parameters.md)."""
     @staticmethod
     def from_dict(d: dict[str, Any]) -> Platform:
         """A platform from the parameter file's keys as a dict; raises ``ParameterError``."""
@@ -74,7 +74,7 @@ class Platform:
     def to_toml_string(self) -> str:
         """The parameter file as TOML text (every key written)."""
     def to_dict(self) -> dict[str, Any]:
-        """The parameter file as a dict, exactly the schema of model.md §5."""
+        """The parameter file as a dict, exactly the schema of docs/parameters.md."""
     def with_ideal_actuators(self) -> Platform:
         """The same platform with ideal force actuators."""
     def with_massless_legs(self) -> Platform:
@@ -149,7 +149,8 @@ class Platform:
         check: bool = True,
         kappa_max: float = 1e3,
     ) -> _Array:
-        """Platform acceleration ``[v̇; ẇ]`` (base frame) under axial leg forces (N).
+        """Platform acceleration ``[v̇; ẇ]`` (base frame) under axial leg forces (N), with the
+        legs' viscous friction.
 
         With ``check``, a pose outside the stroke or beyond ``kappa_max`` is refused.
         """
@@ -161,21 +162,26 @@ class Platform:
         check: bool = True,
         kappa_max: float = 1e3,
     ) -> _Array:
-        """Leg forces (N) that give the acceleration ``[v̇; ẇ]`` at this pose and twist."""
+        """Leg forces (N) that give the acceleration ``[v̇; ẇ]`` at this pose and twist:
+        ``J⁻ᵀ (M_x ṫ + h_x + g_x) + c_v q̇``, so it **includes** the legs' viscous friction
+        (docs/equations.md §2.3)."""
     def actuator_power(self, pose: ArrayLike, twist: ArrayLike, leg_forces: ArrayLike) -> float:
         """Power ``uᵀ q̇`` the leg forces deliver at this state (W)."""
     def mass_matrix(self, pose: ArrayLike) -> _Array:
         """Task-space mass matrix ``M_x`` (6×6, or ``(N, 6, 6)``)."""
     def joint_mass_matrix(self, pose: ArrayLike) -> _Array:
-        """Joint-space mass matrix ``M_q = J⁻ᵀ M_x J⁻¹`` (kg), without rotor inertia."""
+        """Joint-space mass matrix ``M_q = J⁻ᵀ M_x J⁻¹`` (kg), without rotor inertia or friction:
+        the model is ``M_q q̈ + c_q + G_q + c_v q̇ = u + d`` (docs/equations.md §2.4)."""
     def gravity_wrench(self, pose: ArrayLike) -> _Array:
         """Task-space gravity wrench ``g_x`` (N, N·m)."""
     def gravity_forces(self, pose: ArrayLike) -> _Array:
-        """``G_q = J⁻ᵀ g_x`` (N): the leg forces that hold the platform against gravity."""
+        """``G_q = J⁻ᵀ g_x`` (N): the leg forces that hold the platform against gravity (gravity
+        only: no friction)."""
     def bias_wrench(self, pose: ArrayLike, twist: ArrayLike) -> _Array:
         """Task-space velocity-product wrench ``h_x(x, t)`` (N, N·m)."""
     def coriolis_forces(self, pose: ArrayLike, leg_rates: ArrayLike) -> _Array:
-        """Joint-space Coriolis vector ``c_q(q, q̇)`` (N)."""
+        """Joint-space Coriolis vector ``c_q(q, q̇)`` (N): velocity-quadratic terms only, without
+        gravity or the viscous friction ``c_v q̇``."""
     def christoffel_product(self, pose: ArrayLike, leg_rates: ArrayLike, y: ArrayLike) -> _Array:
         """``C_q(q, q̇) y`` (N) by exact polarisation."""
     def christoffel_matrix(self, pose: ArrayLike, leg_rates: ArrayLike) -> _Array:
@@ -244,7 +250,9 @@ _Reference = JointReference | tuple[ArrayLike, ArrayLike, ArrayLike]
 
 @final
 class Measurement:
-    """What the sensors report at a control tick."""
+    """What the sensors report at a control tick: leg lengths ``q`` (m), rates ``qd`` (m/s) and
+    the pose the controller uses. Built by hand for a rig, from ``q``, ``qd`` and the pose if
+    known (else forward kinematics of ``q`` from ``guess``); ``twist`` follows from the pose."""
 
     def __new__(
         cls,
@@ -283,7 +291,7 @@ class Measurement:
 
 @final
 class Controller:
-    """A joint-space control law (dynamics.md §4) with diagonal gains."""
+    """A joint-space control law (docs/equations.md §4) with diagonal gains."""
 
     @staticmethod
     def pd_gravity(kp: ArrayLike, kd: ArrayLike, force_limit: float | None = None) -> Controller:

@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -185,7 +186,7 @@ def _plots(
 
     written: list[Path] = []
     if plot:
-        jobs = [
+        jobs: list[tuple[str, Callable[[Path], object]]] = [
             ("leg_lengths.png", lambda p: pl.leg_lengths(result, p)),
             ("leg_speeds.png", lambda p: pl.leg_speeds(result, p)),
             ("tracking_errors.png", lambda p: pl.tracking_errors(result, p)),

@@ -80,7 +80,7 @@ def _panels(
     return axes[0].figure, axes, False
 
 
-def _done(fig: Any, path: str | Path | None) -> Any:
+def _done(fig: Figure, path: str | Path | None) -> Figure:
     if path is not None:
         _save(fig, path)
     return fig

@@ -134,12 +134,12 @@ def compare(runs: dict[str, Run]) -> dict[str, Any]:
     out: dict[str, Any] = {}
     for name in ("case1", "case1_disturbed", "case1_fast"):
         if name in runs:
-            r = runs[name]
+            run1 = runs[name]
             out[name] = {
-                "settling": settling_time(r.result, 0.02),
-                "tf": r.scenario.data["trajectory"].get("tf"),
-                "max_error": r.result.max_abs_error(),
-                "saturation": _saturation(r),
+                "settling": settling_time(run1.result, 0.02),
+                "tf": run1.scenario.data["trajectory"].get("tf"),
+                "max_error": run1.result.max_abs_error(),
+                "saturation": _saturation(run1),
             }
     for name in ("case2", "case2_disturbed", "case2_kane"):
         if name in runs:
@@ -353,7 +353,8 @@ def render(
         f"{_vec(np.unique(np.round(home_legs, 4)), '{:g}')} m;"
     )
     add(
-        f"- PD+ (Paden & Panja, dynamics.md §4.2) with K_p = {kp:g} N/m and K_d = {kd:g} N·s/m "
+        f"- PD+ (Paden & Panja, docs/equations.md §4.2) with K_p = {kp:g} N/m and "
+        f"K_d = {kd:g} N·s/m "
         "on every leg (the paper states no gains), at "
         f"{sc.control_rate:g} Hz with {sc.substeps} RK4 substeps per period;"
     )
@@ -363,7 +364,7 @@ def render(
             f"only, d₀ = 1 N, t_d = {t_d:g} s (so the figures show the step on its own);"
         )
     add(
-        "- Case 1: the set point home + [0.07, 0.06, 0.05, 0, 0, 0] (offsets, model.md §1) "
+        "- Case 1: the set point home + [0.07, 0.06, 0.05, 0, 0, 0] (offsets, docs/conventions.md) "
         "reached through Kane's transition, because PD+ needs a C² reference;"
     )
     add(
@@ -387,7 +388,8 @@ def render(
         add(
             f"The paper reports maximum leg speeds of {_vec(claim, '{:.2f}')} m/s, reached at "
             f"{PAPER['leg_speed_time']} s. The speeds its stated Case 2 trajectory demands are "
-            "computed exactly from the inverse kinematics (`q̇_d = J t_d`, dynamics.md §5): their "
+            "computed exactly from the inverse kinematics (`q̇_d = J t_d`, docs/equations.md "
+            "§5): their "
             f"maxima are {_vec(sp['desired_max'])} m/s, all at the end of the window (t = "
             f"{sp['desired_max_time'].max():.2f} s), and at {PAPER['leg_speed_time']} s they are "
             f"{_vec(sp['desired_at'])} m/s. The claimed values are "
@@ -399,7 +401,8 @@ def render(
         if "kane_max" in sp:
             add(
                 "The exact Kane law (`case2_kane`) does not explain them either (maxima "
-                f"{_vec(sp['kane_max'])} m/s), nor does reading z as absolute (dynamics.md §5: "
+                f"{_vec(sp['kane_max'])} m/s), nor does reading z as absolute "
+                "(docs/equations.md §5: "
                 "max 0.113 m/s, and legs of 0.015–0.12 m, outside any stroke). The paper's number "
                 "is unverified; no test targets it."
             )
@@ -612,9 +615,10 @@ def _figure_plan(runs: dict[str, Run]) -> list[tuple[str, str, str, Callable[[Pa
             "case2_platform.png",
             lambda p: pl.platform_drawing(r2, plat2, p, times=(0.0, 0.5, 1.0)),
         )
-    group = {k: res(k) for k in ("case2", "case2_disturbed", "case2_kane") if k in runs}
+    cases2 = ("case2", "case2_disturbed", "case2_kane")
+    group: dict[str, SimulationResult] = {k: res(k) for k in cases2 if k in runs}
     if group:
-        lines = {"seed: 0.006 m": PAPER["case2_error"]}
+        lines = {"paper: 0.006 m": PAPER["case2_error"]}
         offset = _offset(runs["case2_disturbed"]) if "case2_disturbed" in runs else None
         if offset:
             lines["d₀/K_p"] = offset

@@ -67,7 +67,7 @@ class SimulationResult:
     metadata: dict[str, Any] = field(default_factory=dict)
 
     def __getattr__(self, name: str) -> np.ndarray:
-        arrays = self.__dict__.get("arrays", {})
+        arrays: dict[str, np.ndarray] = self.__dict__.get("arrays", {})
         if name in arrays:
             return arrays[name]
         raise AttributeError(f"SimulationResult has no attribute {name!r}")
@@ -83,12 +83,14 @@ class SimulationResult:
     @property
     def error(self) -> np.ndarray:
         """Tracking error e = q − q_desired (m), per tick and leg."""
-        return self.arrays["q"] - self.arrays["q_desired"]
+        e: np.ndarray = self.arrays["q"] - self.arrays["q_desired"]
+        return e
 
     @property
     def rate_error(self) -> np.ndarray:
         """Rate error ė = q̇ − q̇_desired (m/s)."""
-        return self.arrays["qd"] - self.arrays["qd_desired"]
+        e: np.ndarray = self.arrays["qd"] - self.arrays["qd_desired"]
+        return e
 
     def max_abs_error(self, t_from: float = 0.0, t_to: float = np.inf) -> float:
         """Largest |e| over all legs for t_from ≤ t ≤ t_to (m)."""
@@ -124,8 +126,9 @@ class SimulationResult:
             "metadata": self.metadata,
         }
         # A file object, so that NumPy does not append ".npz" to another suffix.
+        payload: dict[str, Any] = {"__meta__": np.array(json.dumps(meta)), **self.arrays}
         with open(path, "wb") as f:
-            np.savez_compressed(f, __meta__=np.array(json.dumps(meta)), **self.arrays)
+            np.savez_compressed(f, **payload)
         return path
 
     def plot(self, kind: str = "tracking_errors", *, ax: Any = None, **kwargs: Any) -> Figure:
@@ -287,7 +290,8 @@ def run_metadata(
         name: getattr(sensors, name)
         for name in ("quantization", "length_noise", "rate_noise", "seed", "estimate_pose")
     }
-    return plain(meta)
+    out: dict[str, Any] = plain(meta)
+    return out
 
 
 class Recorder:

@@ -36,11 +36,11 @@ Use :func:`list_builtin` and :func:`load_scenario`; :meth:`Scenario.run` returns
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import Any, overload
 
 import numpy as np
 
@@ -163,7 +163,7 @@ class Scenario:
 
     def controller(self) -> _core.Controller:
         """A fresh controller built from ``[controller]``."""
-        build = getattr(_core.Controller, self.controller_kind)
+        build: Callable[..., _core.Controller] = getattr(_core.Controller, self.controller_kind)
         if self.controller_kind == "slotine_li":
             return build(self.gains["lambda"], self.gains["kd"], force_limit=self.force_limit)
         return build(self.gains["kp"], self.gains["kd"], force_limit=self.force_limit)
@@ -313,6 +313,28 @@ class _Parser:
                 expected = ", ".join(f"`{k}`" for k in allowed) or "no keys"
                 raise self.fail(f"{section}.{key}", f"unknown key; expected one of {expected}")
 
+    @overload
+    def number(
+        self,
+        table: Mapping[str, Any],
+        section: str,
+        key: str,
+        default: float,
+        *,
+        positive: bool = False,
+        required: bool = False,
+    ) -> float: ...
+    @overload
+    def number(
+        self,
+        table: Mapping[str, Any],
+        section: str,
+        key: str,
+        default: None = None,
+        *,
+        positive: bool = False,
+        required: bool = False,
+    ) -> float | None: ...
     def number(
         self,
         table: Mapping[str, Any],
@@ -385,7 +407,8 @@ class _Parser:
         if absolute in table:
             return self.array(table[absolute], f"{section}.{absolute}", (6,))
         if offset in table:
-            return home + self.array(table[offset], f"{section}.{offset}", (6,))
+            pose: np.ndarray = home + self.array(table[offset], f"{section}.{offset}", (6,))
+            return pose
         return None
 
     # -- sections -----------------------------------------------------------------------------
@@ -509,16 +532,18 @@ class _Parser:
                 base = home
                 if "home" in table:
                     base = self.array(table["home"], f"{s}.home", (6,))
-                return getattr(_core.Trajectory, kind)(base)
+                law: Callable[[np.ndarray], _core.Trajectory] = getattr(_core.Trajectory, kind)
+                return law(base)
             if kind == "ramp_sine":
-                base = self.pose(table, s, "base", "base_offset", home)
+                base_pose = self.pose(table, s, "base", "base_offset", home)
                 for key in ("a", "b"):
                     if key not in table:
                         raise self.fail(f"{s}.{key}", "missing; ramp_sine needs `a` and `b`")
                 a = self.array(table["a"], f"{s}.a", (6,))
                 b = self.array(table["b"], f"{s}.b", (6,))
                 omega = self.number(table, s, "omega", math.pi)
-                return _core.Trajectory.ramp_sine(home if base is None else base, a, b, omega)
+                origin = home if base_pose is None else base_pose
+                return _core.Trajectory.ramp_sine(origin, a, b, omega)
             # sampled
             if "times" not in table:
                 raise self.fail(f"{s}.times", "missing; sampled needs `times`")

@@ -1,4 +1,4 @@
-//! Dynamics along Case 2 (dynamics.md §2): the pose terms `M_x, g_x`, the bias `h_x`, forward
+//! Dynamics along Case 2 (docs/equations.md §2): the pose terms `M_x, g_x`, the bias `h_x`, forward
 //! dynamics, the joint-space model with its Christoffel product and Coriolis vector, and one
 //! RK4 step of the plant (a `Plant::step` with one substep: four derivative evaluations plus
 //! the per-tick checks), with ideal actuators and with DC motors.

@@ -1,4 +1,4 @@
-//! Kinematics along Case 2 (dynamics.md §1): inverse kinematics with the Jacobian, leg rates
+//! Kinematics along Case 2 (docs/equations.md §1): inverse kinematics with the Jacobian, leg rates
 //! and `J̇t`, the scaled condition number, and forward kinematics warm-started at 1 kHz (the
 //! previous tick's pose advanced by its twist, §1.5) and cold from home.
 

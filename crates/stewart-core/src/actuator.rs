@@ -1,4 +1,4 @@
-//! DC motor and ball-screw actuators (dynamics.md §3) and their inner current loop.
+//! DC motor and ball-screw actuators (docs/equations.md §3) and their inner current loop.
 
 use nalgebra::Vector6;
 
@@ -40,7 +40,7 @@ impl DcMotorParams {
 }
 
 /// PI current control per leg with back-EMF feed-forward, voltage saturation and
-/// back-calculation anti-windup (dynamics.md §3.4). Runs once per plant substep.
+/// back-calculation anti-windup (docs/equations.md §3.4). Runs once per plant substep.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CurrentLoop {
     /// Proportional gain `K_pi = L_a ω_c` (V/A).

@@ -1,4 +1,4 @@
-//! Joint-space controllers (dynamics.md §4) behind one trait.
+//! Joint-space controllers (docs/equations.md §4) behind one trait.
 //!
 //! Every law is built on the model the actuators present to it: `M_q + J_r I` and
 //! `(c_v + b_r) q̇`, where `J_r`, `b_r` are the reflected rotor inertia and damping of DC-motor

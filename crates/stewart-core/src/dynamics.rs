@@ -1,4 +1,4 @@
-//! Equations of motion of the platform with massive two-body U-P-S legs (dynamics.md §2).
+//! Equations of motion of the platform with massive two-body U-P-S legs (docs/equations.md §2).
 //!
 //! Task space: `M_x(x) ṫ + h_x(x, t) + g_x(x) = Jᵀ (u − c_v q̇ + d)`, with `h_x` holding every
 //! velocity-quadratic term and `g_x` gravity. Joint space (`q` = leg lengths):
@@ -167,7 +167,7 @@ impl JointDynamics {
         self.leg_forces_of(&(h - self.task.mass_matrix * a))
     }
 
-    /// `C_q(q, q̇) y` by exact polarisation of the quadratic `c_q` (dynamics.md §2.4).
+    /// `C_q(q, q̇) y` by exact polarisation of the quadratic `c_q` (docs/equations.md §2.4).
     pub fn christoffel_product(
         &self,
         platform: &Platform,
@@ -294,7 +294,7 @@ impl Platform {
     }
 
     /// The general acceleration solve, with leg-side rotor inertia `j_r` (kg) and extra leg
-    /// damping `b_r` (N·s/m) of an actuator (dynamics.md §3.1):
+    /// damping `b_r` (N·s/m) of an actuator (docs/equations.md §3.1):
     /// `(M_x + J_r JᵀJ) ṫ = Jᵀ (f − (c_v + b_r) J t − J_r J̇t) − h_x − g_x`.
     pub fn accelerations(
         &self,
@@ -332,7 +332,7 @@ impl Platform {
         Ok(u + d.legs.jacobian * twist * self.legs.viscous_friction)
     }
 
-    /// The joint-space model at a pose (dynamics.md §2.4).
+    /// The joint-space model at a pose (docs/equations.md §2.4).
     pub fn joint_dynamics(&self, pose: &Pose) -> Result<JointDynamics> {
         let task = self.pose_dynamics(pose)?;
         self.joint_dynamics_of(task)

@@ -1,5 +1,5 @@
 //! Inverse and forward kinematics, the Jacobian, leg accelerations and the singularity measure
-//! (dynamics.md §1).
+//! (docs/equations.md §1).
 
 use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 
@@ -49,7 +49,7 @@ impl Pose {
     }
 }
 
-/// The legs at one pose: everything of dynamics.md §1.2–1.3 that depends on the pose alone.
+/// The legs at one pose: everything of docs/equations.md §1.2–1.3 that depends on the pose alone.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Legs {
     /// `r_i = R p_i`, the platform joints relative to T's origin, in B, m.
@@ -103,7 +103,7 @@ pub enum FkStatus {
     Failed(FkFailure),
 }
 
-/// Settings of forward kinematics (dynamics.md §1.5).
+/// Settings of forward kinematics (docs/equations.md §1.5).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FkOptions {
     /// Success when `max |q - L(pose)| <` this, m. Default 1e-12.
@@ -292,7 +292,7 @@ impl Platform {
         Ok(legs)
     }
 
-    /// Forward kinematics by Newton–Raphson on SE(3) from `guess` (dynamics.md §1.5).
+    /// Forward kinematics by Newton–Raphson on SE(3) from `guess` (docs/equations.md §1.5).
     pub fn forward_kinematics(
         &self,
         lengths: &Vector6<f64>,

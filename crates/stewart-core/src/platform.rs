@@ -1,8 +1,8 @@
 //! Platform parameters: geometry, bodies, legs and actuators, with the parameter file of
-//! `model.md` §5 (TOML, or the same keys as JSON / a Python dict).
+//! `docs/parameters.md` (TOML, or the same keys as JSON / a Python dict).
 //!
 //! # The default platform
-//! A symmetric 6-6 platform (model.md §2): base radius 0.10 m, platform radius 0.08 m,
+//! A symmetric 6-6 platform (docs/parameters.md §2): base radius 0.10 m, platform radius 0.08 m,
 //! base joints at `120°k ± 10°`, platform joints at `120°k + 60° ± a_p` with
 //! `a_p ≈ 9.1347°` so that every leg is 0.22 m long at the home pose `z = 0.21 m`.
 //! Platform: 1.5 kg thin disc of radius 0.08 m (`I = diag(m r²/4, m r²/4, m r²/2)`), centre of
@@ -11,8 +11,9 @@
 //! no viscous friction; stroke [0.18, 0.32] m (Case 1 of the paper needs 0.3025 m).
 //! Actuators: a DC motor and ball screw per leg with `R_a` = 1 Ω, `L_a` = 1 mH,
 //! `k_T = k_b` = 0.05 (SI), `J_m` = 1e-6 kg·m², `b_m` = 1e-6 N·m·s/rad, lead 4 mm,
-//! `V_max` = 24 V. These are the illustrative numbers of model.md §5; dynamics.md quotes its
-//! reference values (gravity hold 4.142 N per leg, `M_q` diagonal 3.330 kg, ...) for them.
+//! `V_max` = 24 V. docs/parameters.md documents every key and default, and
+//! docs/equations.md quotes reference values for this platform (gravity hold 4.142 N per leg,
+//! `M_q` diagonal 3.330 kg, ...).
 
 use nalgebra::{Matrix3, Vector3, Vector6};
 use serde::{Deserialize, Serialize};
@@ -42,7 +43,7 @@ pub struct LegParams {
     pub stroke_max: f64,
 }
 
-/// A DC motor driving a ball screw (seed eq. 9–10, model.md §4).
+/// A DC motor driving a ball screw (seed eq. 9–10, docs/parameters.md §4).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DcMotorParams {
     /// Armature resistance `R_a`, Ω.
@@ -325,7 +326,7 @@ fn parse_error(e: impl std::fmt::Display, path: String) -> Error {
 }
 
 impl Platform {
-    /// Parses a parameter file in TOML (model.md §5) and validates it.
+    /// Parses a parameter file in TOML (docs/parameters.md) and validates it.
     pub fn from_toml_str(text: &str) -> Result<Self> {
         let de = toml::Deserializer::parse(text)
             .map_err(|e| Error::parameter("(file)", format!("not valid TOML: {}", e.message())))?;

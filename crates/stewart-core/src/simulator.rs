@@ -1,4 +1,4 @@
-//! The fixed-step closed loop: sample, control, hold, integrate (dynamics.md §6).
+//! The fixed-step closed loop: sample, control, hold, integrate (docs/equations.md §6).
 
 use nalgebra::Vector6;
 
@@ -105,7 +105,7 @@ pub struct SimOptions {
     /// Initial twist; `None` takes the trajectory's at `t = 0` (zero with `initial_pose`).
     pub initial_twist: Option<Vector6<f64>>,
     /// Evaluate the law at every RK4 stage on the true state instead of holding it over the
-    /// control period. Only for the checks of dynamics.md §7; ideal actuators only.
+    /// control period. Only for the checks of docs/equations.md §7; ideal actuators only.
     pub continuous_control: bool,
 }
 

@@ -1,5 +1,5 @@
 //! Deterministic workspace states shared by the unit tests: within ±2 cm and ±0.15 rad of the
-//! default home pose, with |v| ≤ 0.35 m/s and |w| ≤ 1.7 rad/s (dynamics.md §7).
+//! default home pose, with |v| ≤ 0.35 m/s and |w| ≤ 1.7 rad/s (docs/equations.md §7).
 
 use nalgebra::Vector6;
 

@@ -1,4 +1,4 @@
-//! Reference trajectories in pose space and their mapping to joint space (dynamics.md §5).
+//! Reference trajectories in pose space and their mapping to joint space (docs/equations.md §5).
 //!
 //! A trajectory gives, at each time, the pose `[P; η]` (η = Z-Y-X Euler angles) and its first
 //! and second time derivatives, exactly. [`Platform::joint_reference`] turns that into the
@@ -268,7 +268,7 @@ impl PoseSample {
 }
 
 impl Platform {
-    /// Desired leg lengths, rates and accelerations for a pose-space sample (dynamics.md §5).
+    /// Desired leg lengths, rates and accelerations for a pose-space sample (docs/equations.md §5).
     pub fn joint_reference(&self, sample: &PoseSample) -> Result<JointReference> {
         let task = sample.to_task();
         let legs = self.inverse_kinematics(&task.pose)?;

@@ -17,7 +17,7 @@ fn run_pd_plus(p: &Platform, traj: &Trajectory, options: &SimOptions) -> SimResu
     simulate(p, traj, &mut pdplus(), options, &mut no_interrupt(), 0).unwrap()
 }
 
-/// Case 2 started at rest 2 mm above its start pose (dynamics.md §7.9).
+/// Case 2 started at rest 2 mm above its start pose (docs/equations.md §7.9).
 fn case2_options(substeps: Option<usize>) -> SimOptions {
     let p = Platform::default();
     let traj = Trajectory::case2_printed(&p.home_pose);
@@ -40,7 +40,7 @@ fn pd_plus_lyapunov_function_does_not_rise_under_zero_order_hold() {
     // From rest 2 mm above the start, with the law held over each 1 ms period. Only the first
     // period may rise: the held damping term −K_d ė(0) keeps acting while ė changes sign, a
     // rise that shrinks with the period (checked below). Every later tick must not rise by
-    // more than 1e-8·V(0) (dynamics.md §7.9 gives 9.4e-10·V(0)).
+    // more than 1e-8·V(0) (docs/equations.md §7.9 gives 9.4e-10·V(0)).
     let p = Platform::default().with_ideal_actuators();
     let traj = Trajectory::case2_printed(&p.home_pose);
     let r = run_pd_plus(&p, &traj, &case2_options(Some(10)));
@@ -208,7 +208,7 @@ fn motor_balance_gap(h: f64) -> f64 {
 
 #[test]
 fn dc_motor_energy_balance_holds() {
-    // With k_T = k_b the motor adds no energy of its own (dynamics.md §3.2); the gap is the
+    // With k_T = k_b the motor adds no energy of its own (docs/equations.md §3.2); the gap is the
     // quadrature's O(h²) error, so it must fall fourfold when h halves.
     let coarse = motor_balance_gap(1e-5);
     let fine = motor_balance_gap(5e-6);

@@ -1,4 +1,4 @@
-//! Controller properties (dynamics.md §4, §7.8, §7.9): the Lyapunov identities of every law at
+//! Controller properties (docs/equations.md §4, §7.8, §7.9): the Lyapunov identities of every law at
 //! random states and times, the Coriolis pitfall of PD+, the exact linear closed loop of computed
 //! torque, convergence on Case 2, and gain validation.
 //!
@@ -45,7 +45,7 @@ impl Rng {
     }
 }
 
-/// A random state of dynamics.md §7: within ±2 cm and ±0.15 rad of home, |v| ≤ 0.35 m/s,
+/// A random state of docs/equations.md §7: within ±2 cm and ±0.15 rad of home, |v| ≤ 0.35 m/s,
 /// |w| ≤ 1.7 rad/s, and a random time in [0, 1] s.
 struct Sample {
     pose: Pose,
@@ -288,7 +288,7 @@ fn pd_gravity_lyapunov_identity() {
     }
 }
 
-/// PD+ with the pitfall of dynamics.md §2.4: `c_q(q, q̇_d)` in place of `C_q(q, q̇) q̇_d`.
+/// PD+ with the pitfall of docs/equations.md §2.4: `c_q(q, q̇_d)` in place of `C_q(q, q̇) q̇_d`.
 #[derive(Debug, Clone)]
 struct PdPlusWithCoriolisVector(PdPlus);
 
@@ -512,7 +512,7 @@ fn slotine_li_and_pd_plus_converge_on_case2_from_perturbed_starts() {
 
 #[test]
 fn pd_plus_with_dc_motors_converges_on_case2() {
-    // dynamics.md §3.4: PD+ at 1 kHz through the current loop at 10 kHz, from rest at the
+    // docs/equations.md §3.4: PD+ at 1 kHz through the current loop at 10 kHz, from rest at the
     // trajectory's start pose: max |e| 9.9e-5 m, 5.7e-6 m after 0.3 s in the prototype
     // (measured here: 1.09e-4 m and 5.75e-6 m).
     let p = Platform::default();

@@ -51,7 +51,7 @@ impl Law {
 }
 
 /// A joint-space control law: PD with gravity compensation, PD+, Slotine–Li or computed
-/// torque (dynamics.md §4). Gains are diagonal: a number for all legs or six values.
+/// torque (docs/equations.md §4). Gains are diagonal: a number for all legs or six values.
 #[pyclass(name = "Controller", module = "stewart._core")]
 #[derive(Clone)]
 pub struct PyController {

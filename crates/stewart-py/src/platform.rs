@@ -75,7 +75,7 @@ impl PyPlatform {
 
 #[pymethods]
 impl PyPlatform {
-    /// The built-in default platform (model.md §2; values documented in the README).
+    /// The built-in default platform (docs/parameters.md §2; values documented in the README).
     #[staticmethod]
     fn default() -> Self {
         PyPlatform {
@@ -114,7 +114,7 @@ impl PyPlatform {
         })
     }
 
-    /// A platform from a TOML parameter file (model.md §5).
+    /// A platform from a TOML parameter file (docs/parameters.md).
     #[staticmethod]
     fn from_toml(py: Python<'_>, path: std::path::PathBuf) -> PyResult<Self> {
         let text = std::fs::read_to_string(&path).map_err(|e| {
@@ -145,7 +145,7 @@ impl PyPlatform {
         self.inner.to_toml_string()
     }
 
-    /// The parameter file as a dict, exactly the schema of model.md §5.
+    /// The parameter file as a dict, exactly the schema of docs/parameters.md.
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         py.import("json")?
             .call_method1("loads", (self.inner.to_json_string(),))
@@ -314,7 +314,7 @@ impl PyPlatform {
         Ok(py_batch(py, &out, b))
     }
 
-    /// Forward kinematics by Newton–Raphson on SE(3) (dynamics.md §1.5).
+    /// Forward kinematics by Newton–Raphson on SE(3) (docs/equations.md §1.5).
     ///
     /// Returns `(pose, converged, iterations, residual)`; with `raise_on_failure` (default)
     /// a failure raises `ConvergenceError` instead. `guess` defaults to the home pose.
@@ -365,7 +365,7 @@ impl PyPlatform {
         ))
     }
 
-    /// Scaled condition number `κ = cond₂(J D)`, `D = diag(1,1,1,1/ℓ,1/ℓ,1/ℓ)` (dynamics.md §1.6).
+    /// Scaled condition number `κ = cond₂(J D)`, `D = diag(1,1,1,1/ℓ,1/ℓ,1/ℓ)` (docs/equations.md §1.6).
     fn condition_number(&self, py: Python<'_>, pose: &Bound<'_, PyAny>) -> PyResult<f64> {
         let x = vec6(pose, "pose")?;
         self.inner.condition_number(&pose_of(&x)).py_err(py)
@@ -430,8 +430,10 @@ impl PyPlatform {
         Ok(py_batch(py, &out, b))
     }
 
-    /// Leg forces (N) that give the acceleration `[v̇; ẇ]` at this pose and twist; `check` and
-    /// `kappa_max` as in `forward_dynamics`.
+    /// Leg forces (N) that give the acceleration `[v̇; ẇ]` at this pose and twist:
+    /// `u = J⁻ᵀ (M_x ṫ + h_x + g_x) + c_v q̇`. It **includes** the legs' viscous friction
+    /// `c_v q̇` (docs/equations.md §2.3), and no rotor inertia; `check` and `kappa_max` as in
+    /// `forward_dynamics`.
     #[pyo3(signature = (pose, twist, accel, check=true, kappa_max=1e3))]
     fn inverse_dynamics<'py>(
         &self,
@@ -480,7 +482,9 @@ impl PyPlatform {
         self.mats(py, pose, |p, x| Ok(p.pose_dynamics(x)?.mass_matrix))
     }
 
-    /// Joint-space mass matrix `M_q = J⁻ᵀ M_x J⁻¹` (6×6, kg), without rotor inertia.
+    /// Joint-space mass matrix `M_q = J⁻ᵀ M_x J⁻¹` (6×6, kg), without rotor inertia. Like
+    /// `c_q` and `G_q` it holds no friction: the model is `M_q q̈ + c_q + G_q + c_v q̇ = u + d`
+    /// (docs/equations.md §2.4).
     fn joint_mass_matrix<'py>(
         &self,
         py: Python<'py>,
@@ -501,7 +505,8 @@ impl PyPlatform {
         Ok(py_batch(py, &out, b))
     }
 
-    /// `G_q = J⁻ᵀ g_x` (N): the leg forces that hold the platform still against gravity.
+    /// `G_q = J⁻ᵀ g_x` (N): the leg forces that hold the platform still against gravity. Gravity
+    /// only: no friction, no velocity terms.
     fn gravity_forces<'py>(
         &self,
         py: Python<'py>,
@@ -526,7 +531,8 @@ impl PyPlatform {
         Ok(py_batch(py, &out, b))
     }
 
-    /// Joint-space Coriolis vector `c_q(q, q̇)` (N) at a pose and leg rates `q̇` (m/s).
+    /// Joint-space Coriolis vector `c_q(q, q̇)` (N) at a pose and leg rates `q̇` (m/s): the
+    /// velocity-quadratic terms only, without gravity and without the viscous friction `c_v q̇`.
     fn coriolis_forces<'py>(
         &self,
         py: Python<'py>,
@@ -541,7 +547,7 @@ impl PyPlatform {
         Ok(py_batch(py, &out, b))
     }
 
-    /// `C_q(q, q̇) y` (N) by exact polarisation (dynamics.md §2.4).
+    /// `C_q(q, q̇) y` (N) by exact polarisation (docs/equations.md §2.4).
     fn christoffel_product<'py>(
         &self,
         py: Python<'py>,

@@ -36,7 +36,7 @@ pub fn case2_states(p: &Platform) -> Vec<State> {
         .collect()
 }
 
-/// The project's PD+ gains (dynamics.md §6, §7.9): `K_p` = 4000 N/m, `K_d` = 150 N·s/m.
+/// The project's PD+ gains (docs/equations.md §6, §7.9): `K_p` = 4000 N/m, `K_d` = 150 N·s/m.
 pub fn pd_plus() -> PdPlus {
     PdPlus::new(Vector6::repeat(4000.0), Vector6::repeat(150.0), None).unwrap()
 }
