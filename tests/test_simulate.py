@@ -5,6 +5,7 @@ that leaves the GIL free and answers Ctrl-C."""
 import _thread
 import csv
 import os
+import re
 import threading
 import time
 
@@ -404,23 +405,23 @@ def test_the_csv_header_names_each_column_with_its_unit(zoh_run, tmp_path):
 
 
 def test_the_csv_reads_back_bit_for_bit_with_a_correctly_rounding_reader(zoh_run, tmp_path):
-    """Each value is the shortest decimal that names its double, so Python's `float` and
-    pandas' exact parser give every bit back; pandas 2's default fast parser keeps all but
-    the last unit in the last place."""
+    """Each value has the 17 significant digits that name its double, so Python's `float` and
+    pandas' exact parser give every bit back; pandas 2's default fast parser, which does not
+    round correctly, stays within 2 units in the last place (measured: at most 2)."""
     path = zoh_run.to_csv(tmp_path / "run.csv")
     expected = np.column_stack([a.reshape(len(zoh_run), -1) for a in zoh_run.arrays.values()])
     with open(path, newline="") as f:
         rows = list(csv.reader(f))[1:]
     np.testing.assert_array_equal(np.array([[float(v) for v in row] for row in rows]), expected)
-    # Shortest: no value has more digits than repr gives.
-    assert rows[0][0] == "0.0" and all(v == repr(float(v)) for v in rows[-1])
+    # Exponent form with 17 significant digits: no leading zeros for a parser to count.
+    assert all(re.fullmatch(r"-?\d\.\d{16}e[+-]\d\d", v) for v in rows[-1])
     pd = pytest.importorskip("pandas")
     pandas_2 = int(pd.__version__.split(".")[0]) < 3
     exact = pd.read_csv(path, **({"float_precision": "round_trip"} if pandas_2 else {}))
     np.testing.assert_array_equal(exact.to_numpy(), expected)
     if pandas_2:
         fast = pd.read_csv(path).to_numpy()
-        np.testing.assert_array_max_ulp(fast, expected, maxulp=1)
+        np.testing.assert_array_max_ulp(fast, expected, maxulp=2)
 
 
 # --- threads and signals ----------------------------------------------------------------

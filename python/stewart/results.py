@@ -174,10 +174,12 @@ class SimulationResult:
     def to_csv(self, path: str | Path) -> Path:
         """Writes the per-tick arrays as CSV: one column per component, named with its unit.
 
-        Each value is written as the shortest decimal that reads back as the same double, so
-        any correctly rounding reader gets every bit back: ``numpy.loadtxt``, Python's
-        ``float``, pandas 3, or pandas 2 with ``read_csv(path, float_precision="round_trip")``.
-        (pandas 2's default parser is faster but may be one unit in the last place off.)
+        Each value is written with 17 significant digits in exponent form (``%.16e``), the
+        fewest that name every double, so any correctly rounding reader gets every bit back:
+        ``numpy.loadtxt``, Python's ``float``, pandas 3, or pandas 2 with
+        ``read_csv(path, float_precision="round_trip")``. pandas 2's default parser is faster
+        but not correctly rounding: it keeps each value to within 2 units in the last place
+        (a relative error below 5e-16).
         """
         path = Path(path)
         header: list[str] = []
@@ -187,10 +189,7 @@ class SimulationResult:
                 header.append(f"{label} [{unit}]")
             columns.append(arr.reshape(len(arr), -1))
         table = np.hstack(columns) if columns else np.zeros((0, 0))
-        with open(path, "w", encoding="utf-8", newline="\n") as f:
-            f.write(",".join(header) + "\n")
-            for row in table.tolist():
-                f.write(",".join(map(repr, row)) + "\n")
+        np.savetxt(path, table, fmt="%.16e", delimiter=",", header=",".join(header), comments="")
         return path
 
 
