@@ -164,3 +164,39 @@ def test_a_plant_gives_back_its_disturbance_and_sensors():
         np.testing.assert_array_equal(plant.disturbance.at(t), d.at(t))
     assert (plant.sensors.rate_noise, plant.sensors.seed) == (1e-3, 9)
     np.testing.assert_array_equal(stewart.Plant(IDEAL).disturbance.at(5.0), np.zeros(6))
+
+
+def test_no_signature_shows_an_unreadable_default():
+    """help() and inspect show every default as a value (never `...`), and the literal written
+    for a named core default is that default."""
+    named = {
+        "kappa_max": stewart._core.DEFAULT_KAPPA_MAX,
+        "control_rate": stewart._core.DEFAULT_CONTROL_RATE,
+        "kappa_check_every": stewart._core.DEFAULT_KAPPA_CHECK_EVERY,
+        "tolerance": stewart._core.DEFAULT_FK_TOLERANCE,
+        "max_iterations": stewart._core.DEFAULT_FK_MAX_ITERATIONS,
+    }
+    callables = [getattr(stewart._core, n) for n in ("simulate", "rotation_matrix")]
+    for cls in (
+        stewart.Platform,
+        stewart.Plant,
+        stewart.Trajectory,
+        stewart.Controller,
+        stewart.Measurement,
+        stewart.Disturbance,
+        stewart.Sensors,
+    ):
+        callables.append(cls)
+        callables += [v for k, v in vars(cls).items() if callable(v) and not k.startswith("_")]
+    checked = 0
+    for fn in callables:
+        try:
+            sig = inspect.signature(fn)
+        except (TypeError, ValueError):
+            continue
+        for p in sig.parameters.values():
+            assert p.default is not Ellipsis, (fn, p.name)
+            if p.name in named and p.default is not inspect.Parameter.empty:
+                assert p.default == named[p.name], (fn, p.name)
+                checked += 1
+    assert checked >= 10

@@ -17,6 +17,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from stewart.events import Event
+
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
@@ -52,11 +54,12 @@ class SimulationResult:
 
     Each array is an attribute too: ``result.q`` is ``result.arrays["q"]``, one row per control
     tick. ``status`` is ``"completed"``, ``"stopped"`` (an event; ``stop_time``, ``stop_leg``
-    1–6 or None, ``stop_reason`` say which) or ``"interrupted"``. ``metadata`` says what was
-    run: ``stewart_version``, ``controller`` (``kind``, ``gains``, ``force_limit``),
-    ``platform`` (the parameter file as a dict), ``actuator``, ``trajectory`` (its
-    ``description``), ``control_rate`` (Hz), ``substeps``, ``duration`` (s), ``sensors`` and,
-    for a scenario, ``scenario``; every value is plain JSON.
+    1–6 or None, ``stop_reason`` say which, and ``event`` gives it as data: a
+    :class:`stewart.events.Event`) or ``"interrupted"``. ``metadata`` says what was run:
+    ``stewart_version``, ``controller`` (``kind``, ``gains``, ``force_limit``), ``platform``
+    (the parameter file as a dict), ``actuator``, ``trajectory`` (its ``description``),
+    ``control_rate`` (Hz), ``substeps``, ``duration`` (s), ``sensors`` and, for a scenario,
+    ``scenario``; every value is plain JSON.
     """
 
     arrays: dict[str, np.ndarray]
@@ -65,6 +68,7 @@ class SimulationResult:
     stop_leg: int | None = None
     stop_reason: str = ""
     metadata: dict[str, Any] = field(default_factory=dict)
+    event: Event | None = None
 
     def __getattr__(self, name: str) -> np.ndarray:
         arrays: dict[str, np.ndarray] = self.__dict__.get("arrays", {})
@@ -123,6 +127,7 @@ class SimulationResult:
             "stop_time": self.stop_time,
             "stop_leg": self.stop_leg,
             "stop_reason": self.stop_reason,
+            "event": None if self.event is None else self.event.to_dict(),
             "metadata": self.metadata,
         }
         # A file object, so that NumPy does not append ".npz" to another suffix.
@@ -236,6 +241,7 @@ def load(path: str | Path) -> SimulationResult:
         stop_leg=meta["stop_leg"],
         stop_reason=meta["stop_reason"],
         metadata=meta.get("metadata", {}),
+        event=None if meta.get("event") is None else Event.from_dict(meta["event"]),
     )
 
 
