@@ -31,7 +31,9 @@ pub use plant::{
 };
 pub use platform::{Actuator, DcMotorParams, LegParams, Platform};
 pub use simulator::{control_step, control_with, simulate, RunStatus, SimOptions, SimResult};
-pub use trajectory::{JointReference, PoseSample, SampledTrajectory, TaskReference, Trajectory};
+pub use trajectory::{
+    HermiteTrajectory, JointReference, PoseSample, SampledTrajectory, TaskReference, Trajectory,
+};
 // Payload, perturbed platforms, dry friction and end stops (realism of the plant).
 pub use friction::{DryFriction, EndStop};
 pub use perturb::{Distribution, Perturbation, PerturbationSpec, Spread};

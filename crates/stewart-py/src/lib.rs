@@ -38,6 +38,8 @@ fn add_defaults(m: &Bound<'_, PyModule>) -> PyResult<()> {
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    // The exception classes, resolved once: a missing one fails the import.
+    errors::init(m.py())?;
     add_defaults(m)?;
     m.add_function(wrap_pyfunction!(ping, m)?)?;
     m.add_class::<platform::PyPlatform>()?;

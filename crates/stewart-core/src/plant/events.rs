@@ -28,6 +28,13 @@ pub enum Event {
     EndStopContact { leg: usize, depth: f64 },
     /// The controller's model could not be built at the measured pose.
     ModelFailed { cause: Box<Error> },
+    /// The controller's command or the trajectory's joint reference was not finite (finite
+    /// inputs that overflow): `cause` names the controller or the trajectory; `leg` is the
+    /// first leg whose command is not finite.
+    NonFiniteSignal {
+        leg: Option<usize>,
+        cause: Box<Error>,
+    },
 }
 
 impl Event {
@@ -35,12 +42,13 @@ impl Event {
     pub fn leg(&self) -> Option<usize> {
         match self {
             Event::StrokeExceeded { leg, .. } | Event::EndStopContact { leg, .. } => Some(*leg),
+            Event::NonFiniteSignal { leg, .. } => *leg,
             _ => None,
         }
     }
 
     /// A short, stable name of the kind: `stroke_exceeded`, `singular`, `non_finite`,
-    /// `estimate_failed`, `end_stop_contact` or `model_failed`.
+    /// `estimate_failed`, `end_stop_contact`, `model_failed` or `non_finite_signal`.
     pub fn kind(&self) -> &'static str {
         match self {
             Event::StrokeExceeded { .. } => "stroke_exceeded",
@@ -49,6 +57,7 @@ impl Event {
             Event::EstimateFailed { .. } => "estimate_failed",
             Event::EndStopContact { .. } => "end_stop_contact",
             Event::ModelFailed { .. } => "model_failed",
+            Event::NonFiniteSignal { .. } => "non_finite_signal",
         }
     }
 
@@ -99,6 +108,10 @@ impl std::fmt::Display for Event {
                 write!(f, "leg {leg} hit its end stop: depth {depth:.6} m")
             }
             Event::ModelFailed { cause } => write!(f, "{cause}"),
+            Event::NonFiniteSignal { cause, .. } => match cause.as_ref() {
+                Error::InvalidInput { name, reason } => write!(f, "the {name} failed: {reason}"),
+                other => write!(f, "{other}"),
+            },
         }
     }
 }
