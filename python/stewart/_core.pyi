@@ -60,6 +60,17 @@ __all__ = [
     "DEFAULT_CURRENT_BANDWIDTH",
     "DEFAULT_FK_TOLERANCE",
     "DEFAULT_FK_MAX_ITERATIONS",
+    "HilServer",
+    "hil_decode",
+    "hil_encode",
+    "hil_layout",
+    "hil_measurement",
+    "workspace_boundaries",
+    "workspace_combined",
+    "workspace_dexterous",
+    "workspace_grid",
+    "workspace_travel",
+    "workspace_volume",
 ]
 
 _Array = NDArray[np.float64]
@@ -210,6 +221,30 @@ class Platform:
     def check_pose(self, pose: ArrayLike, kappa_max: float = 1000.0) -> _Array:
         """Leg lengths at a reachable, non-singular pose; raises ``UnreachablePoseError`` or
         ``SingularityError`` otherwise."""
+
+    # workspace (stewart.workspace wraps the results)
+    def check_poses(
+        self,
+        poses: ArrayLike,
+        kappa_max: float = 1000.0,
+        threads: int | None = None,
+        max_memory: int = 2147483648,
+    ) -> Any:
+        """Every limit at one pose or N poses (parallel, GIL released): a
+        ``stewart.workspace.PoseChecks`` of named arrays."""
+    def check_trajectory(
+        self,
+        trajectory: Trajectory,
+        duration: float,
+        rate: float = 1000.0,
+        kappa_max: float = 1000.0,
+    ) -> Any:
+        """The first crossing of any limit along a trajectory: a
+        ``stewart.workspace.TrajectoryCheck``."""
+    @property
+    def limits(self) -> dict[str, Any]:
+        """The optional limits: ``base_max_angle``, ``platform_max_angle``, ``base_axes``,
+        ``platform_axes``, ``leg_radius`` (``None`` when absent)."""
 
     # dynamics
     def forward_dynamics(
@@ -558,3 +593,121 @@ def simulate(
     status; ``event`` (a :class:`stewart.events.Event`) and the error ``message`` are set when
     an event stopped the run.
     """
+
+# workspace maps (wrapped by stewart.workspace)
+def workspace_grid(
+    platform: Platform,
+    axes: list[tuple[float, float, int]],
+    kappa_max: float = 1000.0,
+    threads: int | None = None,
+    max_memory: int = 2147483648,
+) -> _Array: ...
+def workspace_dexterous(
+    platform: Platform,
+    axes: list[tuple[float, float, int]],
+    orientations: ArrayLike,
+    kappa_max: float = 1000.0,
+    threads: int | None = None,
+    max_memory: int = 2147483648,
+) -> _Array: ...
+def workspace_volume(
+    platform: Platform,
+    kind: str,
+    lo: tuple[float, float, float],
+    hi: tuple[float, float, float],
+    fixed: ArrayLike,
+    samples: int,
+    seed: int = 0,
+    kappa_max: float = 1000.0,
+    threads: int | None = None,
+) -> tuple[float, float, int, int]: ...
+def workspace_boundaries(
+    platform: Platform,
+    centre: ArrayLike,
+    directions: ArrayLike,
+    t_max: float,
+    step: float,
+    tol: float,
+    kappa_max: float = 1000.0,
+    threads: int | None = None,
+) -> tuple[_Array, _Array]: ...
+def workspace_travel(
+    platform: Platform,
+    centre: ArrayLike,
+    reach: float = 1.0,
+    reach_angle: float = ...,
+    step_position: float = 0.001,
+    step_angle: float = ...,
+    tol: float = 1e-9,
+    kappa_max: float = 1000.0,
+) -> tuple[_Array, _Array]: ...
+def workspace_combined(
+    platform: Platform,
+    centre: ArrayLike,
+    negative: ArrayLike,
+    positive: ArrayLike,
+    tol: float = 1e-6,
+    kappa_max: float = 1000.0,
+) -> float: ...
+
+# Hardware-in-the-loop server (see stewart.hil, which wraps these).
+@final
+class HilServer:
+    def __new__(
+        cls,
+        platform: Platform,
+        bind: str = "127.0.0.1:0",
+        mode: str = "lockstep",
+        command: str = "force",
+        control_rate: float = 1000.0,
+        substeps: int | None = None,
+        disturbance: Disturbance | None = None,
+        sensors: Sensors | None = None,
+        kappa_max: float = 1000.0,
+        kappa_check_every: int = 1,
+        current_bandwidth: float | None = None,
+        watchdog_periods: int = 20,
+        safe_action: str = "gravity",
+        command_limit: float | None = None,
+        spin: float = 1e-4,
+        ticks: int | None = None,
+        start_pose: ArrayLike | None = None,
+        start_twist: ArrayLike | None = None,
+        trajectory: Trajectory | None = None,
+        idle_timeout: float | None = None,
+        allow_remote: bool = False,
+    ) -> HilServer:
+        """Binds and starts serving one session on a Rust thread."""
+    @property
+    def address(self) -> str: ...
+    @property
+    def port(self) -> int: ...
+    @property
+    def finished(self) -> bool: ...
+    @property
+    def actuator(self) -> str: ...
+    def stop(
+        self,
+    ) -> tuple[dict[str, NDArray[Any]], tuple[str, float, Any, str], str] | None:
+        """Ends the session: ``(arrays, (status, time, event, message), stats_json)``."""
+
+def hil_layout() -> dict[str, Any]:
+    """The protocol's version, magic, packet sizes and types, and its fields."""
+
+def hil_encode(packet: dict[str, Any]) -> bytes:
+    """A packet dict encoded by the Rust codec."""
+
+def hil_decode(data: bytes) -> dict[str, Any]:
+    """A datagram decoded by the Rust codec (``InputError`` if malformed)."""
+
+def hil_measurement(
+    platform: Platform,
+    time: float,
+    q: ArrayLike,
+    qd: ArrayLike,
+    position: ArrayLike,
+    rotation: ArrayLike,
+    current: ArrayLike,
+    fk_iterations: int = 0,
+) -> Measurement:
+    """A Measurement from a measurement packet's fields, bit for bit."""

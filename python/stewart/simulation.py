@@ -30,6 +30,7 @@ def simulate(
     current_bandwidth: float | None = None,
     continuous_control: bool = False,
     on_event: Literal["raise", "return"] = "raise",
+    check_reference: bool = False,
 ) -> SimulationResult:
     """Runs ``controller`` against the plant along ``trajectory`` for ``duration`` seconds.
 
@@ -48,6 +49,11 @@ def simulate(
     :class:`~stewart.SimulationError` carries ``time``, ``leg``, the typed ``event``
     (:class:`stewart.events.Event`) and the partial ``result``; with ``"return"`` the result
     says so in ``status`` and ``event``. Ctrl-C raises ``KeyboardInterrupt``.
+
+    With ``check_reference`` the reference is first checked against every limit at each
+    control tick (:meth:`~stewart.Platform.check_trajectory`) and, like ``initial_pose``,
+    refused with :class:`~stewart.UnreachablePoseError` (κ: :class:`~stewart.SingularityError`)
+    naming the first time and the leg.
     """
     if not isinstance(on_event, str) or on_event not in ("raise", "return"):
         raise _input_error("on_event", f"{on_event!r}; expected 'raise' or 'return'")
@@ -55,6 +61,17 @@ def simulate(
     if not np.isfinite(rate) or rate <= 0:
         raise _input_error("control_rate", f"{control_rate} must be a positive rate in Hz")
     duration = _real(duration, "duration")
+    if check_reference:
+        from stewart.workspace import check_reference as _check_reference
+
+        _check_reference(
+            platform,
+            trajectory,
+            duration,
+            control_rate=rate,
+            kappa_max=kappa_max,
+            initial_pose=initial_pose,
+        )
     arrays, (status, time, event, message) = _core.simulate(
         platform,
         trajectory,

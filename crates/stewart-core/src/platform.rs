@@ -128,6 +128,9 @@ pub struct Platform {
     pub legs: LegParams,
     /// Actuators.
     pub actuator: Actuator,
+    // Workspace limits: joint bending and leg radius (`[joints]`, `legs.leg_radius`).
+    /// Optional limits beyond the stroke (workspace module); `Limits::default()` has none.
+    pub limits: crate::workspace::Limits,
 }
 
 /// Angle `a_p` (rad) of the default geometry that makes every leg `leg` long at height `z`.
@@ -188,6 +191,7 @@ impl Default for Platform {
                 screw_lead: 0.004,
                 max_voltage: 24.0,
             }),
+            limits: crate::workspace::Limits::default(),
         }
     }
 }
@@ -209,6 +213,9 @@ pub(crate) struct FileRoot {
     legs: Option<FileLegs>,
     #[serde(skip_serializing_if = "Option::is_none")]
     actuator: Option<FileActuator>,
+    // Workspace limits.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    joints: Option<crate::workspace::FileJoints>,
 }
 
 #[derive(Debug, Default, Clone, Serialize, Deserialize)]
@@ -246,6 +253,9 @@ struct FileLegs {
     end_stop_stiffness: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     end_stop_damping: Option<f64>,
+    // Workspace limits.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    leg_radius: Option<f64>,
 }
 
 #[derive(Debug, Default, Clone, Serialize, Deserialize)]
@@ -433,6 +443,8 @@ impl Platform {
                 stribeck_velocity: Some(l.stribeck_velocity),
                 end_stop_stiffness: l.end_stop.map(|e| e.stiffness),
                 end_stop_damping: l.end_stop.map(|e| e.damping),
+                // Workspace limits.
+                leg_radius: self.limits.leg_radius,
             }),
             actuator: match &self.actuator {
                 Actuator::Ideal => None,
@@ -448,6 +460,8 @@ impl Platform {
                     max_voltage: Some(m.max_voltage),
                 }),
             },
+            // Workspace limits.
+            joints: self.limits.file_table(),
         }
     }
 
@@ -592,6 +606,11 @@ impl Platform {
                 }
             }
         };
+        // Workspace limits.
+        p.limits = crate::workspace::Limits::from_file(
+            f.joints.as_ref(),
+            f.legs.as_ref().and_then(|l| l.leg_radius),
+        )?;
         p.validate()?;
         Ok((p, warnings))
     }
@@ -695,6 +714,8 @@ impl Platform {
                 format!("the home pose is singular (scaled condition number {kappa:.3e})"),
             ));
         }
+        // Workspace limits: their values, and that the home pose satisfies them.
+        self.limits.validate(self)?;
         Ok(())
     }
 
@@ -921,6 +942,8 @@ impl Platform {
                 ..d.legs
             },
             actuator: design.actuator,
+            // Workspace limits: none for a design (add them to the file or the value).
+            limits: crate::workspace::Limits::default(),
         };
         if let Some([lo, hi]) = design.stroke {
             p.legs.stroke_min = lo;
