@@ -152,9 +152,13 @@ def test_lockstep_session_is_bit_identical_to_simulate() -> None:
     r = session.result
     assert isinstance(r, stewart.SimulationResult)
     assert r.status == "completed" and len(r) == len(ref) == len(got) == 301
+    # The session does not record simulate's pose_desired and pose_measured (yet).
+    assert set(ref.arrays) - set(r.arrays) == {"pose_desired", "pose_measured"}
     for name, arr in ref.arrays.items():
         if name == "lyapunov":
             assert np.isnan(r.arrays[name]).all()  # the plant does not know the law
+            continue
+        if name in ("pose_desired", "pose_measured"):
             continue
         assert np.array_equal(r.arrays[name], arr), name
     assert np.array_equal(r.arrays["command"], ref.force)

@@ -1,7 +1,7 @@
 """`stewart.Plant`, the sampled plant for hardware-in-the-loop style use: a Python loop of
 `Plant.step` is the batch `simulate` exactly, commands are checked, a held gravity command
 holds the platform, events leave the last valid state, and the DC motors keep their energy
-balance (dynamics.md §3.2, §6)."""
+balance (docs/equations.md §3.2, §6)."""
 
 import numpy as np
 import pytest
@@ -43,6 +43,8 @@ def loop_of_steps(platform, controller, trajectory, ticks, *, pose, substeps, **
             "time": t,
             "pose": state.pose,
             "twist": state.twist,
+            "pose_desired": trajectory.sample(t)[0],
+            "pose_measured": m.pose,
             "q_desired": ref.q,
             "qd_desired": ref.qd,
             "qdd_desired": ref.qdd,
@@ -65,6 +67,18 @@ def loop_of_steps(platform, controller, trajectory, ticks, *, pose, substeps, **
         assert plant.time == t
         m = plant.step(u)
     return {name: np.array(v) for name, v in rows.items()}
+
+
+def record_loop(platform, controller, trajectory, ticks, pose, substeps, plant_kw):
+    plant = stewart.Plant(platform, substeps=substeps, **plant_kw)
+    rec = stewart.Recorder(plant, controller=controller, trajectory=trajectory)
+    m = plant.reset(pose)
+    for _ in range(ticks):
+        u = controller.update(m, trajectory.joint_reference(platform, m.time))
+        rec.record(m, u)
+        m = plant.step(u)
+    rec.record(m, controller.update(m, trajectory.joint_reference(platform, m.time)))
+    return rec.result()
 
 
 @pytest.mark.parametrize(
@@ -102,6 +116,12 @@ def test_a_python_loop_of_plant_steps_is_the_batch_run_exactly(platform, plant_k
     assert set(loop) == set(batch.arrays)
     for name, value in loop.items():
         assert np.array_equal(value, batch.arrays[name]), name
+    # The Recorder does the same bookkeeping, and saves the same metadata.
+    recorded = record_loop(platform, pd_plus(), CASE2, ticks, START_2MM, substeps, plant_kw)
+    assert set(recorded.arrays) == set(batch.arrays)
+    for name, value in recorded.arrays.items():
+        assert np.array_equal(value, batch.arrays[name]), name
+    assert recorded.metadata == batch.metadata
     if "sensors" in plant_kw:
         # The noise really was there: measured and true leg states differ.
         assert not np.array_equal(batch.qd_measured, batch.qd)
@@ -121,7 +141,7 @@ def test_the_same_seed_gives_the_same_noise_and_another_seed_does_not():
 
 
 def test_plant_defaults_follow_the_substep_rule():
-    """dynamics.md §3.3: ≥ 10 RK4 substeps per 1 ms period with motors, a few without."""
+    """docs/equations.md §3.3: ≥ 10 RK4 substeps per 1 ms period with motors, a few without."""
     assert stewart.Plant(DC).substeps == 10
     assert 1 <= stewart.Plant(IDEAL).substeps <= 4
     plant = stewart.Plant(IDEAL, control_rate=500.0, substeps=3)
@@ -201,8 +221,8 @@ def test_a_plant_reset_outside_the_stroke_or_near_a_singularity_is_refused():
 @pytest.mark.parametrize("pose", [HOME, POSE], ids=["home", "offset"])
 @pytest.mark.parametrize("platform", [IDEAL, DC], ids=["ideal", "dc_motor"])
 def test_a_plant_at_rest_held_by_its_gravity_forces_stays_put(platform, pose):
-    """`u = G_q` is the static balance (dynamics.md §2.4, §7.10). With DC motors the plant starts
-    with the holding currents `G_q/(N k_T)` and the drive's integrator at their voltage, so a
+    """`u = G_q` is the static balance (docs/equations.md §2.4, §7.10). With DC motors the plant
+    starts with the holding currents `G_q/(N k_T)` and the drive's integrator at their voltage, so a
     force command of `G_q` through the current loop holds as well. Over 1 s only round-off
     moves it."""
     plant = stewart.Plant(platform)
@@ -225,7 +245,7 @@ def test_a_plant_at_rest_held_by_its_gravity_forces_stays_put(platform, pose):
 
 
 def force_per_ampere(platform):
-    """`N k_T` (N/A), with `N = 2π/p_s` (dynamics.md §3.1)."""
+    """`N k_T` (N/A), with `N = 2π/p_s` (docs/equations.md §3.1)."""
     act = platform.to_dict()["actuator"]
     return 2 * np.pi / act["screw_lead"] * act["torque_constant"]
 
@@ -322,7 +342,7 @@ def test_a_plant_near_its_singularity_limit_stops_with_the_reason():
 
 
 def test_voltage_commands_are_clamped_to_the_supply():
-    """Raw voltage commands are clamped to ±V_max (dynamics.md §3.2)."""
+    """Raw voltage commands are clamped to ±V_max (docs/equations.md §3.2)."""
     v_max = DC.to_dict()["actuator"]["max_voltage"]
     plant = stewart.Plant(DC, command="voltage")
     plant.reset(HOME)
@@ -331,7 +351,7 @@ def test_voltage_commands_are_clamped_to_the_supply():
 
 
 def test_dc_motors_under_voltage_commands_keep_their_energy_balance():
-    """dynamics.md §3.2 with k_T = k_b: `d/dt(E + ½J_r|q̇|² + ½L_a|i|²) = Vᵀi − R_a|i|² −
+    """docs/equations.md §3.2 with k_T = k_b: `d/dt(E + ½J_r|q̇|² + ½L_a|i|²) = Vᵀi − R_a|i|² −
     (c_v + b_r)|q̇|²`. The power is sampled at the 20 µs ticks (one RK4 step each) and
     integrated by Simpson's rule, whose error dominates the check (prototype [6e-9])."""
     act = DC.to_dict()["actuator"]
@@ -378,7 +398,7 @@ def simpson(y, h):
 @pytest.mark.parametrize("platform", [IDEAL, DC], ids=["ideal", "dc_motor"])
 def test_plant_energy_has_the_keys_and_values_of_platform_energy(platform):
     """`Plant.energy()` is `Platform.energy` at the true state, plus the actuators' store:
-    `½ J_r |q̇|² + ½ L_a |i|²` with DC motors (dynamics.md §3.2), nothing with ideal ones."""
+    `½ J_r |q̇|² + ½ L_a |i|²` with DC motors (docs/equations.md §3.2), nothing with ideal ones."""
     plant = stewart.Plant(platform)
     twist = np.array([0.02, -0.01, 0.015, 0.2, -0.1, 0.3])
     plant.reset(POSE, twist)

@@ -51,7 +51,7 @@ from stewart.errors import (
 )
 from stewart.events import Event
 from stewart.linearize import LinearModel, Mode, linearize, static_stiffness
-from stewart.results import SimulationResult, load
+from stewart.results import Recorder, SimulationResult, load
 from stewart.simulation import simulate
 
 __all__ = [
@@ -79,6 +79,7 @@ __all__ = [
     "Plant",
     "PlantState",
     "Platform",
+    "Recorder",
     "Sensors",
     "SimulationError",
     "SimulationResult",

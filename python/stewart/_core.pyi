@@ -60,6 +60,17 @@ __all__ = [
     "DEFAULT_CURRENT_BANDWIDTH",
     "DEFAULT_FK_TOLERANCE",
     "DEFAULT_FK_MAX_ITERATIONS",
+    "HilServer",
+    "hil_decode",
+    "hil_encode",
+    "hil_layout",
+    "hil_measurement",
+    "workspace_boundaries",
+    "workspace_combined",
+    "workspace_dexterous",
+    "workspace_grid",
+    "workspace_travel",
+    "workspace_volume",
 ]
 
 _Array = NDArray[np.float64]
@@ -90,7 +101,7 @@ class Platform:
     # construction and the parameter file
     @staticmethod
     def default() -> Platform:
-        """The built-in default platform (model.md §2)."""
+        """The built-in default platform (every value in docs/parameters.md)."""
     @staticmethod
     def from_dict(d: dict[str, Any]) -> Platform:
         """A platform from the parameter file's keys as a dict; raises ``ParameterError``."""
@@ -105,7 +116,7 @@ class Platform:
     def to_toml_string(self) -> str:
         """The parameter file as TOML text (every key written)."""
     def to_dict(self) -> dict[str, Any]:
-        """The parameter file as a dict, exactly the schema of model.md §5."""
+        """The parameter file as a dict, exactly the schema of docs/parameters.md."""
     def with_ideal_actuators(self) -> Platform:
         """The same platform with ideal force actuators."""
     def with_massless_legs(self) -> Platform:
@@ -272,11 +283,13 @@ class Platform:
     def gravity_wrench(self, pose: ArrayLike) -> _Array:
         """Task-space gravity wrench ``g_x`` (N, N·m)."""
     def gravity_forces(self, pose: ArrayLike) -> _Array:
-        """``G_q = J⁻ᵀ g_x`` (N): the leg forces that hold the platform against gravity."""
+        """``G_q = J⁻ᵀ g_x`` (N): the leg forces that hold the platform against gravity (gravity
+        only: no friction)."""
     def bias_wrench(self, pose: ArrayLike, twist: ArrayLike) -> _Array:
         """Task-space velocity-product wrench ``h_x(x, t)`` (N, N·m)."""
     def coriolis_forces(self, pose: ArrayLike, leg_rates: ArrayLike) -> _Array:
-        """Joint-space Coriolis vector ``c_q(q, q̇)`` (N)."""
+        """Joint-space Coriolis vector ``c_q(q, q̇)`` (N): velocity-quadratic terms only, without
+        gravity or the viscous friction ``c_v q̇``."""
     def christoffel_product(self, pose: ArrayLike, leg_rates: ArrayLike, y: ArrayLike) -> _Array:
         """``C_q(q, q̇) y`` (N) by exact polarisation."""
     def christoffel_matrix(self, pose: ArrayLike, leg_rates: ArrayLike) -> _Array:
@@ -310,8 +323,14 @@ class Trajectory:
     def hold(pose: ArrayLike) -> Trajectory:
         """A constant pose (a set point)."""
     @staticmethod
-    def ramp_sine(base: ArrayLike, a: ArrayLike, b: ArrayLike, omega: float = ...) -> Trajectory:
-        """``x(t) = base + a t − b sin(omega t)`` per pose coordinate (``omega`` defaults to π)."""
+    def ramp_sine(
+        base: ArrayLike, a: ArrayLike, b: ArrayLike, omega: float = 3.141592653589793
+    ) -> Trajectory:
+        """``x(t) = base + a t − b sin(omega t)`` per pose coordinate (m, rad; ``omega`` rad/s).
+
+        Mind the minus sign: a heave starting upwards by 2 cm, ``z0 + 0.02 sin(omega t)``,
+        needs ``b = [0, 0, -0.02, 0, 0, 0]``. With ``a = b omega`` it starts at rest.
+        """
     @staticmethod
     def sampled(times: ArrayLike, poses: ArrayLike) -> Trajectory:
         """Poses at strictly increasing ``times``, interpolated by a natural cubic spline."""
@@ -331,7 +350,8 @@ class Trajectory:
     @staticmethod
     def sum(terms: Sequence[Trajectory]) -> Trajectory:
         """The coordinate-wise sum of the terms' poses, rates and accelerations."""
-    def __add__(self, other: Trajectory) -> Trajectory: ...
+    def __add__(self, other: Trajectory, /) -> Trajectory: ...
+    def __radd__(self, other: Trajectory, /) -> Trajectory: ...
     @staticmethod
     def sequence(segments: Sequence[Trajectory], switch_times: ArrayLike) -> Trajectory:
         """``segments[k]`` from ``switch_times[k-1]`` on; the pose must be continuous."""
@@ -343,7 +363,7 @@ class Trajectory:
         ``(pose, rate, accel)``, interpolated by a natural, cubic or quintic spline."""
     @staticmethod
     def case2_printed(home: ArrayLike | None = None) -> Trajectory:
-        """The seed's Case 2 time law as printed, as offsets from ``home``."""
+        """The paper's Case 2 time law as printed, as offsets from ``home``."""
     @staticmethod
     def case2_kane(home: ArrayLike | None = None) -> Trajectory:
         """The exact Kane law that Case 2 rounds: a transition to ``home + 2A`` over 2 s."""
@@ -357,12 +377,17 @@ class Trajectory:
         self, platform: Platform, times: ArrayLike
     ) -> tuple[_Array, _Array, _Array]:
         """``(q, qd, qdd)`` as ``(N, 6)`` arrays at the times ``(N,)``."""
+    @property
+    def description(self) -> dict[str, Any]:
+        """``kind`` and the constructor's arguments as plain values (saved in metadata)."""
 
 _Reference = JointReference | tuple[ArrayLike, ArrayLike, ArrayLike]
 
 @final
 class Measurement:
-    """What the sensors report at a control tick."""
+    """What the sensors report at a control tick: leg lengths ``q`` (m), rates ``qd`` (m/s) and
+    the pose the controller uses. Built by hand for a rig, from ``q``, ``qd`` and the pose if
+    known (else forward kinematics of ``q`` from ``guess``); ``twist`` follows from the pose."""
 
     def __new__(
         cls,
@@ -394,17 +419,21 @@ class Measurement:
     @property
     def platform(self) -> Platform:
         """The platform measured."""
+    @property
+    def twist(self) -> _Array:
+        """``J(pose)⁻¹ qd``: the twist ``[v; w]`` (base frame) the measured rates give at the
+        measurement's pose; raises ``SingularityError`` where ``J`` is singular."""
 
 @final
 class Controller:
-    """A joint-space control law (dynamics.md §4) with diagonal gains."""
+    """A joint-space control law (docs/equations.md §4) with diagonal gains."""
 
     @staticmethod
     def pd_gravity(kp: ArrayLike, kd: ArrayLike, force_limit: float | None = None) -> Controller:
         """PD with gravity compensation for a set point: ``u = G_q − K_p (q − q*) − K_d q̇``."""
     @staticmethod
     def pd_plus(kp: ArrayLike, kd: ArrayLike, force_limit: float | None = None) -> Controller:
-        """PD+ (Paden & Panja), the seed's tracking law."""
+        """PD+ (Paden & Panja), the paper's tracking law."""
     @staticmethod
     def slotine_li(
         lambda_: ArrayLike, kd: ArrayLike, force_limit: float | None = None
@@ -499,6 +528,12 @@ class Plant:
     @property
     def platform(self) -> Platform:
         """The platform."""
+    @property
+    def disturbance(self) -> Disturbance:
+        """The disturbance added to the leg forces (zero if none was given)."""
+    @property
+    def sensors(self) -> Sensors:
+        """The sensor models."""
     @property
     def state(self) -> PlantState:
         """The true state now, as a snapshot."""
@@ -618,8 +653,8 @@ def workspace_combined(
 # Hardware-in-the-loop server (see stewart.hil, which wraps these).
 @final
 class HilServer:
-    def __init__(
-        self,
+    def __new__(
+        cls,
         platform: Platform,
         bind: str = "127.0.0.1:0",
         mode: str = "lockstep",
@@ -641,7 +676,7 @@ class HilServer:
         trajectory: Trajectory | None = None,
         idle_timeout: float | None = None,
         allow_remote: bool = False,
-    ) -> None:
+    ) -> HilServer:
         """Binds and starts serving one session on a Rust thread."""
     @property
     def address(self) -> str: ...

@@ -2,7 +2,7 @@
 
 ``stewart list`` names the built-in scenarios; ``stewart run SCENARIO|FILE`` runs one and writes
 its result; ``stewart serve SCENARIO|PLATFORM`` serves the plant to a HIL client over UDP;
-``stewart report`` runs the seed paper's scenarios and writes ``report.md``;
+``stewart report`` runs the paper's scenarios and writes ``report.md``;
 ``stewart linearize SCENARIO`` writes the linear models (npz), modes, stiffness and Bode plots.
 
 Exit codes: 0 success; 1 a scenario's ``[expect]`` not met, or another failure; 2 a usage error,
@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -229,7 +230,7 @@ def _plots(
 
     written: list[Path] = []
     if plot:
-        jobs = [
+        jobs: list[tuple[str, Callable[[Path], object]]] = [
             ("leg_lengths.png", lambda p: pl.leg_lengths(result, p)),
             ("leg_speeds.png", lambda p: pl.leg_speeds(result, p)),
             ("tracking_errors.png", lambda p: pl.tracking_errors(result, p)),
@@ -239,7 +240,8 @@ def _plots(
         ]
         for name, job in jobs:
             bar.start(name)
-            written.append(job(out / name))
+            job(out / name)  # each returns its Figure and writes the file
+            written.append(out / name)
             bar.advance()
     if animate:
         if pl.animation_writer() is None:

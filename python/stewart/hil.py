@@ -390,7 +390,7 @@ class Session:
         if lat.size:
             lo, hi = max(lat.min(), 0.1), max(lat.max(), 1.0)
             bins = np.geomspace(lo, hi * 1.0001, 60)
-            ax.hist(lat, bins=bins, color="tab:blue")
+            ax.hist(lat, bins=list(bins), color="tab:blue")
             ax.set_xscale("log")
             p = self.stats["latency_us"]
             for name, style in (("p50", "-"), ("p99", "--"), ("p999", ":")):

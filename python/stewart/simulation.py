@@ -10,7 +10,7 @@ import numpy as np
 from stewart import _core
 from stewart._core import DEFAULT_CONTROL_RATE, DEFAULT_KAPPA_CHECK_EVERY, DEFAULT_KAPPA_MAX
 from stewart.errors import SimulationError
-from stewart.results import SimulationResult
+from stewart.results import SimulationResult, run_metadata
 
 
 def simulate(
@@ -96,14 +96,18 @@ def simulate(
         stop_leg=None if event is None else event.leg,
         stop_reason="interrupted" if status == "interrupted" else (event.message if event else ""),
         event=event,
-        metadata={
-            "controller": controller.kind,
-            "control_rate": rate,
-            "duration": float(duration),
-            "actuator": platform.actuator_kind,
-        },
+        metadata=run_metadata(
+            platform,
+            controller,
+            trajectory,
+            control_rate=rate,
+            substeps=_core.Plant(platform, control_rate=rate, substeps=substeps).substeps,
+            duration=float(duration),
+            sensors=sensors,
+        ),
     )
     if status == "stopped" and on_event == "raise":
+        assert event is not None, "a stopped run always reports its event"
         err = SimulationError(message, time=time, leg=event.leg, reason=event.message, event=event)
         err.result = result  # type: ignore[attr-defined]
         raise err

@@ -60,7 +60,8 @@ class PoseChecks:
     @property
     def binding_name(self) -> np.ndarray:
         """The binding limit's name per pose."""
-        return np.asarray(LIMITS, dtype=object)[self.binding]
+        names: np.ndarray = np.asarray(LIMITS, dtype=object)[self.binding]
+        return names
 
     def __len__(self) -> int:
         return 1 if self.reachable.ndim == 0 else len(self.reachable)
@@ -192,7 +193,9 @@ def check_reference(
 ) -> TrajectoryCheck:
     """Refuses a reference (and an initial pose) that crosses any limit at a control tick;
     used by :func:`stewart.simulate` with ``check_reference=True`` and by ``stewart run``."""
-    result = platform.check_trajectory(trajectory, duration, rate=control_rate, kappa_max=kappa_max)
+    result: TrajectoryCheck = platform.check_trajectory(
+        trajectory, duration, rate=control_rate, kappa_max=kappa_max
+    )
     result.raise_if_failed(platform, prefix)
     if initial_pose is not None:
         c = platform.check_poses(np.asarray(initial_pose, dtype=float), kappa_max=kappa_max)
@@ -272,7 +275,8 @@ class WorkspaceMap:
 
     @property
     def binding_name(self) -> np.ndarray:
-        return np.asarray(LIMITS, dtype=object)[self.binding]
+        names: np.ndarray = np.asarray(LIMITS, dtype=object)[self.binding]
+        return names
 
 
 def _map(
@@ -332,7 +336,7 @@ def constant_orientation(
 
 def orientation_workspace(
     platform: _core.Platform,
-    position: Sequence[float],
+    position: Sequence[float] | np.ndarray,
     roll: Range,
     pitch: Range,
     yaw: Range,
@@ -398,8 +402,8 @@ class Volume:
 def volume(
     platform: _core.Platform,
     kind: str,
-    lo: Sequence[float],
-    hi: Sequence[float],
+    lo: Sequence[float] | np.ndarray,
+    hi: Sequence[float] | np.ndarray,
     *,
     orientation: Sequence[float] = (0.0, 0.0, 0.0),
     position: Sequence[float] | None = None,
@@ -468,7 +472,8 @@ class Boundary:
 
     @property
     def binding_name(self) -> np.ndarray:
-        return np.asarray(LIMITS, dtype=object)[self.binding]
+        names: np.ndarray = np.asarray(LIMITS, dtype=object)[self.binding]
+        return names
 
 
 def _home(platform: _core.Platform, centre: Any) -> np.ndarray:
@@ -663,7 +668,8 @@ def _rgb(m: WorkspaceMap) -> np.ndarray:
     rgb = pal[m.binding]
     # Unreachable points: the violated limit's colour, washed out towards grey.
     shade = np.where(m.reachable, 1.0, 0.35)[..., None]
-    return rgb * shade + (1 - shade) * 0.82
+    out: np.ndarray = rgb * shade + (1 - shade) * 0.82
+    return out
 
 
 def _legend(ax: Any) -> None:

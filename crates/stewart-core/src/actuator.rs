@@ -1,5 +1,5 @@
 //! Actuators behind one trait, [`ActuatorModel`]: the ideal force actuator and the DC motor
-//! with ball screw (dynamics.md §3), their states, the force they apply, the reflected
+//! with ball screw (docs/equations.md §3), their states, the force they apply, the reflected
 //! inertia and damping the laws see, and their drive (the DC motor's inner current loop).
 //!
 //! [`Actuator`] (the platform's parameter) dispatches to the two by a single `match`, so the
@@ -361,7 +361,7 @@ impl DcMotorParams {
 }
 
 /// PI current control per leg with back-EMF feed-forward, voltage saturation and
-/// back-calculation anti-windup (dynamics.md §3.4). Runs once per plant substep.
+/// back-calculation anti-windup (docs/equations.md §3.4). Runs once per plant substep.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CurrentLoop {
     /// Proportional gain `K_pi = L_a ω_c` (V/A).

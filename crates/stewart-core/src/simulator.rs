@@ -1,4 +1,4 @@
-//! The fixed-step closed loop: sample, control, hold, integrate (dynamics.md §6).
+//! The fixed-step closed loop: sample, control, hold, integrate (docs/equations.md §6).
 
 use nalgebra::Vector6;
 
@@ -139,7 +139,7 @@ pub struct SimOptions {
     /// Initial twist; `None` takes the trajectory's at `t = 0` (zero with `initial_pose`).
     pub initial_twist: Option<Vector6<f64>>,
     /// Evaluate the law at every RK4 stage on the true state instead of holding it over the
-    /// control period. Only for the checks of dynamics.md §7; ideal actuators only.
+    /// control period. Only for the checks of docs/equations.md §7; ideal actuators only.
     pub continuous_control: bool,
 }
 
@@ -164,6 +164,10 @@ pub struct SimResult {
     pub pose: Vec<Vector6<f64>>,
     /// True twist `[v; w]` in B (m/s, rad/s).
     pub twist: Vec<Vector6<f64>>,
+    /// The trajectory's pose at `t_k` (m, rad).
+    pub pose_desired: Vec<Vector6<f64>>,
+    /// The pose the controller used: the true pose, or its estimate from the measured legs.
+    pub pose_measured: Vec<Vector6<f64>>,
     /// Desired leg lengths (m), rates (m/s) and accelerations (m/s²).
     pub q_desired: Vec<Vector6<f64>>,
     pub qd_desired: Vec<Vector6<f64>>,
@@ -239,6 +243,8 @@ pub fn simulate(
     for v in [
         &mut r.pose,
         &mut r.twist,
+        &mut r.pose_desired,
+        &mut r.pose_measured,
         &mut r.q_desired,
         &mut r.qd_desired,
         &mut r.qdd_desired,
@@ -258,7 +264,8 @@ pub fn simulate(
     let estimating = options.plant.sensors.estimate_pose;
     for k in 0..n {
         let t = k as f64 * tc;
-        let reference = platform.joint_reference(&trajectory.sample(t))?;
+        let sample = trajectory.sample(t);
+        let reference = platform.joint_reference(&sample)?;
         if let Some(what) = [
             ("q", &reference.q),
             ("qd", &reference.qd),
@@ -323,6 +330,8 @@ pub fn simulate(
         r.time.push(t);
         r.pose.push(state.pose().to_vector());
         r.twist.push(state.twist);
+        r.pose_desired.push(sample.pose);
+        r.pose_measured.push(meas.pose.to_vector());
         r.q_desired.push(reference.q);
         r.qd_desired.push(reference.qd);
         r.qdd_desired.push(reference.qdd);

@@ -51,7 +51,7 @@ impl Law {
 }
 
 /// A joint-space control law: PD with gravity compensation, PD+, Slotine–Li or computed
-/// torque (dynamics.md §4). Gains are diagonal: a number for all legs or six values.
+/// torque (docs/equations.md §4). Gains are diagonal: a number for all legs or six values.
 #[pyclass(name = "Controller", module = "stewart._core")]
 #[derive(Clone)]
 pub struct PyController {
@@ -71,7 +71,10 @@ impl PyMeasurement {
     /// (6,) if known; without it the pose comes from forward kinematics of `q`, started from
     /// `guess` (default home).
     #[new]
-    #[pyo3(signature = (platform, q, qd, pose=None, time=None, guess=None))]
+    #[pyo3(
+        signature = (platform, q, qd, pose=None, time=None, guess=None),
+        text_signature = "(platform, q, qd, pose=None, time=0.0, guess=None)"
+    )]
     fn new(
         py: Python<'_>,
         platform: Py<PyPlatform>,
@@ -141,6 +144,23 @@ impl PyMeasurement {
     fn platform(&self, py: Python<'_>) -> Py<PyPlatform> {
         self.platform.clone_ref(py)
     }
+    /// The twist `[v; w]` (base frame, m/s and rad/s) that the measured leg rates give at the
+    /// measurement's pose: `J(pose)⁻¹ qd`. With the true pose and exact rates it is the true
+    /// twist; with an estimated pose or noisy rates it carries their errors. Raises
+    /// `SingularityError` where `J` cannot be inverted.
+    #[getter]
+    fn twist<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let p = &self.platform.get().inner;
+        let legs = p.inverse_kinematics(&self.inner.pose).py_err(py)?;
+        match legs.jacobian.lu().solve(&self.inner.qdot) {
+            Some(t) if t.iter().all(|v| v.is_finite()) => Ok(py6(py, &t)),
+            _ => Err(crate::errors::raise(
+                py,
+                crate::errors::Exc::Singularity,
+                "the Jacobian is singular at the measurement's pose: no twist".to_string(),
+            )),
+        }
+    }
     fn __repr__(&self) -> String {
         format!(
             "Measurement(time={}, q={:?})",
@@ -152,7 +172,7 @@ impl PyMeasurement {
 
 #[pymethods]
 impl PyController {
-    /// PD with gravity compensation for a set point (seed eq. 14 corrected):
+    /// PD with gravity compensation for a set point (the paper's eq. 14, corrected):
     /// `u = G_q(q) − K_p (q − q*) − K_d q̇`, with `q*` the reference's `q`.
     #[staticmethod]
     #[pyo3(signature = (kp, kd, force_limit=None))]
@@ -173,7 +193,7 @@ impl PyController {
         })
     }
 
-    /// PD+ (Paden & Panja), the seed's tracking law:
+    /// PD+ (Paden & Panja), the paper's tracking law:
     /// `u = M q̈_d + C_q(q, q̇) q̇_d + G_q + (c_v + b_r) q̇ − K_p e − K_d ė`.
     #[staticmethod]
     #[pyo3(signature = (kp, kd, force_limit=None))]

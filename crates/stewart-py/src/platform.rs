@@ -105,7 +105,7 @@ impl PyPlatform {
 
 #[pymethods]
 impl PyPlatform {
-    /// The built-in default platform (model.md §2; values documented in the README).
+    /// The built-in default platform (docs/parameters.md §2; values documented in the README).
     #[staticmethod]
     fn default() -> Self {
         PyPlatform {
@@ -144,7 +144,7 @@ impl PyPlatform {
         Ok(PyPlatform { inner })
     }
 
-    /// A platform from a TOML parameter file (model.md §5).
+    /// A platform from a TOML parameter file (docs/parameters.md).
     #[staticmethod]
     fn from_toml(py: Python<'_>, path: std::path::PathBuf) -> PyResult<Self> {
         let text = std::fs::read_to_string(&path).map_err(|e| {
@@ -176,7 +176,7 @@ impl PyPlatform {
         self.inner.to_toml_string()
     }
 
-    /// The parameter file as a dict, exactly the schema of model.md §5.
+    /// The parameter file as a dict, exactly the schema of docs/parameters.md.
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         py.import("json")?
             .call_method1("loads", (self.inner.to_json_string(),))
@@ -566,11 +566,14 @@ impl PyPlatform {
         Ok(py_batch(py, &out, b))
     }
 
-    /// Forward kinematics by Newton–Raphson on SE(3) (dynamics.md §1.5).
+    /// Forward kinematics by Newton–Raphson on SE(3) (docs/equations.md §1.5).
     ///
     /// Returns `(pose, converged, iterations, residual)`; with `raise_on_failure` (default)
     /// a failure raises `ConvergenceError` instead. `guess` defaults to the home pose.
-    #[pyo3(signature = (lengths, guess=None, tolerance=None, max_iterations=None, kappa_max=None, raise_on_failure=None))]
+    #[pyo3(
+        signature = (lengths, guess=None, tolerance=None, max_iterations=None, kappa_max=None, raise_on_failure=None),
+        text_signature = "(self, lengths, guess=None, tolerance=1e-12, max_iterations=20, kappa_max=1000.0, raise_on_failure=True)"
+    )]
     #[allow(clippy::too_many_arguments)]
     fn forward_kinematics<'py>(
         &self,
@@ -617,7 +620,7 @@ impl PyPlatform {
         ))
     }
 
-    /// Scaled condition number `κ = cond₂(J D)`, `D = diag(1,1,1,1/ℓ,1/ℓ,1/ℓ)` (dynamics.md §1.6).
+    /// Scaled condition number `κ = cond₂(J D)`, `D = diag(1,1,1,1/ℓ,1/ℓ,1/ℓ)` (docs/equations.md §1.6).
     fn condition_number(&self, py: Python<'_>, pose: &Bound<'_, PyAny>) -> PyResult<f64> {
         let x = vec6(pose, "pose")?;
         self.inner.condition_number(&pose_of(&x)).py_err(py)
@@ -637,7 +640,10 @@ impl PyPlatform {
 
     /// Refuses a pose outside the stroke (`UnreachablePoseError`) or beyond `kappa_max`
     /// (`SingularityError`); returns the leg lengths otherwise.
-    #[pyo3(signature = (pose, kappa_max=None))]
+    #[pyo3(
+        signature = (pose, kappa_max=None),
+        text_signature = "(self, pose, kappa_max=1000.0)"
+    )]
     fn check_pose<'py>(
         &self,
         py: Python<'py>,
@@ -659,7 +665,7 @@ impl PyPlatform {
     /// a `stewart.workspace.PoseChecks` of named arrays (margins per leg, clearance and its
     /// pair, κ, the binding limit, reachable). `threads` bounds the worker threads (default:
     /// all cores); a result above `max_memory` bytes is refused with the size it needs.
-    #[pyo3(signature = (poses, kappa_max=1e3, threads=None, max_memory=1usize << 31))]
+    #[pyo3(signature = (poses, kappa_max=1e3, threads=None, max_memory=2147483648))]
     fn check_poses<'py>(
         &self,
         py: Python<'py>,
@@ -712,7 +718,10 @@ impl PyPlatform {
     ///
     /// With `check` (default) a pose outside the stroke raises `UnreachablePoseError` and one
     /// whose scaled condition number exceeds `kappa_max` raises `SingularityError`.
-    #[pyo3(signature = (pose, twist, leg_forces, check=None, kappa_max=None))]
+    #[pyo3(
+        signature = (pose, twist, leg_forces, check=None, kappa_max=None),
+        text_signature = "(self, pose, twist, leg_forces, check=True, kappa_max=1000.0)"
+    )]
     fn forward_dynamics<'py>(
         &self,
         py: Python<'py>,
@@ -743,7 +752,10 @@ impl PyPlatform {
     /// `u = J⁻ᵀ (M_x ṫ + h_x + g_x) + c_v q̇`: it includes the viscous friction `c_v q̇`, so it
     /// inverts `forward_dynamics` exactly, and, like it, leaves out rotor inertia, dry friction
     /// and end stops. `check` and `kappa_max` as in `forward_dynamics`.
-    #[pyo3(signature = (pose, twist, accel, check=None, kappa_max=None))]
+    #[pyo3(
+        signature = (pose, twist, accel, check=None, kappa_max=None),
+        text_signature = "(self, pose, twist, accel, check=True, kappa_max=1000.0)"
+    )]
     fn inverse_dynamics<'py>(
         &self,
         py: Python<'py>,
@@ -879,7 +891,7 @@ impl PyPlatform {
         Ok(py_batch(py, &out, b))
     }
 
-    /// `C_q(q, q̇) y` (N) by exact polarisation (dynamics.md §2.4).
+    /// `C_q(q, q̇) y` (N) by exact polarisation (docs/equations.md §2.4).
     fn christoffel_product<'py>(
         &self,
         py: Python<'py>,

@@ -25,10 +25,13 @@ pub struct PyDisturbance {
 
 #[pymethods]
 impl PyDisturbance {
-    /// A step `d(t) = amplitude` for `t ≥ time` (N per leg; a number for all legs). The seed's
+    /// A step `d(t) = amplitude` for `t ≥ time` (N per leg; a number for all legs). The paper's
     /// "unit step" is `step(0.0, 1.0)`. Put `time` on a control tick.
     #[staticmethod]
-    #[pyo3(signature = (time=None, amplitude=None))]
+    #[pyo3(
+        signature = (time=None, amplitude=None),
+        text_signature = "(time=0.0, amplitude=None)"
+    )]
     fn step(
         py: Python<'_>,
         time: Option<&Bound<'_, PyAny>>,
@@ -80,7 +83,10 @@ pub struct PySensors {
 #[pymethods]
 impl PySensors {
     #[new]
-    #[pyo3(signature = (quantization=None, length_noise=None, rate_noise=None, seed=None, estimate_pose=None))]
+    #[pyo3(
+        signature = (quantization=None, length_noise=None, rate_noise=None, seed=None, estimate_pose=None),
+        text_signature = "(quantization=0.0, length_noise=0.0, rate_noise=0.0, seed=0, estimate_pose=False)"
+    )]
     fn new(
         quantization: Option<&Bound<'_, PyAny>>,
         length_noise: Option<&Bound<'_, PyAny>>,
@@ -243,7 +249,10 @@ impl PyPlantState {
 #[pymethods]
 impl PyPlant {
     #[new]
-    #[pyo3(signature = (platform, command=None, control_rate=None, substeps=None, disturbance=None, sensors=None, kappa_max=None, kappa_check_every=None, current_bandwidth=None))]
+    #[pyo3(
+        signature = (platform, command=None, control_rate=None, substeps=None, disturbance=None, sensors=None, kappa_max=None, kappa_check_every=None, current_bandwidth=None),
+        text_signature = "(platform, command='force', control_rate=1000.0, substeps=None, disturbance=None, sensors=None, kappa_max=1000.0, kappa_check_every=1, current_bandwidth=None)"
+    )]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -350,6 +359,22 @@ impl PyPlant {
         self.platform.clone_ref(py)
     }
 
+    /// The disturbance the plant adds to the leg forces (zero if none was given).
+    #[getter]
+    fn disturbance(&self) -> PyDisturbance {
+        PyDisturbance {
+            inner: self.inner.options().disturbance.clone(),
+        }
+    }
+
+    /// The sensor models of the plant.
+    #[getter]
+    fn sensors(&self) -> PySensors {
+        PySensors {
+            inner: self.inner.options().sensors.clone(),
+        }
+    }
+
     /// The true state now, as a `PlantState` snapshot.
     #[getter]
     fn state(&self, py: Python<'_>) -> PyResult<PyPlantState> {
@@ -411,7 +436,10 @@ type RunOutcome<'py> = (String, f64, Option<Bound<'py, PyAny>>, String);
 /// Runs the closed loop wholly in Rust with the GIL released and returns
 /// `(arrays, status)`: a dict of numpy arrays and `(kind, time, event, message)`.
 #[pyfunction]
-#[pyo3(signature = (platform, trajectory, controller, duration, control_rate=None, substeps=None, disturbance=None, sensors=None, initial_pose=None, initial_twist=None, kappa_max=None, kappa_check_every=None, current_bandwidth=None, continuous_control=None, check_signals=true))]
+#[pyo3(
+    signature = (platform, trajectory, controller, duration, control_rate=None, substeps=None, disturbance=None, sensors=None, initial_pose=None, initial_twist=None, kappa_max=None, kappa_check_every=None, current_bandwidth=None, continuous_control=None, check_signals=true),
+    text_signature = "(platform, trajectory, controller, duration, control_rate=1000.0, substeps=None, disturbance=None, sensors=None, initial_pose=None, initial_twist=None, kappa_max=1000.0, kappa_check_every=1, current_bandwidth=None, continuous_control=False, check_signals=True)"
+)]
 #[allow(clippy::too_many_arguments)]
 pub fn simulate<'py>(
     py: Python<'py>,
@@ -491,6 +519,8 @@ pub fn simulate<'py>(
     for (name, rows) in [
         ("pose", &r.pose),
         ("twist", &r.twist),
+        ("pose_desired", &r.pose_desired),
+        ("pose_measured", &r.pose_measured),
         ("q_desired", &r.q_desired),
         ("qd_desired", &r.qd_desired),
         ("qdd_desired", &r.qdd_desired),

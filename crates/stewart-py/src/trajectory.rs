@@ -88,9 +88,12 @@ fn home_or(p: Option<&Bound<'_, PyAny>>) -> PyResult<Vector6<f64>> {
 
 #[pymethods]
 impl PyTrajectory {
-    /// Kane's transition (seed eq. 5, cycloidal) from `start` at `t0` to `end` at `tf`.
+    /// Kane's transition (the paper's eq. 5, cycloidal) from `start` at `t0` to `end` at `tf`.
     #[staticmethod]
-    #[pyo3(signature = (start, end, t0=None, tf=None))]
+    #[pyo3(
+        signature = (start, end, t0=None, tf=None),
+        text_signature = "(start, end, t0=0.0, tf=1.0)"
+    )]
     fn kane(
         py: Python<'_>,
         start: &Bound<'_, PyAny>,
@@ -112,9 +115,16 @@ impl PyTrajectory {
         })
     }
 
-    /// `x(t) = base + a t − b sin(omega t)` per pose coordinate (omega in rad/s, default π).
+    /// `x(t) = base + a t − b sin(omega t)` per pose coordinate (m, rad; `omega` in rad/s,
+    /// default π). Mind the minus sign: for a heave that starts upwards by 2 cm,
+    /// `z = z0 + 0.02 sin(omega t)`, pass `b = [0, 0, -0.02, 0, 0, 0]`. With `a = b omega` the
+    /// trajectory starts at rest (the paper's Case 2 law); otherwise it starts at the rate
+    /// `a − b omega`, and the plant starts on the reference only if the run starts there.
     #[staticmethod]
-    #[pyo3(signature = (base, a, b, omega=None))]
+    #[pyo3(
+        signature = (base, a, b, omega=None),
+        text_signature = "(base, a, b, omega=3.141592653589793)"
+    )]
     fn ramp_sine(
         py: Python<'_>,
         base: &Bound<'_, PyAny>,
@@ -238,7 +248,10 @@ impl PyTrajectory {
     /// `(pose, rate, accel)` — interpolated by a cubic or quintic Hermite spline. Between the
     /// ticks and for the derivatives the spline is used; `f` is never called during a run.
     #[staticmethod]
-    #[pyo3(signature = (f, duration, rate=None))]
+    #[pyo3(
+        signature = (f, duration, rate=None),
+        text_signature = "(f, duration, rate=1000.0)"
+    )]
     fn from_function(
         py: Python<'_>,
         f: &Bound<'_, PyAny>,
@@ -315,7 +328,7 @@ impl PyTrajectory {
         })
     }
 
-    /// The seed's Case 2 time law as printed, as offsets from `home` (default home pose).
+    /// The paper's Case 2 time law as printed, as offsets from `home` (default home pose).
     #[staticmethod]
     #[pyo3(signature = (home=None))]
     fn case2_printed(home: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
@@ -438,6 +451,70 @@ impl PyTrajectory {
             }
         }
     }
+
+    /// What the trajectory is, as plain values: `kind` and the constructor's arguments
+    /// (poses as lists, times in s). Saved with a result's metadata.
+    #[getter]
+    fn description<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
+        describe(py, &self.inner)
+    }
+}
+
+/// The plain-value description of a trajectory: `kind` and the constructor's arguments; the
+/// spline kinds give their kind only, sums and sequences describe their parts.
+fn describe<'py>(py: Python<'py>, t: &Trajectory) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
+    let d = pyo3::types::PyDict::new(py);
+    let list = |v: &Vector6<f64>| v.as_slice().to_vec();
+    let parts = |ts: &[Trajectory]| -> PyResult<Vec<Bound<'py, pyo3::types::PyDict>>> {
+        ts.iter().map(|x| describe(py, x)).collect()
+    };
+    match t {
+        Trajectory::Hold(x) => {
+            d.set_item("kind", "hold")?;
+            d.set_item("pose", list(x))?;
+        }
+        Trajectory::Kane { start, end, t0, tf } => {
+            d.set_item("kind", "kane")?;
+            d.set_item("start", list(start))?;
+            d.set_item("end", list(end))?;
+            d.set_item("t0", *t0)?;
+            d.set_item("tf", *tf)?;
+        }
+        Trajectory::RampSine { base, a, b, omega } => {
+            d.set_item("kind", "ramp_sine")?;
+            d.set_item("base", list(base))?;
+            d.set_item("a", list(a))?;
+            d.set_item("b", list(b))?;
+            d.set_item("omega", *omega)?;
+        }
+        Trajectory::PerAxisSine {
+            offset,
+            amplitude,
+            frequency,
+            phase,
+        } => {
+            d.set_item("kind", "per_axis_sine")?;
+            d.set_item("amplitude", list(amplitude))?;
+            d.set_item("frequency", list(frequency))?;
+            d.set_item("phase", list(phase))?;
+            d.set_item("offset", list(offset))?;
+        }
+        Trajectory::Sum(terms) => {
+            d.set_item("kind", "sum")?;
+            d.set_item("terms", parts(terms)?)?;
+        }
+        Trajectory::Sequence {
+            segments,
+            switch_times,
+        } => {
+            d.set_item("kind", "sequence")?;
+            d.set_item("segments", parts(segments)?)?;
+            d.set_item("switch_times", switch_times.clone())?;
+        }
+        Trajectory::Sampled(_) => d.set_item("kind", "sampled")?,
+        Trajectory::Hermite(_) => d.set_item("kind", "hermite")?,
+    }
+    Ok(d)
 }
 
 impl PyTrajectory {

@@ -157,7 +157,7 @@ fn summary_array<'py>(
 
 /// The summary (reachable, binding, leg, leg2, relative margin) of every pose of a grid.
 #[pyfunction]
-#[pyo3(signature = (platform, axes, kappa_max=1e3, threads=None, max_memory=1usize << 31))]
+#[pyo3(signature = (platform, axes, kappa_max=1e3, threads=None, max_memory=2147483648))]
 pub fn workspace_grid<'py>(
     py: Python<'py>,
     platform: &PyPlatform,
@@ -186,7 +186,7 @@ fn orientations(obj: &Bound<'_, PyAny>) -> PyResult<Vec<Vector3<f64>>> {
 
 /// Dexterity of each position of a grid (angle axes ignored) over a set of orientations.
 #[pyfunction]
-#[pyo3(signature = (platform, axes, orientations, kappa_max=1e3, threads=None, max_memory=1usize << 31))]
+#[pyo3(signature = (platform, axes, orientations, kappa_max=1e3, threads=None, max_memory=2147483648))]
 pub fn workspace_dexterous<'py>(
     py: Python<'py>,
     platform: &PyPlatform,

@@ -1,5 +1,5 @@
 //! The plant: the platform's state integrated over control periods of a zero-order-held
-//! command (dynamics.md §6), made of parts in their own modules: the actuators and their
+//! command (docs/equations.md §6), made of parts in their own modules: the actuators and their
 //! drive ([`crate::actuator`]), [`disturbance`], [`sensors`], the [`integrator`] and the
 //! run [`events`]. `impl Plant` is here, and only here.
 
@@ -33,7 +33,7 @@ use sensors::SensorState;
 pub struct PlantOptions {
     /// Control period `T_c` (s); default 1 ms (1 kHz).
     pub control_period: f64,
-    /// RK4 substeps per control period; `None` picks 10 with DC motors (dynamics.md §3.3:
+    /// RK4 substeps per control period; `None` picks 10 with DC motors (docs/equations.md §3.3:
     /// `h ≤ 0.15 / max(R_a/L_a, |λ|max)`) and 1 with ideal actuators, whose mechanics RK4
     /// resolves at 1 ms (doubling it changes Case 2's legs by less than 1e-9 m).
     pub substeps: Option<usize>,
@@ -334,7 +334,7 @@ impl Plant {
     }
 
     /// Advances one control period with leg forces from `law(t, pose, twist)` evaluated at
-    /// every RK4 stage (continuous control). For the checks of dynamics.md §7 only: real
+    /// every RK4 stage (continuous control). For the checks of docs/equations.md §7 only: real
     /// controllers run at the control rate through [`Plant::step`]. Ideal actuators only.
     pub fn step_continuous(&mut self, law: &mut ForceLaw<'_>) -> Result<Measurement> {
         if !matches!(self.drive, Drive::Direct) {
