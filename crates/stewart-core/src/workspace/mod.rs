@@ -415,6 +415,61 @@ fn kappa_of(jd: &Matrix6<f64>) -> f64 {
     }
 }
 
+/// Whether `κ(J D) < k` is certain, from the Gram matrix `G = (J D)ᵀ J D` alone: with `u` an
+/// upper bound of `λ_max(G)` (the smaller of its trace and its largest absolute row sum),
+/// `κ² = λ_max / λ_min < k²` holds when `G − t I` is positive definite for `t = u / k²`, which
+/// an LDLᵀ factorisation with positive pivots shows. `t` is raised by `1e-12 · trace G`, far
+/// above the rounding of `G` and of the factorisation, so a `true` is never a rounding
+/// artefact; `false` only means "compute κ exactly".
+// Index loops read more plainly than iterator chains in a small factorisation.
+#[allow(clippy::needless_range_loop)]
+fn kappa_certainly_below(jd: &Matrix6<f64>, k: f64) -> bool {
+    if k.is_nan() || k <= 1.0 || k.is_infinite() {
+        return false;
+    }
+    let mut g = [[0.0f64; 6]; 6];
+    for p in 0..6 {
+        let cp = jd.column(p);
+        for q in p..6 {
+            let v = cp.dot(&jd.column(q));
+            g[p][q] = v;
+            g[q][p] = v;
+        }
+    }
+    let trace: f64 = (0..6).map(|i| g[i][i]).sum();
+    let row_max = g
+        .iter()
+        .map(|r| r.iter().map(|v| v.abs()).sum::<f64>())
+        .fold(0.0f64, f64::max);
+    let u = trace.min(row_max);
+    let t = u / (k * k) * (1.0 + 1e-12) + 1e-12 * trace;
+    if !t.is_finite() || trace.is_nan() || trace <= 0.0 {
+        return false;
+    }
+    for (i, row) in g.iter_mut().enumerate() {
+        row[i] -= t;
+    }
+    // In-place LDLᵀ (no square roots): d_j = pivot, lower part holds L.
+    for j in 0..6 {
+        let mut d = g[j][j];
+        for m in 0..j {
+            d -= g[j][m] * g[j][m] * g[m][m];
+        }
+        if d.is_nan() || d <= 0.0 {
+            return false;
+        }
+        g[j][j] = d;
+        for i in (j + 1)..6 {
+            let mut v = g[i][j];
+            for m in 0..j {
+                v -= g[i][m] * g[j][m] * g[m][m];
+            }
+            g[i][j] = v / d;
+        }
+    }
+    true
+}
+
 impl<'a> Checker<'a> {
     /// A checker of every limit of `platform`, with conditioning bounded by `kappa_max`.
     pub fn new(platform: &'a Platform, kappa_max: f64) -> Result<Self> {
@@ -619,11 +674,11 @@ impl<'a> Checker<'a> {
             );
         }
         let jd = self.scaled_jacobian(&pose, &n);
-        let bound = crate::lu6::Lu6::new(&jd).map(|lu| jd.norm() * lu.inverse().norm());
-        let settled = matches!(bound, Some(kf) if kf.is_finite()
-            && kf <= self.kappa_max
-            && self.kappa_relative(kf) >= best.0);
-        if !settled {
+        // κ cannot bind when κ ≤ min(κmax, κmax^(1 − best)); certify that without the spectrum.
+        let k_eff = self
+            .kappa_max
+            .min((self.ln_kappa_max * (1.0 - best.0)).exp());
+        if !kappa_certainly_below(&jd, k_eff) {
             offer(
                 &mut best,
                 self.kappa_relative(kappa_of(&jd)),
@@ -787,6 +842,42 @@ mod tests {
         let mut rank5 = Matrix6::identity();
         rank5[(5, 5)] = 0.0;
         assert!(kappa_of(&rank5).is_infinite());
+    }
+
+    #[test]
+    fn the_gram_certificate_never_claims_a_kappa_it_does_not_have() {
+        let mut state = 23u64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let (mut certified, mut refused) = (0, 0);
+        for k in 0..2000 {
+            let mut m = Matrix6::identity() * 2.0 + Matrix6::from_fn(|_, _| next());
+            m.column_mut(k % 6).scale_mut(10f64.powf(-((k % 4) as f64)));
+            let sv = m.singular_values();
+            let kappa = sv.max() / sv.min();
+            // Limits on both sides of the exact κ, some within rounding of it.
+            for f in [0.5, 0.999_999, 1.0 + 1e-9, 1.5, 4.0, 40.0] {
+                if kappa_certainly_below(&m, kappa * f) {
+                    assert!(f > 1.0, "{k}: κ {kappa} certified below {}", kappa * f);
+                    certified += 1;
+                } else if f > 1.0 {
+                    refused += 1;
+                }
+            }
+        }
+        // The certificate is useful: it settles most limits well above κ.
+        assert!(
+            certified > refused,
+            "{certified} certified, {refused} refused"
+        );
+        assert!(kappa_certainly_below(&Matrix6::identity(), 1.0 + 1e-6));
+        assert!(!kappa_certainly_below(&Matrix6::identity(), 1.0));
+        assert!(!kappa_certainly_below(&Matrix6::zeros(), 1e6));
+        assert!(!kappa_certainly_below(&Matrix6::identity(), f64::NAN));
     }
 
     #[test]
