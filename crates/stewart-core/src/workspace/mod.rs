@@ -638,7 +638,7 @@ impl<'a> Checker<'a> {
     }
 
     /// Whether the pose is reachable and which limit binds. κ is computed exactly only when
-    /// it could bind: its Frobenius bound `κ ≤ ‖JD‖_F ‖(JD)⁻¹‖_F` settles the rest.
+    /// it could bind: an LDLᵀ test on the Gram matrix (`kappa_certainly_below`) settles the rest.
     pub fn summary(&self, x: &Vector6<f64>) -> Summary {
         let (l, n, len, pose) = self.legs(x);
         let p = self.platform;
