@@ -8,6 +8,7 @@ mod convert;
 pub mod errors;
 // Hardware-in-the-loop server.
 mod hil;
+mod linearize;
 mod platform;
 mod sim;
 mod trajectory;
@@ -74,5 +75,9 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(hil::hil_encode, m)?)?;
     m.add_function(wrap_pyfunction!(hil::hil_decode, m)?)?;
     m.add_function(wrap_pyfunction!(hil::hil_measurement, m)?)?;
+    // Linearization (python/stewart/linearize.py).
+    m.add_function(wrap_pyfunction!(linearize::linearize_plant, m)?)?;
+    m.add_function(wrap_pyfunction!(linearize::law_jacobian, m)?)?;
+    m.add_function(wrap_pyfunction!(linearize::zoh, m)?)?;
     Ok(())
 }
