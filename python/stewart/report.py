@@ -696,8 +696,30 @@ def write_report(
                     ("Case 2: the platform in motion", f"figures/{path.name}")
                 )
                 bar.advance()
+        # The robustness study (its own module): the four laws against plants that are not
+        # their model, inserted before "Reproduce".
+        from stewart import robustness
+
+        bar.total += 1
+        bar.start("robustness study")
+        rows = robustness.study()
+        section = ["## Robustness: a plant that is not the controller's model", ""]
+        section += robustness.introduction() + [""] + robustness.table(rows) + [""]
+        section += robustness.summary(rows) + [""]
+        if can_plot:
+            path = robustness.figure(rows, out / "figures" / "robustness.png")
+            written.append(path)
+            section += [
+                f"![Robustness of the four laws on Case 2](figures/{path.name})",
+                "",
+                "*Robustness of the four laws on Case 2: max joint and position error per case "
+                "(log scale)*",
+                "",
+            ]
+        bar.advance()
         bar.start("report.md")
         text = render(runs, numbers, figure_index, notices=notices)
+        text = text.replace("## Reproduce", "\n".join(section) + "\n## Reproduce", 1)
         report = out / "report.md"
         report.write_text(text, encoding="utf-8")
         bar.advance()

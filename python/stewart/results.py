@@ -49,6 +49,9 @@ class SimulationResult:
     stop_reason: str = ""
     metadata: dict[str, Any] = field(default_factory=dict)
     event: Event | None = None
+    #: End-stop contacts (events of kind ``end_stop_contact``: time of entry, leg, deepest
+    #: signed depth), in order of entry; empty without end stops.
+    contacts: list[Event] = field(default_factory=list)
 
     def __getattr__(self, name: str) -> np.ndarray:
         arrays = self.__dict__.get("arrays", {})
@@ -105,6 +108,7 @@ class SimulationResult:
             "stop_reason": self.stop_reason,
             "event": None if self.event is None else self.event.to_dict(),
             "metadata": self.metadata,
+            "contacts": [c.to_dict() for c in self.contacts],
         }
         np.savez_compressed(path, __meta__=np.array(json.dumps(meta)), **self.arrays)
         return path if path.suffix == ".npz" else path.with_name(path.name + ".npz")
@@ -177,4 +181,5 @@ def load(path: str | Path) -> SimulationResult:
         stop_reason=meta["stop_reason"],
         metadata=meta.get("metadata", {}),
         event=None if meta.get("event") is None else Event.from_dict(meta["event"]),
+        contacts=[Event.from_dict(c) for c in meta.get("contacts", [])],
     )

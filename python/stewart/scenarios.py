@@ -5,7 +5,8 @@ same schema. Every table and key is optional unless marked, unknown keys are ref
 may be given absolutely or as offsets from the platform's home pose (m, rad)::
 
     [scenario]        name, description, duration (s, required), control_rate (Hz, 1000),
-                      substeps, kappa_max (1e3), current_bandwidth (rad/s), continuous_control
+                      substeps, kappa_max (1e3), current_bandwidth (rad/s), continuous_control,
+                      command_delay (control ticks, 0)
     [platform]        file = "params.toml" (relative to the scenario file), or the tables of the
                       parameter file inline (gravity, geometry, platform, legs, actuator; a
                       missing actuator table means ideal actuators, as in a parameter file), or
@@ -23,7 +24,12 @@ may be given absolutely or as offsets from the platform's home pose (m, rad)::
                       for every leg or a list of six
     [disturbance]     kind = "step": time (s, 0), amplitude (N per leg, 1);
                       kind = "series": times, values (N x 6)
-    [sensors]         quantization, length_noise, rate_noise, seed, estimate_pose
+    [model]           the controller's own platform (default: the plant's): file =
+                      "params.toml", or inline tables (gravity, geometry, platform, legs,
+                      actuator) whose keys override the plant's parameters
+    [sensors]         quantization, length_noise, rate_noise, seed, estimate_pose, bias (m, a
+                      number or six), delay (ticks), dropout (probability in [0, 1)),
+                      rate_source ("true" or "difference"), rate_cutoff (Hz)
     [initial]         pose | offset (default the reference's start), twist
     [expect]          status ("completed"), max_error_after = {t, max},
                       max_error_between = {from, to, max} (each a table or an array of them),
@@ -72,6 +78,7 @@ __all__ = [
 SECTIONS = (
     "scenario",
     "platform",
+    "model",
     "trajectory",
     "controller",
     "disturbance",
@@ -89,6 +96,7 @@ _SCENARIO_KEYS = (
     "kappa_max",
     "current_bandwidth",
     "continuous_control",
+    "command_delay",
 )
 _PLATFORM_TABLES = ("gravity", "geometry", "platform", "legs", "actuator")
 _PLATFORM_FLAGS = ("ideal_actuators", "massless_legs")
@@ -106,7 +114,18 @@ _CONTROLLER_GAINS = {
     "slotine_li": ("lambda", "kd"),
     "computed_torque": ("kp", "kd"),
 }
-_SENSOR_KEYS = ("quantization", "length_noise", "rate_noise", "seed", "estimate_pose")
+_SENSOR_KEYS = (
+    "quantization",
+    "length_noise",
+    "rate_noise",
+    "seed",
+    "estimate_pose",
+    "bias",
+    "delay",
+    "dropout",
+    "rate_source",
+    "rate_cutoff",
+)
 _EXPECT_KEYS = ("status", "max_error_after", "max_error_between", "settling_time", "force_range")
 
 
@@ -157,6 +176,8 @@ class Scenario:
     sensors: _core.Sensors | None = None
     initial_pose: np.ndarray | None = None
     initial_twist: np.ndarray | None = None
+    model: _core.Platform | None = None
+    command_delay: int = 0
     expect: dict[str, Any] = field(default_factory=dict)
     data: dict[str, Any] = field(default_factory=dict)
     path: Path | None = None
@@ -214,6 +235,8 @@ class Scenario:
             current_bandwidth=self.current_bandwidth,
             continuous_control=self.continuous_control,
             on_event=on_event,  # type: ignore[arg-type]
+            model=self.model,
+            command_delay=self.command_delay,
         )
         result.metadata["scenario"] = self.name
         return result
@@ -345,6 +368,15 @@ class _Parser:
             raise self.fail(f"{section}.{key}", f"expected a positive integer, got {value!r}")
         return value
 
+    def count(self, table: Mapping[str, Any], section: str, key: str) -> int:
+        """A whole number of ticks, >= 0 (default 0)."""
+        value = table.get(key, 0)
+        if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+            raise self.fail(
+                f"{section}.{key}", f"expected a whole number of ticks >= 0, got {value!r}"
+            )
+        return value
+
     def boolean(self, table: Mapping[str, Any], section: str, key: str) -> bool:
         value = table.get(key, False)
         if not isinstance(value, bool):
@@ -412,6 +444,8 @@ class _Parser:
         bandwidth = self.number(head, "scenario", "current_bandwidth", None, positive=True)
 
         platform = self.platform(self.table(data, "platform"))
+        model = self.model(self.table(data, "model"), platform)
+        command_delay = self.count(head, "scenario", "command_delay")
         home = np.asarray(platform.home_pose, dtype=float)
         trajectory = self.trajectory(self.table(data, "trajectory"), home)
         kind, gains, force_limit = self.controller(self.table(data, "controller"))
@@ -443,6 +477,8 @@ class _Parser:
             sensors=sensors,
             initial_pose=initial_pose,
             initial_twist=initial_twist,
+            model=model,
+            command_delay=command_delay,
             expect=expect,
             data={k: v for k, v in data.items()},
             path=self.path,
@@ -483,6 +519,42 @@ class _Parser:
         if flags["massless_legs"]:
             platform = platform.with_massless_legs()
         return platform
+
+    def model(self, table: dict[str, Any], plant: _core.Platform) -> _core.Platform | None:
+        if not table:
+            return None
+        self.known(table, "model", ("file", *_PLATFORM_TABLES))
+        params = {k: v for k, v in table.items() if k in _PLATFORM_TABLES}
+        if "file" in table:
+            if params:
+                first = next(iter(params))
+                raise self.fail(
+                    f"model.{first}", "give either `model.file` or inline tables, not both"
+                )
+            file = table["file"]
+            if not isinstance(file, str):
+                raise self.fail("model.file", f"expected a path, got {_describe(file)}")
+            base = self.path.parent if self.path is not None else Path.cwd()
+            target = (base / file).resolve()
+            if not target.is_file():
+                raise self.fail("model.file", f"no such parameter file {target}")
+            try:
+                return _core.Platform.from_toml(str(target))
+            except ParameterError as exc:
+                raise ScenarioError(f"{self.where}: `model.file`: {exc}") from exc
+        merged = plant.to_dict()
+        for name, sub in params.items():
+            if not isinstance(sub, Mapping):
+                if name == "gravity":
+                    merged[name] = sub
+                    continue
+                raise self.fail(f"model.{name}", f"expected a table, got {_describe(sub)}")
+            merged.setdefault(name, {})
+            merged[name] = {**merged[name], **sub}
+        try:
+            return _core.Platform.from_dict(merged)
+        except ParameterError as exc:
+            raise ScenarioError(f"{self.where}: [model] {_prefixed(exc, 'model')}") from exc
 
     def trajectory(self, table: dict[str, Any], home: np.ndarray) -> _core.Trajectory:
         if not table:
@@ -604,7 +676,21 @@ class _Parser:
             raise self.fail("sensors.seed", f"expected a non-negative integer, got {seed!r}")
         kwargs["seed"] = seed
         kwargs["estimate_pose"] = self.boolean(table, "sensors", "estimate_pose")
-        return _core.Sensors(**kwargs)
+        if "bias" in table:
+            kwargs["bias"] = self.per_leg(table["bias"], "sensors.bias")
+        kwargs["delay"] = self.count(table, "sensors", "delay")
+        dropout = self.number(table, "sensors", "dropout", 0.0)
+        if dropout is not None and not 0.0 <= dropout < 1.0:
+            raise self.fail("sensors.dropout", f"{dropout} must be a probability in [0, 1)")
+        kwargs["dropout"] = dropout
+        kwargs["rate_source"] = self.string(table, "sensors", "rate_source", "true")
+        cutoff = self.number(table, "sensors", "rate_cutoff", None, positive=True)
+        if cutoff is not None:
+            kwargs["rate_cutoff"] = cutoff
+        try:
+            return _core.Sensors(**kwargs)
+        except StewartError as exc:
+            raise ScenarioError(f"{self.where}: [sensors] {exc}") from exc
 
     def expect(self, table: dict[str, Any]) -> dict[str, Any]:
         self.known(table, "expect", _EXPECT_KEYS)

@@ -30,6 +30,8 @@ def simulate(
     current_bandwidth: float | None = None,
     continuous_control: bool = False,
     on_event: Literal["raise", "return"] = "raise",
+    model: _core.Platform | None = None,
+    command_delay: int = 0,
 ) -> SimulationResult:
     """Runs ``controller`` against the plant along ``trajectory`` for ``duration`` seconds.
 
@@ -42,6 +44,15 @@ def simulate(
     ``initial_pose``/``initial_twist`` default to the trajectory's start (at rest when only
     the pose is given). ``disturbance`` acts on the plant only; ``sensors`` adds
     quantization, noise or pose estimation by forward kinematics.
+
+    ``model`` is the controller's own platform (default: the plant's, ``platform``): the
+    references, model terms, friction compensation and the pose come from it and the
+    measurement only; when its joint positions differ from the plant's, the pose is forward
+    kinematics of the measured lengths on its geometry. ``command_delay`` (control ticks)
+    delays each command: ``u_k`` acts over ``[t_{k+d}, t_{k+d+1})``, and before, the command
+    that holds the start pose at rest. With end stops in the platform (``[legs]
+    end_stop_stiffness``) a leg leaving its stroke is a recorded contact
+    (``result.contacts``), not an event.
 
     An event (a leg leaving its stroke, κ above ``kappa_max``, a non-finite state, forward
     kinematics failing) stops the run: with ``on_event="raise"`` (default) a
@@ -70,7 +81,10 @@ def simulate(
         current_bandwidth=current_bandwidth,
         continuous_control=continuous_control,
         check_signals=threading.current_thread() is threading.main_thread(),
+        model=model,
+        command_delay=command_delay,
     )
+    contacts = arrays.pop("contacts", [])
     result = SimulationResult(
         arrays=arrays,
         status=status,
@@ -78,6 +92,7 @@ def simulate(
         stop_leg=None if event is None else event.leg,
         stop_reason="interrupted" if status == "interrupted" else (event.message if event else ""),
         event=event,
+        contacts=list(contacts),
         metadata={
             "controller": controller.kind,
             "control_rate": rate,

@@ -187,6 +187,9 @@ impl ActuatorModel for DcMotorParams {
         scalar("actuator.rotor_damping", m.rotor_damping, 0.0, false)?;
         scalar("actuator.screw_lead", m.screw_lead, 0.0, true)?;
         scalar("actuator.max_voltage", m.max_voltage, 0.0, true)?;
+        if let Some(c) = m.max_current {
+            scalar("actuator.max_current", c, 0.0, true)?;
+        }
         Ok(())
     }
 }
@@ -300,11 +303,17 @@ impl Drive {
                     command.map(|x| x.clamp(-motor.max_voltage, motor.max_voltage))
                 }
                 kind => {
-                    let i_ref = if *kind == CommandKind::Force {
+                    let mut i_ref = if *kind == CommandKind::Force {
                         command / motor.force_constant()
                     } else {
                         *command
                     };
+                    if let Some(imax) = motor.max_current {
+                        if i_ref.amax() > imax {
+                            i_ref = i_ref.map(|x| x.clamp(-imax, imax));
+                            current_loop.limited_substeps += 1;
+                        }
+                    }
                     let ldot = leg_rate()?;
                     current_loop.update(motor, &i_ref, current, &ldot, h)
                 }
@@ -372,6 +381,8 @@ pub struct CurrentLoop {
     pub kaw: f64,
     /// Integrator state `x_I` per leg (V).
     pub integrator: Vector6<f64>,
+    /// Substeps in which the current reference was clamped to the drive's current limit.
+    pub limited_substeps: u64,
 }
 
 /// The default current-loop bandwidth, rad/s (300 Hz: `ω_c h` = 0.19 at 10 kHz substeps).
@@ -393,6 +404,7 @@ impl CurrentLoop {
             ki,
             kaw: ki / kp,
             integrator: Vector6::zeros(),
+            limited_substeps: 0,
         })
     }
 

@@ -15,7 +15,8 @@ use crate::trajectory::JointReference;
 /// What a controller sees at one tick.
 #[derive(Debug, Clone)]
 pub struct ControlInput<'a> {
-    /// The platform model.
+    /// The controller's model of the platform (its nominal parameters; the plant's own
+    /// platform unless a separate model is given).
     pub platform: &'a Platform,
     /// The joint-space model at the (measured or estimated) pose.
     pub model: &'a JointDynamics,
@@ -43,9 +44,16 @@ impl ControlInput<'_> {
         self.model.mass_quadratic(y) + y.norm_squared() * self.rotor().0
     }
 
-    /// The friction that the tracking laws cancel, `(c_v + b_r) q̇` (N).
+    /// The friction that the tracking laws cancel, `(c_v + b_r) q̇ + f(q̇)` (N): the model's
+    /// viscous and rotor damping and the model's own dry friction (none unless the model's
+    /// file has it).
     pub fn friction(&self) -> Vector6<f64> {
-        self.qdot * (self.platform.legs.viscous_friction + self.rotor().1)
+        let viscous = self.qdot * (self.platform.legs.viscous_friction + self.rotor().1);
+        if self.platform.dry_friction().is_active() {
+            viscous + self.platform.friction_forces(&self.qdot)
+        } else {
+            viscous
+        }
     }
 
     /// `C_q(q, q̇) y` (N), the Christoffel product.

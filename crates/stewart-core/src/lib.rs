@@ -36,3 +36,5 @@ pub use trajectory::{JointReference, PoseSample, SampledTrajectory, TaskReferenc
 pub use friction::{DryFriction, EndStop};
 pub use perturb::{Distribution, Perturbation, PerturbationSpec, Spread};
 pub use platform::{Design, ParameterWarning};
+// The controller's own model, sensor timing and end-stop contacts.
+pub use plant::{Contact, RateSource};

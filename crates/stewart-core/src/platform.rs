@@ -73,6 +73,9 @@ pub struct DcMotorParams {
     pub screw_lead: f64,
     /// Supply voltage bound `V_max`, V.
     pub max_voltage: f64,
+    /// The drive's current limit (A): the current loop's reference is clamped to it; `None`
+    /// for no limit (key `actuator.max_current`, optional).
+    pub max_current: Option<f64>,
 }
 
 impl DcMotorParams {
@@ -186,6 +189,7 @@ impl Default for Platform {
                 rotor_damping: 1.0e-6,
                 screw_lead: 0.004,
                 max_voltage: 24.0,
+                max_current: None,
             }),
         }
     }
@@ -267,6 +271,8 @@ struct FileActuator {
     screw_lead: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     max_voltage: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    max_current: Option<f64>,
 }
 
 /// The actuator kind's name in the parameter file.
@@ -438,6 +444,7 @@ impl Platform {
                     rotor_damping: Some(m.rotor_damping),
                     screw_lead: Some(m.screw_lead),
                     max_voltage: Some(m.max_voltage),
+                    max_current: m.max_current,
                 }),
             },
         }
@@ -545,6 +552,7 @@ impl Platform {
                             a.rotor_damping,
                             a.screw_lead,
                             a.max_voltage,
+                            a.max_current,
                         ];
                         if extra.iter().any(Option::is_some) {
                             return Err(Error::parameter(
@@ -571,6 +579,7 @@ impl Platform {
                             rotor_damping: a.rotor_damping.unwrap_or(dm.rotor_damping),
                             screw_lead: a.screw_lead.unwrap_or(dm.screw_lead),
                             max_voltage: a.max_voltage.unwrap_or(dm.max_voltage),
+                            max_current: a.max_current.or(dm.max_current),
                         })
                     }
                     other => {

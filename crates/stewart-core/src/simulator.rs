@@ -73,6 +73,10 @@ pub struct SimOptions {
     /// Evaluate the law at every RK4 stage on the true state instead of holding it over the
     /// control period. Only for the checks of dynamics.md §7; ideal actuators only.
     pub continuous_control: bool,
+    /// The controller's own model of the platform; `None` (default) is the plant's platform.
+    /// References, model terms, friction compensation and the pose estimate then come from
+    /// it and the measurement only.
+    pub model: Option<Platform>,
 }
 
 impl Default for SimOptions {
@@ -83,6 +87,7 @@ impl Default for SimOptions {
             initial_pose: None,
             initial_twist: None,
             continuous_control: false,
+            model: None,
         }
     }
 }
@@ -122,6 +127,8 @@ pub struct SimResult {
     pub lyapunov: Vec<f64>,
     /// How the run ended.
     pub status: Option<RunStatus>,
+    /// End-stop contacts over the run (empty without end stops).
+    pub contacts: Vec<crate::plant::Contact>,
 }
 
 /// Runs the closed loop `controller` → plant along `trajectory` for `options.duration`.
@@ -158,6 +165,20 @@ pub fn simulate(
         ));
     }
     let mut plant = Plant::new(platform.clone(), options.plant.clone())?;
+    plant.set_model(options.model.clone())?;
+    let own_model = plant.has_own_model();
+    let model_platform = plant.model().clone();
+    // The controller's platform: the plant's own unless it has a model of its own.
+    let control_platform = if own_model { &model_platform } else { platform };
+    if options.continuous_control && own_model && {
+        let m = &model_platform;
+        m.base_joints != platform.base_joints || m.platform_joints != platform.platform_joints
+    } {
+        return Err(Error::input(
+            "model",
+            "continuous control hands the law the true pose: its geometry must be the plant's",
+        ));
+    }
     let start = trajectory.sample(0.0).to_task();
     let pose0 = options.initial_pose.unwrap_or(start.pose);
     let twist0 = options
@@ -201,7 +222,7 @@ pub fn simulate(
     let estimating = options.plant.sensors.estimate_pose;
     for k in 0..n {
         let t = k as f64 * tc;
-        let reference = platform.joint_reference(&trajectory.sample(t))?;
+        let reference = control_platform.joint_reference(&trajectory.sample(t))?;
         let stop = |e: Error| match e {
             Error::Simulation { time, event } => RunStatus::Stopped { time, event },
             other => RunStatus::Stopped {
@@ -218,10 +239,10 @@ pub fn simulate(
                 break;
             }
         };
-        let (u, lyap) = control_with(platform, controller, &meas, &reference, &model);
+        let (u, lyap) = control_with(control_platform, controller, &meas, &reference, &model);
         let state = *plant.state();
         let (q, qd) = plant.true_joint_state()?;
-        let (energy, stored) = if estimating {
+        let (energy, stored) = if estimating || own_model {
             plant.energy()?
         } else {
             plant.energy_from(&model.task)
@@ -266,8 +287,8 @@ pub fn simulate(
                     current: Vector6::zeros(),
                     fk_iterations: 0,
                 };
-                let reference = platform.joint_reference(&trajectory.sample(tt))?;
-                Ok(control_step(platform, controller, &m, &reference)?.0)
+                let reference = control_platform.joint_reference(&trajectory.sample(tt))?;
+                Ok(control_step(control_platform, controller, &m, &reference)?.0)
             };
             plant.step_continuous(&mut law)
         } else {
@@ -282,5 +303,6 @@ pub fn simulate(
         }
     }
     r.status = Some(status);
+    r.contacts = plant.contacts().to_vec();
     Ok(r)
 }

@@ -239,29 +239,41 @@ impl PyController {
     }
 
     /// The command (leg forces, N) for a measurement and a reference (`JointReference` or
-    /// `(q, qd, qdd)`), on the measurement's platform; limited to `force_limit`.
+    /// `(q, qd, qdd)`), on the controller's `model` (default: the measurement's platform);
+    /// limited to `force_limit`. The model terms are evaluated at the measurement's pose.
+    #[pyo3(signature = (measurement, reference, model=None))]
     fn update<'py>(
         &mut self,
         py: Python<'py>,
         measurement: &PyMeasurement,
         reference: &Bound<'py, PyAny>,
+        model: Option<PyRef<'py, PyPlatform>>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let r = PyJointReference::from_any(reference)?;
-        let p = &measurement.platform.get().inner;
+        let p = match &model {
+            Some(m) => &m.inner,
+            None => &measurement.platform.get().inner,
+        };
         let (u, _) =
             stewart_core::control_step(p, self.law.as_dyn(), &measurement.inner, &r).py_err(py)?;
         Ok(py6(py, &u))
     }
 
-    /// The law's Lyapunov function `V` (J) at a measurement and reference.
+    /// The law's Lyapunov function `V` (J) at a measurement and reference, on `model`
+    /// (default: the measurement's platform).
+    #[pyo3(signature = (measurement, reference, model=None))]
     fn lyapunov(
         &self,
         py: Python<'_>,
         measurement: &PyMeasurement,
         reference: &Bound<'_, PyAny>,
+        model: Option<PyRef<'_, PyPlatform>>,
     ) -> PyResult<f64> {
         let r = PyJointReference::from_any(reference)?;
-        let p = &measurement.platform.get().inner;
+        let p = match &model {
+            Some(m) => &m.inner,
+            None => &measurement.platform.get().inner,
+        };
         let model = p.joint_dynamics(&measurement.inner.pose).py_err(py)?;
         let input = ControlInput {
             platform: p,

@@ -6,7 +6,8 @@ use numpy::{IntoPyArray, PyArray1};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use stewart_core::{
-    CommandKind, Disturbance, Plant, PlantOptions, Pose, RunStatus, SensorOptions, SimOptions,
+    CommandKind, Disturbance, Plant, PlantOptions, Pose, RateSource, RunStatus, SensorOptions,
+    SimOptions,
 };
 
 use crate::control::{PyController, PyMeasurement};
@@ -59,8 +60,11 @@ impl PyDisturbance {
     }
 }
 
-/// Sensor models: quantization and seeded Gaussian noise of the leg lengths and rates, and
-/// pose estimation by forward kinematics of the measured lengths.
+/// Sensor models: quantization, seeded Gaussian noise and bias of the leg lengths and rates,
+/// pose estimation by forward kinematics of the measured lengths, and timing: a measurement
+/// `delay` (control ticks), `dropout` (probability per tick of repeating the previous
+/// measurement), and rates from a rate sensor (`rate_source="true"`) or from differences of
+/// the measured lengths (`"difference"`, optionally low-pass filtered at `rate_cutoff` Hz).
 #[pyclass(name = "Sensors", module = "stewart._core", frozen)]
 #[derive(Clone)]
 pub struct PySensors {
@@ -70,23 +74,93 @@ pub struct PySensors {
 #[pymethods]
 impl PySensors {
     #[new]
-    #[pyo3(signature = (quantization=0.0, length_noise=0.0, rate_noise=0.0, seed=0, estimate_pose=false))]
+    #[pyo3(signature = (quantization=0.0, length_noise=0.0, rate_noise=0.0, seed=0, estimate_pose=false, *, bias=None, delay=0, dropout=0.0, rate_source="true", rate_cutoff=None))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
+        py: Python<'_>,
         quantization: f64,
         length_noise: f64,
         rate_noise: f64,
         seed: u64,
         estimate_pose: bool,
-    ) -> Self {
-        PySensors {
-            inner: SensorOptions {
-                quantization,
-                length_noise,
-                rate_noise,
-                seed,
-                estimate_pose,
-            },
+        bias: Option<&Bound<'_, PyAny>>,
+        delay: i64,
+        dropout: f64,
+        rate_source: &str,
+        rate_cutoff: Option<f64>,
+    ) -> PyResult<Self> {
+        if delay < 0 {
+            return Err(input_error(
+                py,
+                "delay",
+                format!("{delay} must be a whole number of ticks >= 0"),
+            ));
         }
+        let rate_source = match rate_source {
+            "true" => RateSource::True,
+            "difference" => RateSource::Difference,
+            other => {
+                return Err(input_error(
+                    py,
+                    "rate_source",
+                    format!("{other:?}; expected \"true\" or \"difference\""),
+                ))
+            }
+        };
+        let inner = SensorOptions {
+            quantization,
+            length_noise,
+            rate_noise,
+            seed,
+            estimate_pose,
+            bias: match bias {
+                Some(b) => per_leg(b, "bias")?,
+                None => Vector6::zeros(),
+            },
+            delay: delay as usize,
+            dropout,
+            rate_source,
+            rate_cutoff,
+        };
+        // The timing options are checked here; the noise levels when a plant takes them (as
+        // before).
+        SensorOptions {
+            quantization: 0.0,
+            length_noise: 0.0,
+            rate_noise: 0.0,
+            ..inner.clone()
+        }
+        .validate()
+        .py_err(py)?;
+        Ok(PySensors { inner })
+    }
+    /// Bias added to the measured lengths (m, per leg).
+    #[getter]
+    fn bias<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        py6(py, &self.inner.bias)
+    }
+    /// Measurement delay (control ticks).
+    #[getter]
+    fn delay(&self) -> usize {
+        self.inner.delay
+    }
+    /// Dropout probability per tick.
+    #[getter]
+    fn dropout(&self) -> f64 {
+        self.inner.dropout
+    }
+    /// `"true"` or `"difference"`.
+    #[getter]
+    fn rate_source(&self) -> &'static str {
+        match self.inner.rate_source {
+            RateSource::True => "true",
+            RateSource::Difference => "difference",
+        }
+    }
+    /// Cut-off of the difference rates' filter (Hz), or None.
+    #[getter]
+    fn rate_cutoff(&self) -> Option<f64> {
+        self.inner.rate_cutoff
     }
     #[getter]
     fn quantization(&self) -> f64 {
@@ -134,7 +208,15 @@ fn plant_options(
     kappa_max: f64,
     kappa_check_every: usize,
     current_bandwidth: Option<f64>,
+    command_delay: i64,
 ) -> PyResult<PlantOptions> {
+    if command_delay < 0 {
+        return Err(input_error(
+            py,
+            "command_delay",
+            format!("{command_delay} must be a whole number of ticks >= 0"),
+        ));
+    }
     if !(control_rate.is_finite() && control_rate > 0.0) {
         return Err(input_error(
             py,
@@ -152,6 +234,7 @@ fn plant_options(
         kappa_check_every,
         disturbance: disturbance.map(|x| x.inner.clone()).unwrap_or_default(),
         sensors: sensors.map(|x| x.inner.clone()).unwrap_or_default(),
+        command_delay: command_delay as usize,
     })
 }
 
@@ -228,7 +311,7 @@ impl PyPlantState {
 #[pymethods]
 impl PyPlant {
     #[new]
-    #[pyo3(signature = (platform, command="force", control_rate=stewart_core::defaults::CONTROL_RATE, substeps=None, disturbance=None, sensors=None, kappa_max=stewart_core::defaults::KAPPA_MAX, kappa_check_every=stewart_core::defaults::KAPPA_CHECK_EVERY, current_bandwidth=None))]
+    #[pyo3(signature = (platform, command="force", control_rate=stewart_core::defaults::CONTROL_RATE, substeps=None, disturbance=None, sensors=None, kappa_max=stewart_core::defaults::KAPPA_MAX, kappa_check_every=stewart_core::defaults::KAPPA_CHECK_EVERY, current_bandwidth=None, *, model=None, command_delay=0))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -241,6 +324,8 @@ impl PyPlant {
         kappa_max: f64,
         kappa_check_every: usize,
         current_bandwidth: Option<f64>,
+        model: Option<PyRef<'_, PyPlatform>>,
+        command_delay: i64,
     ) -> PyResult<Self> {
         let opts = plant_options(
             py,
@@ -252,8 +337,10 @@ impl PyPlant {
             kappa_max,
             kappa_check_every,
             current_bandwidth,
+            command_delay,
         )?;
-        let plant = Plant::new(platform.get().inner.clone(), opts).py_err(py)?;
+        let mut plant = Plant::new(platform.get().inner.clone(), opts).py_err(py)?;
+        plant.set_model(model.map(|m| m.inner.clone())).py_err(py)?;
         Ok(PyPlant {
             inner: plant,
             platform,
@@ -332,6 +419,50 @@ impl PyPlant {
         })
     }
 
+    /// The controller's model (the plant's platform unless `model` was given).
+    #[getter]
+    fn model(&self, py: Python<'_>) -> PyResult<Py<PyPlatform>> {
+        if self.inner.has_own_model() {
+            Py::new(
+                py,
+                PyPlatform {
+                    inner: self.inner.model().clone(),
+                },
+            )
+        } else {
+            Ok(self.platform.clone_ref(py))
+        }
+    }
+
+    /// The controller's command for the current measurement: `controller.update` on the
+    /// plant's model (its own if given), sharing the plant's pose terms when it may.
+    fn control<'py>(
+        &mut self,
+        py: Python<'py>,
+        controller: &mut PyController,
+        measurement: &PyMeasurement,
+        reference: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let r = crate::trajectory::PyJointReference::from_any(reference)?;
+        let (u, _) = self
+            .inner
+            .control(controller.law.as_dyn(), &measurement.inner, &r)
+            .py_err(py)?;
+        Ok(py6(py, &u))
+    }
+
+    /// End-stop contacts so far: a list of `stewart.Event` of kind `end_stop_contact` (time of
+    /// entry, leg 1–6, deepest signed depth in m).
+    fn contacts<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyAny>>> {
+        contact_events(py, self.inner.contacts())
+    }
+
+    /// Time (s) the drive's current reference spent clamped at `actuator.max_current`.
+    #[getter]
+    fn time_at_current_limit(&self) -> f64 {
+        self.inner.time_at_current_limit()
+    }
+
     /// Mean armature voltage over the last period (V).
     #[getter]
     fn last_voltage<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
@@ -359,6 +490,16 @@ impl PyPlant {
     }
 }
 
+fn contact_events<'py>(
+    py: Python<'py>,
+    contacts: &[stewart_core::Contact],
+) -> PyResult<Vec<Bound<'py, PyAny>>> {
+    contacts
+        .iter()
+        .map(|c| crate::errors::event_object(py, c.time, &c.event()))
+        .collect()
+}
+
 impl PyPlant {
     fn wrap(&self, py: Python<'_>, m: stewart_core::Measurement) -> PyMeasurement {
         PyMeasurement {
@@ -376,7 +517,7 @@ type RunOutcome<'py> = (String, f64, Option<Bound<'py, PyAny>>, String);
 /// Runs the closed loop wholly in Rust with the GIL released and returns
 /// `(arrays, status)`: a dict of numpy arrays and `(kind, time, event, message)`.
 #[pyfunction]
-#[pyo3(signature = (platform, trajectory, controller, duration, control_rate=stewart_core::defaults::CONTROL_RATE, substeps=None, disturbance=None, sensors=None, initial_pose=None, initial_twist=None, kappa_max=stewart_core::defaults::KAPPA_MAX, kappa_check_every=stewart_core::defaults::KAPPA_CHECK_EVERY, current_bandwidth=None, continuous_control=false, check_signals=true))]
+#[pyo3(signature = (platform, trajectory, controller, duration, control_rate=stewart_core::defaults::CONTROL_RATE, substeps=None, disturbance=None, sensors=None, initial_pose=None, initial_twist=None, kappa_max=stewart_core::defaults::KAPPA_MAX, kappa_check_every=stewart_core::defaults::KAPPA_CHECK_EVERY, current_bandwidth=None, continuous_control=false, check_signals=true, model=None, command_delay=0))]
 #[allow(clippy::too_many_arguments)]
 pub fn simulate<'py>(
     py: Python<'py>,
@@ -395,6 +536,8 @@ pub fn simulate<'py>(
     current_bandwidth: Option<f64>,
     continuous_control: bool,
     check_signals: bool,
+    model: Option<PyRef<'py, PyPlatform>>,
+    command_delay: i64,
 ) -> PyResult<(Bound<'py, PyDict>, RunOutcome<'py>)> {
     let plant = plant_options(
         py,
@@ -406,6 +549,7 @@ pub fn simulate<'py>(
         kappa_max,
         kappa_check_every,
         current_bandwidth,
+        command_delay,
     )?;
     let options = SimOptions {
         plant,
@@ -413,6 +557,7 @@ pub fn simulate<'py>(
         initial_pose: opt_vec6(initial_pose, "initial_pose")?.map(|x| Pose::from_vector(&x)),
         initial_twist: opt_vec6(initial_twist, "initial_twist")?,
         continuous_control,
+        model: model.map(|m| m.inner.clone()),
     };
     let p = &platform.inner;
     let t = &trajectory.inner;
@@ -466,6 +611,7 @@ pub fn simulate<'py>(
         Array1::from_vec(r.actuator_energy).into_pyarray(py),
     )?;
     d.set_item("lyapunov", Array1::from_vec(r.lyapunov).into_pyarray(py))?;
+    d.set_item("contacts", contact_events(py, &r.contacts)?)?;
     let status = match r.status.unwrap_or(RunStatus::Completed) {
         RunStatus::Completed => ("completed".to_string(), duration, None, String::new()),
         RunStatus::Stopped { time, event } => {

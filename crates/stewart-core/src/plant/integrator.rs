@@ -80,7 +80,12 @@ fn derivative(
     let qdot = Quaternion::from_imag(w) * s.q * 0.5;
     let actuator = &platform.actuator;
     // The joint forces: the actuators' own and the external ones (command, disturbance).
-    let f = actuator.applied_force(&s.i, axial);
+    let mut f = actuator.applied_force(&s.i, axial);
+    // The legs' own forces (realism: dry friction resists the leg rates, end stops push the
+    // legs back into the stroke); skipped entirely when the platform has neither.
+    if platform.legs.end_stop.is_some() || platform.dry_friction().is_active() {
+        f += leg_forces(platform, &d.legs.length, &d.legs.rates(&s.t));
+    }
     let accel = platform.accelerations(
         d,
         &s.t,
@@ -95,6 +100,13 @@ fn derivative(
         t: accel,
         i: di,
     })
+}
+
+/// The forces the legs themselves add to the actuators' (N): the end stops' push minus the
+/// dry friction, `e(q, q̇) − f(q̇)`.
+#[inline]
+pub(crate) fn leg_forces(platform: &Platform, q: &Vector6<f64>, qd: &Vector6<f64>) -> Vector6<f64> {
+    platform.end_stop_forces(q, qd) - platform.friction_forces(qd)
 }
 
 /// One RK4 step of length `h` from time `t`; `forces(t, pose, twist)` gives the axial

@@ -8,13 +8,15 @@ pub mod events;
 pub mod integrator;
 pub mod sensors;
 
+use std::collections::VecDeque;
+
 use nalgebra::{UnitQuaternion, Vector3, Vector6};
 
 pub use crate::actuator::CommandKind;
 pub use disturbance::Disturbance;
 pub use events::Event;
 pub use integrator::ForceLaw;
-pub use sensors::{Measurement, SensorOptions};
+pub use sensors::{Measurement, RateSource, SensorOptions};
 
 use crate::actuator::{ActuatorModel, Drive};
 use crate::controller::Controller;
@@ -49,6 +51,9 @@ pub struct PlantOptions {
     pub disturbance: Disturbance,
     /// Sensors.
     pub sensors: SensorOptions,
+    /// Command (computation) delay in control ticks: `u_k` acts over `[t_{k+d}, t_{k+d+1})`;
+    /// before, the command that holds the start pose at rest acts. Default 0.
+    pub command_delay: usize,
 }
 
 impl Default for PlantOptions {
@@ -62,6 +67,7 @@ impl Default for PlantOptions {
             kappa_check_every: defaults::KAPPA_CHECK_EVERY,
             disturbance: Disturbance::None,
             sensors: SensorOptions::default(),
+            command_delay: 0,
         }
     }
 }
@@ -112,6 +118,40 @@ pub struct Plant {
     voltage: Vector6<f64>,
     /// Disturbance in the last period (N).
     disturbance: Vector6<f64>,
+    /// The controller's model when it is not the plant's own platform, and whether its joint
+    /// positions differ from the plant's (then the pose is always estimated on its geometry).
+    model: Option<Box<Platform>>,
+    model_geometry_differs: bool,
+    /// Commands issued but not acting yet (the command delay), oldest first.
+    commands: VecDeque<Vector6<f64>>,
+    /// End-stop contacts so far (time of entry, leg index, deepest depth) and, per leg,
+    /// the index of its open contact.
+    contacts: Vec<Contact>,
+    open_contact: [Option<usize>; 6],
+}
+
+/// A leg's contact with an end stop: from its first tick outside the stroke until it is back.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Contact {
+    /// Time of the first tick outside the stroke (s).
+    pub time: f64,
+    /// Leg, 1 to 6.
+    pub leg: usize,
+    /// The deepest penetration past the limit over the contact (m): positive above `L_max`,
+    /// negative below `L_min`.
+    pub depth: f64,
+    /// Ticks the contact lasted so far.
+    pub ticks: u64,
+}
+
+impl Contact {
+    /// The contact as an [`Event`].
+    pub fn event(&self) -> Event {
+        Event::EndStopContact {
+            leg: self.leg,
+            depth: self.depth,
+        }
+    }
 }
 
 impl Plant {
@@ -146,18 +186,20 @@ impl Plant {
             return Err(Error::input("kappa_check_every", "must be at least 1"));
         }
         let s = &options.sensors;
-        for (name, v) in [
-            ("sensors.quantization", s.quantization),
-            ("sensors.length_noise", s.length_noise),
-            ("sensors.rate_noise", s.rate_noise),
-        ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(Error::input(
-                    name,
-                    format!("{v} must be finite and non-negative"),
-                ));
-            }
+        s.validate()?;
+        if options.command_delay > sensors::MAX_DELAY {
+            return Err(Error::input(
+                "command_delay",
+                format!(
+                    "{} ticks is more than {}",
+                    options.command_delay,
+                    sensors::MAX_DELAY
+                ),
+            ));
         }
+        // The legs' dry friction and end stops are stiff: refuse a substep explicit RK4
+        // would integrate into oscillation (the error names the keys and the bound).
+        platform.check_substep(options.control_period / substeps as f64)?;
         let drive = platform
             .actuator
             .drive(options.command, options.current_bandwidth)?;
@@ -181,9 +223,69 @@ impl Plant {
             dynamics: None,
             voltage: Vector6::zeros(),
             disturbance: Vector6::zeros(),
+            model: None,
+            model_geometry_differs: false,
+            commands: VecDeque::new(),
+            contacts: Vec::new(),
+            open_contact: [None; 6],
         };
         plant.reset_state(&home, &Vector6::zeros())?;
         Ok(plant)
+    }
+
+    /// Gives the controller its own model of the platform (`None`: the plant's own, the
+    /// default). Everything the controller computes through [`Plant::control`] and
+    /// [`Plant::model_for`] then comes from the model; when the model's joint positions differ
+    /// from the plant's, the measured pose is always forward kinematics of the measured
+    /// lengths on the model's geometry (the true pose is never handed over). A model equal to
+    /// the plant's platform is the same as none. Takes effect from the next reading.
+    pub fn set_model(&mut self, model: Option<Platform>) -> Result<()> {
+        match model {
+            Some(m) if m != self.platform => {
+                m.validate().map_err(|e| match e {
+                    Error::Parameter { key, reason } => Error::Parameter {
+                        key: format!("model.{key}"),
+                        reason,
+                    },
+                    other => other,
+                })?;
+                self.model_geometry_differs = m.base_joints != self.platform.base_joints
+                    || m.platform_joints != self.platform.platform_joints;
+                self.model = Some(Box::new(m));
+            }
+            _ => {
+                self.model = None;
+                self.model_geometry_differs = false;
+            }
+        }
+        Ok(())
+    }
+
+    /// The controller's model: its own platform if one was given, the plant's otherwise.
+    pub fn model(&self) -> &Platform {
+        self.model.as_deref().unwrap_or(&self.platform)
+    }
+
+    /// Whether the controller has a model other than the plant's platform.
+    pub fn has_own_model(&self) -> bool {
+        self.model.is_some()
+    }
+
+    /// End-stop contacts so far, in order of entry.
+    pub fn contacts(&self) -> &[Contact] {
+        &self.contacts
+    }
+
+    /// Time (s) the DC-motor drive's current reference spent clamped to `max_current`, summed
+    /// over the substeps (0 without a limit or with ideal actuators).
+    pub fn time_at_current_limit(&self) -> f64 {
+        match &self.drive {
+            Drive::Motor { current_loop, .. } => {
+                current_loop.limited_substeps as f64 * self.options.control_period
+                    / self.substeps as f64
+            }
+            Drive::Direct => 0.0,
+        }
     }
 
     /// Puts the plant at `pose` with `twist` at time 0. With DC motors the currents start at
@@ -217,6 +319,23 @@ impl Plant {
         self.sensors = SensorState::new(&self.options.sensors);
         self.voltage = Vector6::zeros();
         self.disturbance = Vector6::zeros();
+        self.contacts.clear();
+        self.open_contact = [None; 6];
+        self.commands.clear();
+        if self.options.command_delay > 0 {
+            // The command that holds the start pose at rest: the plant's gravity forces, or
+            // the currents (and their voltage) that make them.
+            let jd = self.platform.joint_dynamics(pose)?;
+            let hold = match (self.options.command, &self.platform.actuator) {
+                (CommandKind::Force, _) | (_, crate::platform::Actuator::Ideal) => jd.gravity,
+                (CommandKind::Current, a) => a.holding_state(&jd.gravity),
+                (CommandKind::Voltage, crate::platform::Actuator::DcMotor(m)) => {
+                    self.platform.actuator.holding_state(&jd.gravity) * m.armature_resistance
+                }
+            };
+            self.commands
+                .extend(std::iter::repeat_n(hold, self.options.command_delay));
+        }
         Ok(())
     }
 
@@ -271,6 +390,9 @@ impl Plant {
     /// that is the plant's true pose now (they also serve its next RK4 stage), computed afresh
     /// otherwise (estimated poses, older measurements).
     pub fn model_for(&mut self, measurement: &Measurement) -> Result<JointDynamics> {
+        if let Some(model) = &self.model {
+            return model.joint_dynamics(&measurement.pose);
+        }
         if measurement.pose == self.state().pose() {
             let task = self.state_dynamics().clone();
             self.platform().joint_dynamics_of(task)
@@ -289,7 +411,7 @@ impl Plant {
     ) -> Result<(Vector6<f64>, f64)> {
         let model = self.model_for(measurement)?;
         Ok(crate::simulator::control_with(
-            self.platform(),
+            self.model(),
             controller,
             measurement,
             reference,
@@ -320,14 +442,19 @@ impl Plant {
     /// The sensors' reading now (advances the noise when noise is on).
     pub fn measure(&mut self) -> Result<Measurement> {
         let time = self.time();
+        let geometry = match &self.model {
+            Some(m) if self.model_geometry_differs => m,
+            _ => &self.platform,
+        };
         self.sensors.read(
             &self.options.sensors,
-            &self.platform,
+            geometry,
             &self.state,
             &self.legs,
             time,
             self.options.control_period,
             self.options.kappa_max,
+            self.model_geometry_differs,
         )
     }
 
@@ -357,7 +484,18 @@ impl Plant {
     /// the last valid state.
     pub fn step(&mut self, command: &Vector6<f64>) -> Result<Measurement> {
         crate::error::check_finite("command", command.as_slice())?;
-        self.advance(Input::Held(command))
+        if self.options.command_delay == 0 {
+            return self.advance(Input::Held(command));
+        }
+        let acting = self.commands.pop_front().unwrap_or(*command);
+        self.commands.push_back(*command);
+        let out = self.advance(Input::Held(&acting));
+        if out.is_err() {
+            // The step did not happen: the queue is as it was.
+            self.commands.pop_back();
+            self.commands.push_front(acting);
+        }
+        out
     }
 
     /// Integrates one control period, checks the events at the new state and commits it
@@ -408,7 +546,8 @@ impl Plant {
                 cause: Some(Box::new(e)),
             })
         })?;
-        if let Some(v) = self.platform.stroke_violations(&legs.length).first() {
+        let violations = self.platform.stroke_violations(&legs.length);
+        if let (Some(v), None) = (violations.first(), &self.platform.legs.end_stop) {
             return Err(stop(Event::StrokeExceeded {
                 leg: v.leg,
                 length: v.length,
@@ -433,6 +572,9 @@ impl Plant {
         match self.measure() {
             Ok(m) => {
                 self.drive = drive;
+                if self.platform.legs.end_stop.is_some() {
+                    self.track_contacts(t1, &violations);
+                }
                 if held {
                     self.voltage = period.voltage_sum / self.substeps as f64;
                     self.disturbance = period.disturbance_sum / self.substeps as f64;
@@ -442,6 +584,35 @@ impl Plant {
             Err(e) => {
                 (self.state, self.tick, self.sensors, self.legs) = saved;
                 Err(e)
+            }
+        }
+    }
+
+    /// Opens, deepens and closes the end-stop contacts from the legs outside the stroke now.
+    fn track_contacts(&mut self, time: f64, violations: &[crate::kinematics::StrokeViolation]) {
+        let mut outside = [None; 6];
+        for v in violations {
+            outside[v.leg - 1] = Some(v.excess);
+        }
+        for (leg, excess) in outside.iter().enumerate() {
+            match (excess, self.open_contact[leg]) {
+                (Some(x), Some(k)) => {
+                    let c = &mut self.contacts[k];
+                    if x.abs() > c.depth.abs() {
+                        c.depth = *x;
+                    }
+                    c.ticks += 1;
+                }
+                (Some(x), None) => {
+                    self.open_contact[leg] = Some(self.contacts.len());
+                    self.contacts.push(Contact {
+                        time,
+                        leg: leg + 1,
+                        depth: *x,
+                        ticks: 1,
+                    });
+                }
+                (None, _) => self.open_contact[leg] = None,
             }
         }
     }
@@ -456,5 +627,83 @@ mod tests {
         thread_safe::<super::Plant>();
         thread_safe::<super::Event>();
         thread_safe::<crate::SimResult>();
+    }
+}
+
+#[cfg(test)]
+mod realism_tests {
+    use super::*;
+    use crate::controller::PdPlus;
+
+    fn ideal() -> Platform {
+        Platform::default().with_ideal_actuators()
+    }
+
+    /// A model equal to the plant is no model: the same commands and states, bit for bit.
+    #[test]
+    fn a_model_equal_to_the_plant_changes_nothing() {
+        let mut a = Plant::new(ideal(), PlantOptions::default()).unwrap();
+        let mut b = Plant::new(ideal(), PlantOptions::default()).unwrap();
+        b.set_model(Some(ideal())).unwrap();
+        assert!(!b.has_own_model());
+        let mut law = PdPlus::new(Vector6::repeat(4000.0), Vector6::repeat(150.0), None).unwrap();
+        let (mut ma, mut mb) = (a.measure().unwrap(), b.measure().unwrap());
+        let reference = a
+            .platform()
+            .joint_reference(&crate::Trajectory::case2_printed(&ideal().home_pose).sample(0.0))
+            .unwrap();
+        for _ in 0..50 {
+            let (ua, _) = a.control(&mut law, &ma, &reference).unwrap();
+            let (ub, _) = b.control(&mut law, &mb, &reference).unwrap();
+            assert_eq!(ua, ub);
+            ma = a.step(&ua).unwrap();
+            mb = b.step(&ub).unwrap();
+        }
+        assert_eq!(a.state(), b.state());
+    }
+
+    /// With end stops a plant that falls under gravity stays in the stops and records them.
+    #[test]
+    fn a_falling_plant_rests_in_its_end_stops() {
+        let mut p = ideal();
+        p.legs.end_stop = Some(crate::EndStop {
+            stiffness: 2e4,
+            damping: 20.0,
+        });
+        let mut plant = Plant::new(p.clone(), PlantOptions::default()).unwrap();
+        for _ in 0..1000 {
+            plant.step(&Vector6::zeros()).unwrap();
+        }
+        let c = plant.contacts();
+        assert!(!c.is_empty());
+        assert!(c.iter().all(|c| c.depth < 0.0 && (1..=6).contains(&c.leg)));
+        let (q, _) = plant.true_joint_state().unwrap();
+        // At rest each stop carries its share of the weight: depth below a newton per 2e4 N/m
+        // times the total weight.
+        assert!(q.iter().all(|l| p.legs.stroke_min - l < 40.0 / 2e4));
+    }
+
+    /// A command delay of d ticks: the plant first holds the start, then acts u_k at k + d.
+    #[test]
+    fn a_command_delay_acts_each_command_d_ticks_later() {
+        let opts = PlantOptions {
+            command_delay: 2,
+            ..PlantOptions::default()
+        };
+        let mut delayed = Plant::new(ideal(), opts).unwrap();
+        let mut direct = Plant::new(ideal(), PlantOptions::default()).unwrap();
+        let hold = ideal().joint_dynamics(&ideal().home()).unwrap().gravity;
+        let commands: Vec<Vector6<f64>> = (0..10)
+            .map(|k| hold + Vector6::repeat(0.1 * k as f64))
+            .collect();
+        let acting: Vec<Vector6<f64>> = [hold, hold]
+            .into_iter()
+            .chain(commands.iter().copied())
+            .collect();
+        for k in 0..10 {
+            delayed.step(&commands[k]).unwrap();
+            direct.step(&acting[k]).unwrap();
+            assert_eq!(delayed.state(), direct.state());
+        }
     }
 }
