@@ -7,6 +7,7 @@ origin and the angular velocity, both in the base frame. Methods taking a pose a
 """
 
 import os
+from collections.abc import Callable, Sequence
 from typing import Any, ClassVar, final
 
 import numpy as np
@@ -291,6 +292,32 @@ class Trajectory:
     def sampled(times: ArrayLike, poses: ArrayLike) -> Trajectory:
         """Poses at strictly increasing ``times``, interpolated by a natural cubic spline."""
     @staticmethod
+    def hermite(
+        times: ArrayLike, poses: ArrayLike, rates: ArrayLike, accels: ArrayLike | None = None
+    ) -> Trajectory:
+        """Poses with their rates (and accelerations): a cubic (quintic) Hermite spline."""
+    @staticmethod
+    def per_axis_sine(
+        amplitude: ArrayLike,
+        frequency: ArrayLike,
+        phase: ArrayLike | None = None,
+        offset: ArrayLike | None = None,
+    ) -> Trajectory:
+        """``offset + amplitude sin(2π frequency t + phase)`` per coordinate (Hz, rad)."""
+    @staticmethod
+    def sum(terms: Sequence[Trajectory]) -> Trajectory:
+        """The coordinate-wise sum of the terms' poses, rates and accelerations."""
+    def __add__(self, other: Trajectory) -> Trajectory: ...
+    @staticmethod
+    def sequence(segments: Sequence[Trajectory], switch_times: ArrayLike) -> Trajectory:
+        """``segments[k]`` from ``switch_times[k-1]`` on; the pose must be continuous."""
+    @staticmethod
+    def from_function(
+        f: Callable[[float], Any], duration: float, rate: float = 1000.0
+    ) -> Trajectory:
+        """``f(t)`` sampled once on the tick grid: a pose, ``(pose, rate)`` or
+        ``(pose, rate, accel)``, interpolated by a natural, cubic or quintic spline."""
+    @staticmethod
     def case2_printed(home: ArrayLike | None = None) -> Trajectory:
         """The seed's Case 2 time law as printed, as offsets from ``home``."""
     @staticmethod
@@ -373,9 +400,13 @@ class Controller:
     @property
     def force_limit(self) -> float | None:
         """The symmetric force limit (N), or None."""
-    def update(self, measurement: Measurement, reference: _Reference) -> _Array:
+    def update(
+        self, measurement: Measurement, reference: _Reference, model: Platform | None = None
+    ) -> _Array:
         """The command (leg forces, N) for a measurement and a reference."""
-    def lyapunov(self, measurement: Measurement, reference: _Reference) -> float:
+    def lyapunov(
+        self, measurement: Measurement, reference: _Reference, model: Platform | None = None
+    ) -> float:
         """The law's Lyapunov function ``V`` (J) at a measurement and reference."""
 
 @final
@@ -402,7 +433,23 @@ class Sensors:
         rate_noise: float = 0.0,
         seed: int = 0,
         estimate_pose: bool = False,
+        *,
+        bias: ArrayLike | float | None = None,
+        delay: int = 0,
+        dropout: float = 0.0,
+        rate_source: str = "true",
+        rate_cutoff: float | None = None,
     ) -> Sensors: ...
+    @property
+    def bias(self) -> _Array: ...
+    @property
+    def delay(self) -> int: ...
+    @property
+    def dropout(self) -> float: ...
+    @property
+    def rate_source(self) -> str: ...
+    @property
+    def rate_cutoff(self) -> float | None: ...
     @property
     def quantization(self) -> float: ...
     @property
@@ -429,6 +476,9 @@ class Plant:
         kappa_max: float = 1000.0,
         kappa_check_every: int = 1,
         current_bandwidth: float | None = None,
+        *,
+        model: Platform | None = None,
+        command_delay: int = 0,
     ) -> Plant: ...
     def reset(self, pose: ArrayLike | None = None, twist: ArrayLike | None = None) -> Measurement:
         """Puts the plant at ``pose`` (default home) with ``twist`` (default rest) at time 0."""
@@ -436,6 +486,18 @@ class Plant:
         """Advances one control period holding ``command``; an event raises ``SimulationError``."""
     def measure(self) -> Measurement:
         """A fresh sensor reading now, without advancing time."""
+    def control(
+        self, controller: Controller, measurement: Measurement, reference: _Reference
+    ) -> _Array:
+        """The controller's command on the plant's model (its own ``model`` if given)."""
+    def contacts(self) -> list[Event]:
+        """End-stop contacts so far (events of kind ``end_stop_contact``)."""
+    @property
+    def model(self) -> Platform:
+        """The controller's model (the plant's platform unless ``model`` was given)."""
+    @property
+    def time_at_current_limit(self) -> float:
+        """Time (s) the drive's current reference spent clamped at ``max_current``."""
     @property
     def time(self) -> float:
         """Time of the current tick (s)."""
@@ -500,6 +562,8 @@ def simulate(
     current_bandwidth: float | None = None,
     continuous_control: bool = False,
     check_signals: bool = True,
+    model: Platform | None = None,
+    command_delay: int = 0,
 ) -> tuple[dict[str, _Array], tuple[str, float, Event | None, str]]:
     """Runs the closed loop in Rust with the GIL released.
 

@@ -32,6 +32,7 @@ fn case2_options(substeps: Option<usize>) -> SimOptions {
         initial_pose: Some(pose),
         initial_twist: Some(Vector6::zeros()),
         continuous_control: false,
+        model: None,
     }
 }
 

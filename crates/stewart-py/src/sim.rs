@@ -29,8 +29,13 @@ impl PyDisturbance {
     /// A step `d(t) = amplitude` for `t ≥ time` (N per leg; a number for all legs). The seed's
     /// "unit step" is `step(0.0, 1.0)`. Put `time` on a control tick.
     #[staticmethod]
-    #[pyo3(signature = (time=0.0, amplitude=None))]
-    fn step(py: Python<'_>, time: f64, amplitude: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+    #[pyo3(signature = (time=None, amplitude=None))]
+    fn step(
+        py: Python<'_>,
+        time: Option<&Bound<'_, PyAny>>,
+        amplitude: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let time = opt_finite(time, "time")?.unwrap_or(0.0);
         let a = match amplitude {
             Some(a) => per_leg(a, "amplitude")?,
             None => Vector6::repeat(1.0),
@@ -55,8 +60,13 @@ impl PyDisturbance {
     }
 
     /// The disturbance (N per leg) at time `t`.
-    fn at<'py>(&self, py: Python<'py>, t: f64) -> Bound<'py, PyArray1<f64>> {
-        py6(py, &self.inner.at(t, 0.0))
+    fn at<'py>(
+        &self,
+        py: Python<'py>,
+        t: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let t = finite(t, "t")?;
+        Ok(py6(py, &self.inner.at(t, 0.0)))
     }
 }
 
@@ -74,38 +84,45 @@ pub struct PySensors {
 #[pymethods]
 impl PySensors {
     #[new]
-    #[pyo3(signature = (quantization=0.0, length_noise=0.0, rate_noise=0.0, seed=0, estimate_pose=false, *, bias=None, delay=0, dropout=0.0, rate_source="true", rate_cutoff=None))]
+    #[pyo3(signature = (quantization=None, length_noise=None, rate_noise=None, seed=None, estimate_pose=None, *, bias=None, delay=None, dropout=None, rate_source=None, rate_cutoff=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
-        quantization: f64,
-        length_noise: f64,
-        rate_noise: f64,
-        seed: u64,
-        estimate_pose: bool,
+        quantization: Option<&Bound<'_, PyAny>>,
+        length_noise: Option<&Bound<'_, PyAny>>,
+        rate_noise: Option<&Bound<'_, PyAny>>,
+        seed: Option<&Bound<'_, PyAny>>,
+        estimate_pose: Option<&Bound<'_, PyAny>>,
         bias: Option<&Bound<'_, PyAny>>,
-        delay: i64,
-        dropout: f64,
-        rate_source: &str,
-        rate_cutoff: Option<f64>,
+        delay: Option<&Bound<'_, PyAny>>,
+        dropout: Option<&Bound<'_, PyAny>>,
+        rate_source: Option<&Bound<'_, PyAny>>,
+        rate_cutoff: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
-        if delay < 0 {
-            return Err(input_error(
-                py,
-                "delay",
-                format!("{delay} must be a whole number of ticks >= 0"),
-            ));
-        }
+        let estimate_pose = opt_flag(estimate_pose, "estimate_pose", false)?;
+        let quantization = opt_finite(quantization, "quantization")?.unwrap_or(0.0);
+        let length_noise = opt_finite(length_noise, "length_noise")?.unwrap_or(0.0);
+        let rate_noise = opt_finite(rate_noise, "rate_noise")?.unwrap_or(0.0);
+        let seed = opt_count(seed, "seed", 0)?.unwrap_or(0);
+        let delay = opt_count(delay, "delay", 0)?.unwrap_or(0) as usize;
+        let dropout = opt_finite(dropout, "dropout")?.unwrap_or(0.0);
+        let rate_cutoff = opt_real(rate_cutoff, "rate_cutoff")?;
         let rate_source = match rate_source {
-            "true" => RateSource::True,
-            "difference" => RateSource::Difference,
-            other => {
-                return Err(input_error(
-                    py,
-                    "rate_source",
-                    format!("{other:?}; expected \"true\" or \"difference\""),
-                ))
-            }
+            Some(r) if !r.is_none() => match r.extract::<String>().ok().as_deref() {
+                Some("true") => RateSource::True,
+                Some("difference") => RateSource::Difference,
+                _ => {
+                    return Err(input_error(
+                        py,
+                        "rate_source",
+                        format!(
+                            "{}; expected \"true\" or \"difference\"",
+                            r.repr().map(|x| x.to_string()).unwrap_or_default()
+                        ),
+                    ))
+                }
+            },
+            _ => RateSource::True,
         };
         let inner = SensorOptions {
             quantization,
@@ -114,10 +131,10 @@ impl PySensors {
             seed,
             estimate_pose,
             bias: match bias {
-                Some(b) => per_leg(b, "bias")?,
-                None => Vector6::zeros(),
+                Some(b) if !b.is_none() => per_leg(b, "bias")?,
+                _ => Vector6::zeros(),
             },
-            delay: delay as usize,
+            delay,
             dropout,
             rate_source,
             rate_cutoff,
@@ -208,15 +225,8 @@ fn plant_options(
     kappa_max: f64,
     kappa_check_every: usize,
     current_bandwidth: Option<f64>,
-    command_delay: i64,
+    command_delay: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<PlantOptions> {
-    if command_delay < 0 {
-        return Err(input_error(
-            py,
-            "command_delay",
-            format!("{command_delay} must be a whole number of ticks >= 0"),
-        ));
-    }
     if !(control_rate.is_finite() && control_rate > 0.0) {
         return Err(input_error(
             py,
@@ -224,6 +234,7 @@ fn plant_options(
             format!("{control_rate} must be a finite, positive rate (Hz)"),
         ));
     }
+    let command_delay = opt_count(command_delay, "command_delay", 0)?.unwrap_or(0) as usize;
     let d = PlantOptions::default();
     Ok(PlantOptions {
         control_period: 1.0 / control_rate,
@@ -234,7 +245,7 @@ fn plant_options(
         kappa_check_every,
         disturbance: disturbance.map(|x| x.inner.clone()).unwrap_or_default(),
         sensors: sensors.map(|x| x.inner.clone()).unwrap_or_default(),
-        command_delay: command_delay as usize,
+        command_delay,
     })
 }
 
@@ -311,22 +322,42 @@ impl PyPlantState {
 #[pymethods]
 impl PyPlant {
     #[new]
-    #[pyo3(signature = (platform, command="force", control_rate=stewart_core::defaults::CONTROL_RATE, substeps=None, disturbance=None, sensors=None, kappa_max=stewart_core::defaults::KAPPA_MAX, kappa_check_every=stewart_core::defaults::KAPPA_CHECK_EVERY, current_bandwidth=None, *, model=None, command_delay=0))]
+    #[pyo3(signature = (platform, command=None, control_rate=None, substeps=None, disturbance=None, sensors=None, kappa_max=None, kappa_check_every=None, current_bandwidth=None, *, model=None, command_delay=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         platform: Py<PyPlatform>,
-        command: &str,
-        control_rate: f64,
-        substeps: Option<usize>,
+        command: Option<&Bound<'_, PyAny>>,
+        control_rate: Option<&Bound<'_, PyAny>>,
+        substeps: Option<&Bound<'_, PyAny>>,
         disturbance: Option<PyRef<'_, PyDisturbance>>,
         sensors: Option<PyRef<'_, PySensors>>,
-        kappa_max: f64,
-        kappa_check_every: usize,
-        current_bandwidth: Option<f64>,
+        kappa_max: Option<&Bound<'_, PyAny>>,
+        kappa_check_every: Option<&Bound<'_, PyAny>>,
+        current_bandwidth: Option<&Bound<'_, PyAny>>,
         model: Option<PyRef<'_, PyPlatform>>,
-        command_delay: i64,
+        command_delay: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
+        let command = match command {
+            Some(c) if !c.is_none() => c.extract::<String>().map_err(|_| {
+                input_error(
+                    py,
+                    "command",
+                    "expected \"force\", \"current\" or \"voltage\"",
+                )
+            })?,
+            _ => "force".to_string(),
+        };
+        let command = command.as_str();
+        let substeps = opt_count(substeps, "substeps", 1)?.map(|n| n as usize);
+        let control_rate =
+            opt_real(control_rate, "control_rate")?.unwrap_or(stewart_core::defaults::CONTROL_RATE);
+        let kappa_max =
+            opt_real(kappa_max, "kappa_max")?.unwrap_or(stewart_core::defaults::KAPPA_MAX);
+        let current_bandwidth = opt_real(current_bandwidth, "current_bandwidth")?;
+        let kappa_check_every = opt_count(kappa_check_every, "kappa_check_every", 0)?
+            .unwrap_or(stewart_core::defaults::KAPPA_CHECK_EVERY as u64)
+            as usize;
         let opts = plant_options(
             py,
             command,
@@ -517,28 +548,38 @@ type RunOutcome<'py> = (String, f64, Option<Bound<'py, PyAny>>, String);
 /// Runs the closed loop wholly in Rust with the GIL released and returns
 /// `(arrays, status)`: a dict of numpy arrays and `(kind, time, event, message)`.
 #[pyfunction]
-#[pyo3(signature = (platform, trajectory, controller, duration, control_rate=stewart_core::defaults::CONTROL_RATE, substeps=None, disturbance=None, sensors=None, initial_pose=None, initial_twist=None, kappa_max=stewart_core::defaults::KAPPA_MAX, kappa_check_every=stewart_core::defaults::KAPPA_CHECK_EVERY, current_bandwidth=None, continuous_control=false, check_signals=true, model=None, command_delay=0))]
+#[pyo3(signature = (platform, trajectory, controller, duration, control_rate=None, substeps=None, disturbance=None, sensors=None, initial_pose=None, initial_twist=None, kappa_max=None, kappa_check_every=None, current_bandwidth=None, continuous_control=None, check_signals=true, model=None, command_delay=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn simulate<'py>(
     py: Python<'py>,
     platform: &PyPlatform,
     trajectory: &PyTrajectory,
     controller: &mut PyController,
-    duration: f64,
-    control_rate: f64,
-    substeps: Option<usize>,
+    duration: &Bound<'py, PyAny>,
+    control_rate: Option<&Bound<'py, PyAny>>,
+    substeps: Option<&Bound<'py, PyAny>>,
     disturbance: Option<PyRef<'py, PyDisturbance>>,
     sensors: Option<PyRef<'py, PySensors>>,
     initial_pose: Option<&Bound<'py, PyAny>>,
     initial_twist: Option<&Bound<'py, PyAny>>,
-    kappa_max: f64,
-    kappa_check_every: usize,
-    current_bandwidth: Option<f64>,
-    continuous_control: bool,
+    kappa_max: Option<&Bound<'py, PyAny>>,
+    kappa_check_every: Option<&Bound<'py, PyAny>>,
+    current_bandwidth: Option<&Bound<'py, PyAny>>,
+    continuous_control: Option<&Bound<'py, PyAny>>,
     check_signals: bool,
     model: Option<PyRef<'py, PyPlatform>>,
-    command_delay: i64,
+    command_delay: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<(Bound<'py, PyDict>, RunOutcome<'py>)> {
+    let continuous_control = opt_flag(continuous_control, "continuous_control", false)?;
+    let substeps = opt_count(substeps, "substeps", 1)?.map(|n| n as usize);
+    let duration = real(duration, "duration")?;
+    let control_rate =
+        opt_real(control_rate, "control_rate")?.unwrap_or(stewart_core::defaults::CONTROL_RATE);
+    let kappa_max = opt_real(kappa_max, "kappa_max")?.unwrap_or(stewart_core::defaults::KAPPA_MAX);
+    let current_bandwidth = opt_real(current_bandwidth, "current_bandwidth")?;
+    let kappa_check_every = opt_count(kappa_check_every, "kappa_check_every", 0)?
+        .unwrap_or(stewart_core::defaults::KAPPA_CHECK_EVERY as u64)
+        as usize;
     let plant = plant_options(
         py,
         "force",
