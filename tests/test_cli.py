@@ -88,6 +88,10 @@ def test_report_writes_the_table_and_says_the_leg_speeds_cannot_be_reproduced(tm
     for name in ("case1", "case2", "case2_disturbed", "case2_kane"):
         assert (out / "results" / f"{name}.npz").is_file()
     assert not (out / "figures").exists()
+    # The robustness study: 8 cases x 4 laws, and what it shows.
+    assert "## Robustness: a plant that is not the controller's model" in text
+    assert text.count("| computed torque |") == 8
+    assert "**What it shows.**" in text
 
 
 def test_report_figures_are_embedded_and_exist(tmp_path, capsys):

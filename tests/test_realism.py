@@ -464,3 +464,14 @@ def test_the_robustness_study_finds_what_a_wrong_model_costs():
     lines = rb.table(rows)
     assert len(lines) == 2 + len(rows)
     assert any("computed torque" in line for line in rb.summary(rows))
+
+
+def test_the_cli_runs_a_scenario_with_a_model_and_sensor_timing(tmp_path, capsys):
+    from stewart.cli import main
+
+    path = tmp_path / "s.toml"
+    path.write_text(SCENARIO.format(extra=""))
+    assert main(["run", str(path)]) == 0
+    path.write_text(SCENARIO.format(extra="dropout = 2.0"))
+    assert main(["run", str(path)]) == 2
+    assert "sensors.dropout" in capsys.readouterr().err

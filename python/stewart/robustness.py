@@ -304,7 +304,9 @@ def figure(rows: list[Row], path: str | Path) -> Path:
         ax.set_yscale("log")
         ax.set_ylabel(unit)
         ax.grid(True, axis="y", which="both", alpha=0.3)
-    axes[0].legend(ncol=4, fontsize=8)
+    lo, hi = axes[0].get_ylim()
+    axes[0].set_ylim(lo, hi * 20)  # room for the legend above the bars
+    axes[0].legend(ncol=4, fontsize=8, loc="upper center")
     axes[1].set_xticks(x, [c.label for c in CASES], rotation=25, ha="right", fontsize=8)
     axes[0].set_title("Case 2: the laws against a plant that is not their model")
     fig.tight_layout()
