@@ -10,6 +10,8 @@ pub mod defaults;
 pub mod dynamics;
 pub mod error;
 pub mod friction;
+// Hardware-in-the-loop server (UDP).
+pub mod hil;
 pub mod kinematics;
 pub mod lu6;
 pub mod perturb;
@@ -20,6 +22,7 @@ pub mod simulator;
 #[cfg(test)]
 mod test_states;
 pub mod trajectory;
+pub mod workspace;
 
 pub use actuator::{ActuatorModel, CurrentLoop, Drive, IdealActuator};
 pub use controller::{ComputedTorque, ControlInput, Controller, PdGravity, PdPlus, SlotineLi};
@@ -38,5 +41,6 @@ pub use trajectory::{
 pub use friction::{DryFriction, EndStop};
 pub use perturb::{Distribution, Perturbation, PerturbationSpec, Spread};
 pub use platform::{Design, ParameterWarning};
+pub use workspace::{Checker, Limit, Limits, PoseCheck, Summary};
 // The controller's own model, sensor timing and end-stop contacts.
 pub use plant::{Contact, RateSource};

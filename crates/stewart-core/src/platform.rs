@@ -130,6 +130,9 @@ pub struct Platform {
     pub legs: LegParams,
     /// Actuators.
     pub actuator: Actuator,
+    // Workspace limits: joint bending and leg radius (`[joints]`, `legs.leg_radius`).
+    /// Optional limits beyond the stroke (workspace module); `Limits::default()` has none.
+    pub limits: crate::workspace::Limits,
 }
 
 /// Angle `a_p` (rad) of the default geometry that makes every leg `leg` long at height `z`.
@@ -191,6 +194,7 @@ impl Default for Platform {
                 max_voltage: 24.0,
                 max_current: None,
             }),
+            limits: crate::workspace::Limits::default(),
         }
     }
 }
@@ -212,6 +216,9 @@ pub(crate) struct FileRoot {
     legs: Option<FileLegs>,
     #[serde(skip_serializing_if = "Option::is_none")]
     actuator: Option<FileActuator>,
+    // Workspace limits.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    joints: Option<crate::workspace::FileJoints>,
 }
 
 #[derive(Debug, Default, Clone, Serialize, Deserialize)]
@@ -249,6 +256,9 @@ struct FileLegs {
     end_stop_stiffness: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     end_stop_damping: Option<f64>,
+    // Workspace limits.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    leg_radius: Option<f64>,
 }
 
 #[derive(Debug, Default, Clone, Serialize, Deserialize)]
@@ -438,6 +448,8 @@ impl Platform {
                 stribeck_velocity: Some(l.stribeck_velocity),
                 end_stop_stiffness: l.end_stop.map(|e| e.stiffness),
                 end_stop_damping: l.end_stop.map(|e| e.damping),
+                // Workspace limits.
+                leg_radius: self.limits.leg_radius,
             }),
             actuator: match &self.actuator {
                 Actuator::Ideal => None,
@@ -454,6 +466,8 @@ impl Platform {
                     max_current: m.max_current,
                 }),
             },
+            // Workspace limits.
+            joints: self.limits.file_table(),
         }
     }
 
@@ -600,6 +614,11 @@ impl Platform {
                 }
             }
         };
+        // Workspace limits.
+        p.limits = crate::workspace::Limits::from_file(
+            f.joints.as_ref(),
+            f.legs.as_ref().and_then(|l| l.leg_radius),
+        )?;
         p.validate()?;
         Ok((p, warnings))
     }
@@ -703,6 +722,8 @@ impl Platform {
                 format!("the home pose is singular (scaled condition number {kappa:.3e})"),
             ));
         }
+        // Workspace limits: their values, and that the home pose satisfies them.
+        self.limits.validate(self)?;
         Ok(())
     }
 
@@ -929,6 +950,8 @@ impl Platform {
                 ..d.legs
             },
             actuator: design.actuator,
+            // Workspace limits: none for a design (add them to the file or the value).
+            limits: crate::workspace::Limits::default(),
         };
         if let Some([lo, hi]) = design.stroke {
             p.legs.stroke_min = lo;

@@ -6,9 +6,13 @@
 mod control;
 mod convert;
 pub mod errors;
+// Hardware-in-the-loop server.
+mod hil;
 mod platform;
 mod sim;
 mod trajectory;
+// Workspace: pose and trajectory checks, maps.
+mod workspace;
 
 use pyo3::prelude::*;
 
@@ -62,5 +66,13 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         platform::angular_velocity_to_euler_rates,
         m
     )?)?;
+    // Workspace: pose and trajectory checks, maps.
+    workspace::register(m)?;
+    // Hardware-in-the-loop server and protocol.
+    m.add_class::<hil::PyHilServer>()?;
+    m.add_function(wrap_pyfunction!(hil::hil_layout, m)?)?;
+    m.add_function(wrap_pyfunction!(hil::hil_encode, m)?)?;
+    m.add_function(wrap_pyfunction!(hil::hil_decode, m)?)?;
+    m.add_function(wrap_pyfunction!(hil::hil_measurement, m)?)?;
     Ok(())
 }
