@@ -2,7 +2,8 @@
 
 ``stewart list`` names the built-in scenarios; ``stewart run SCENARIO|FILE`` runs one and writes
 its result; ``stewart serve SCENARIO|PLATFORM`` serves the plant to a HIL client over UDP;
-``stewart report`` runs the seed paper's scenarios and writes ``report.md``.
+``stewart report`` runs the seed paper's scenarios and writes ``report.md``;
+``stewart linearize SCENARIO`` writes the linear models (npz), modes, stiffness and Bode plots.
 
 Exit codes: 0 success; 1 a scenario's ``[expect]`` not met, or another failure; 2 a usage error,
 a missing scenario or a bad key in a scenario file; 3 an unreachable (or singular) pose; 4 a run
@@ -85,6 +86,20 @@ def _parser() -> argparse.ArgumentParser:
     from stewart.hil import add_serve_parser
 
     add_serve_parser(sub)
+    # Linearization (stewart.linearize_report).
+    lin = sub.add_parser(
+        "linearize", help="linearize a scenario's platform and controller at a pose"
+    )
+    lin.add_argument("scenario", metavar="SCENARIO|FILE", help="a built-in name or a .toml file")
+    lin.add_argument(
+        "--pose", type=float, nargs=6, metavar=("X", "Y", "Z", "ROLL", "PITCH", "YAW"),
+        default=None, help="the pose (m, rad; default: the scenario's start)",
+    )  # fmt: skip
+    lin.add_argument("--command-delay", type=int, default=0, help="control ticks of delay")
+    lin.add_argument(
+        "--out", type=Path, default=None, help="output directory (default: out/<name>_linear)"
+    )
+    lin.add_argument("--no-figures", action="store_true", help="write no figures")
     return parser
 
 
@@ -125,6 +140,8 @@ def main(argv: list[str] | None = None) -> int:
             from stewart.hil import serve_command
 
             return serve_command(args)
+        if args.command == "linearize":
+            return _linearize(args)
     except SimulationError as exc:
         _error(_stopped(exc))
         return EXIT_STOPPED
@@ -307,6 +324,27 @@ def _workspace(args: argparse.Namespace) -> int:
             scenario.trajectory, scenario.duration, rate=scenario.control_rate, kappa_max=kappa_max
         )
         print(f"{name}: reference: {check.describe(platform)}")
+    return EXIT_OK
+
+
+def _linearize(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from stewart import linearize_report as lr
+    from stewart.scenarios import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    analysis = lr.for_scenario(scenario, args.pose, command_delay=args.command_delay)
+    pose = analysis.pose
+    out: Path = args.out if args.out is not None else Path("out") / f"{scenario.name}_linear"
+    written = lr.write(analysis, scenario.platform, out, figures=not args.no_figures)
+    low = analysis.modes[0]
+    print(
+        f"{scenario.name}: {len(analysis.closed_loop.states)} states at pose "
+        f"{np.array2string(pose, precision=4)}; lowest mode {low.frequency:.3g} Hz "
+        f"(damping {low.damping:.3f}); largest discrete pole "
+        f"{np.abs(analysis.discrete.poles()).max():.6f}; wrote {len(written)} files to {out}"
+    )
     return EXIT_OK
 
 

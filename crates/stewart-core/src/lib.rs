@@ -14,6 +14,8 @@ pub mod friction;
 pub mod hil;
 pub mod kinematics;
 pub mod lu6;
+// Linearization (docs/linearization.md).
+pub mod linearize;
 pub mod perturb;
 pub mod plant;
 pub mod platform;
