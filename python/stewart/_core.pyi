@@ -453,9 +453,13 @@ class Controller:
     @property
     def force_limit(self) -> float | None:
         """The symmetric force limit (N), or None."""
-    def update(self, measurement: Measurement, reference: _Reference) -> _Array:
+    def update(
+        self, measurement: Measurement, reference: _Reference, model: Platform | None = None
+    ) -> _Array:
         """The command (leg forces, N) for a measurement and a reference."""
-    def lyapunov(self, measurement: Measurement, reference: _Reference) -> float:
+    def lyapunov(
+        self, measurement: Measurement, reference: _Reference, model: Platform | None = None
+    ) -> float:
         """The law's Lyapunov function ``V`` (J) at a measurement and reference."""
 
 @final
@@ -482,7 +486,23 @@ class Sensors:
         rate_noise: float = 0.0,
         seed: int = 0,
         estimate_pose: bool = False,
+        *,
+        bias: ArrayLike | float | None = None,
+        delay: int = 0,
+        dropout: float = 0.0,
+        rate_source: str = "true",
+        rate_cutoff: float | None = None,
     ) -> Sensors: ...
+    @property
+    def bias(self) -> _Array: ...
+    @property
+    def delay(self) -> int: ...
+    @property
+    def dropout(self) -> float: ...
+    @property
+    def rate_source(self) -> str: ...
+    @property
+    def rate_cutoff(self) -> float | None: ...
     @property
     def quantization(self) -> float: ...
     @property
@@ -509,6 +529,9 @@ class Plant:
         kappa_max: float = 1000.0,
         kappa_check_every: int = 1,
         current_bandwidth: float | None = None,
+        *,
+        model: Platform | None = None,
+        command_delay: int = 0,
     ) -> Plant: ...
     def reset(self, pose: ArrayLike | None = None, twist: ArrayLike | None = None) -> Measurement:
         """Puts the plant at ``pose`` (default home) with ``twist`` (default rest) at time 0."""
@@ -516,6 +539,18 @@ class Plant:
         """Advances one control period holding ``command``; an event raises ``SimulationError``."""
     def measure(self) -> Measurement:
         """A fresh sensor reading now, without advancing time."""
+    def control(
+        self, controller: Controller, measurement: Measurement, reference: _Reference
+    ) -> _Array:
+        """The controller's command on the plant's model (its own ``model`` if given)."""
+    def contacts(self) -> list[Event]:
+        """End-stop contacts so far (events of kind ``end_stop_contact``)."""
+    @property
+    def model(self) -> Platform:
+        """The controller's model (the plant's platform unless ``model`` was given)."""
+    @property
+    def time_at_current_limit(self) -> float:
+        """Time (s) the drive's current reference spent clamped at ``max_current``."""
     @property
     def time(self) -> float:
         """Time of the current tick (s)."""
@@ -586,6 +621,8 @@ def simulate(
     current_bandwidth: float | None = None,
     continuous_control: bool = False,
     check_signals: bool = True,
+    model: Platform | None = None,
+    command_delay: int = 0,
 ) -> tuple[dict[str, _Array], tuple[str, float, Event | None, str]]:
     """Runs the closed loop in Rust with the GIL released.
 

@@ -44,3 +44,5 @@ pub use friction::{DryFriction, EndStop};
 pub use perturb::{Distribution, Perturbation, PerturbationSpec, Spread};
 pub use platform::{Design, ParameterWarning};
 pub use workspace::{Checker, Limit, Limits, PoseCheck, Summary};
+// The controller's own model, sensor timing and end-stop contacts.
+pub use plant::{Contact, RateSource};

@@ -384,6 +384,7 @@ fn perturbed_case2(p: &Platform, substeps: Option<usize>, continuous: bool) -> S
         initial_pose: Some(pose),
         initial_twist: Some(Vector6::zeros()),
         continuous_control: continuous,
+        model: None,
     }
 }
 

@@ -6,7 +6,8 @@ use numpy::{IntoPyArray, PyArray1};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use stewart_core::{
-    CommandKind, Disturbance, Plant, PlantOptions, Pose, RunStatus, SensorOptions, SimOptions,
+    CommandKind, Disturbance, Plant, PlantOptions, Pose, RateSource, RunStatus, SensorOptions,
+    SimOptions,
 };
 
 use crate::control::{PyController, PyMeasurement};
@@ -72,8 +73,11 @@ impl PyDisturbance {
     }
 }
 
-/// Sensor models: quantization and seeded Gaussian noise of the leg lengths and rates, and
-/// pose estimation by forward kinematics of the measured lengths.
+/// Sensor models: quantization, seeded Gaussian noise and bias of the leg lengths and rates,
+/// pose estimation by forward kinematics of the measured lengths, and timing: a measurement
+/// `delay` (control ticks), `dropout` (probability per tick of repeating the previous
+/// measurement), and rates from a rate sensor (`rate_source="true"`) or from differences of
+/// the measured lengths (`"difference"`, optionally low-pass filtered at `rate_cutoff` Hz).
 #[pyclass(name = "Sensors", module = "stewart._core", frozen)]
 #[derive(Clone)]
 pub struct PySensors {
@@ -84,30 +88,102 @@ pub struct PySensors {
 impl PySensors {
     #[new]
     #[pyo3(
-        signature = (quantization=None, length_noise=None, rate_noise=None, seed=None, estimate_pose=None),
-        text_signature = "(quantization=0.0, length_noise=0.0, rate_noise=0.0, seed=0, estimate_pose=False)"
+        signature = (quantization=None, length_noise=None, rate_noise=None, seed=None, estimate_pose=None, *, bias=None, delay=None, dropout=None, rate_source=None, rate_cutoff=None),
+        text_signature = "(quantization=0.0, length_noise=0.0, rate_noise=0.0, seed=0, estimate_pose=False, *, bias=None, delay=0, dropout=0.0, rate_source='true', rate_cutoff=None)"
     )]
+    #[allow(clippy::too_many_arguments)]
     fn new(
+        py: Python<'_>,
         quantization: Option<&Bound<'_, PyAny>>,
         length_noise: Option<&Bound<'_, PyAny>>,
         rate_noise: Option<&Bound<'_, PyAny>>,
         seed: Option<&Bound<'_, PyAny>>,
         estimate_pose: Option<&Bound<'_, PyAny>>,
+        bias: Option<&Bound<'_, PyAny>>,
+        delay: Option<&Bound<'_, PyAny>>,
+        dropout: Option<&Bound<'_, PyAny>>,
+        rate_source: Option<&Bound<'_, PyAny>>,
+        rate_cutoff: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let estimate_pose = opt_flag(estimate_pose, "estimate_pose", false)?;
         let quantization = opt_finite(quantization, "quantization")?.unwrap_or(0.0);
         let length_noise = opt_finite(length_noise, "length_noise")?.unwrap_or(0.0);
         let rate_noise = opt_finite(rate_noise, "rate_noise")?.unwrap_or(0.0);
         let seed = opt_count(seed, "seed", 0)?.unwrap_or(0);
-        Ok(PySensors {
-            inner: SensorOptions {
-                quantization,
-                length_noise,
-                rate_noise,
-                seed,
-                estimate_pose,
+        let delay = opt_count(delay, "delay", 0)?.unwrap_or(0) as usize;
+        let dropout = opt_finite(dropout, "dropout")?.unwrap_or(0.0);
+        let rate_cutoff = opt_real(rate_cutoff, "rate_cutoff")?;
+        let rate_source = match rate_source {
+            Some(r) if !r.is_none() => match r.extract::<String>().ok().as_deref() {
+                Some("true") => RateSource::True,
+                Some("difference") => RateSource::Difference,
+                _ => {
+                    return Err(input_error(
+                        py,
+                        "rate_source",
+                        format!(
+                            "{}; expected \"true\" or \"difference\"",
+                            r.repr().map(|x| x.to_string()).unwrap_or_default()
+                        ),
+                    ))
+                }
             },
-        })
+            _ => RateSource::True,
+        };
+        let inner = SensorOptions {
+            quantization,
+            length_noise,
+            rate_noise,
+            seed,
+            estimate_pose,
+            bias: match bias {
+                Some(b) if !b.is_none() => per_leg(b, "bias")?,
+                _ => Vector6::zeros(),
+            },
+            delay,
+            dropout,
+            rate_source,
+            rate_cutoff,
+        };
+        // The timing options are checked here; the noise levels when a plant takes them (as
+        // before).
+        SensorOptions {
+            quantization: 0.0,
+            length_noise: 0.0,
+            rate_noise: 0.0,
+            ..inner.clone()
+        }
+        .validate()
+        .py_err(py)?;
+        Ok(PySensors { inner })
+    }
+    /// Bias added to the measured lengths (m, per leg).
+    #[getter]
+    fn bias<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        py6(py, &self.inner.bias)
+    }
+    /// Measurement delay (control ticks).
+    #[getter]
+    fn delay(&self) -> usize {
+        self.inner.delay
+    }
+    /// Dropout probability per tick.
+    #[getter]
+    fn dropout(&self) -> f64 {
+        self.inner.dropout
+    }
+    /// `"true"` or `"difference"`.
+    #[getter]
+    fn rate_source(&self) -> &'static str {
+        match self.inner.rate_source {
+            RateSource::True => "true",
+            RateSource::Difference => "difference",
+        }
+    }
+    /// Cut-off of the difference rates' filter (Hz), or None.
+    #[getter]
+    fn rate_cutoff(&self) -> Option<f64> {
+        self.inner.rate_cutoff
     }
     #[getter]
     fn quantization(&self) -> f64 {
@@ -155,6 +231,7 @@ fn plant_options(
     kappa_max: f64,
     kappa_check_every: usize,
     current_bandwidth: Option<f64>,
+    command_delay: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<PlantOptions> {
     if !(control_rate.is_finite() && control_rate > 0.0) {
         return Err(input_error(
@@ -163,6 +240,7 @@ fn plant_options(
             format!("{control_rate} must be a finite, positive rate (Hz)"),
         ));
     }
+    let command_delay = opt_count(command_delay, "command_delay", 0)?.unwrap_or(0) as usize;
     let d = PlantOptions::default();
     Ok(PlantOptions {
         control_period: 1.0 / control_rate,
@@ -173,6 +251,7 @@ fn plant_options(
         kappa_check_every,
         disturbance: disturbance.map(|x| x.inner.clone()).unwrap_or_default(),
         sensors: sensors.map(|x| x.inner.clone()).unwrap_or_default(),
+        command_delay,
     })
 }
 
@@ -250,8 +329,8 @@ impl PyPlantState {
 impl PyPlant {
     #[new]
     #[pyo3(
-        signature = (platform, command=None, control_rate=None, substeps=None, disturbance=None, sensors=None, kappa_max=None, kappa_check_every=None, current_bandwidth=None),
-        text_signature = "(platform, command='force', control_rate=1000.0, substeps=None, disturbance=None, sensors=None, kappa_max=1000.0, kappa_check_every=1, current_bandwidth=None)"
+        signature = (platform, command=None, control_rate=None, substeps=None, disturbance=None, sensors=None, kappa_max=None, kappa_check_every=None, current_bandwidth=None, *, model=None, command_delay=None),
+        text_signature = "(platform, command='force', control_rate=1000.0, substeps=None, disturbance=None, sensors=None, kappa_max=1000.0, kappa_check_every=1, current_bandwidth=None, *, model=None, command_delay=0)"
     )]
     #[allow(clippy::too_many_arguments)]
     fn new(
@@ -265,6 +344,8 @@ impl PyPlant {
         kappa_max: Option<&Bound<'_, PyAny>>,
         kappa_check_every: Option<&Bound<'_, PyAny>>,
         current_bandwidth: Option<&Bound<'_, PyAny>>,
+        model: Option<PyRef<'_, PyPlatform>>,
+        command_delay: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let command = match command {
             Some(c) if !c.is_none() => c.extract::<String>().map_err(|_| {
@@ -296,8 +377,10 @@ impl PyPlant {
             kappa_max,
             kappa_check_every,
             current_bandwidth,
+            command_delay,
         )?;
-        let plant = Plant::new(platform.get().inner.clone(), opts).py_err(py)?;
+        let mut plant = Plant::new(platform.get().inner.clone(), opts).py_err(py)?;
+        plant.set_model(model.map(|m| m.inner.clone())).py_err(py)?;
         Ok(PyPlant {
             inner: plant,
             platform,
@@ -392,6 +475,50 @@ impl PyPlant {
         })
     }
 
+    /// The controller's model (the plant's platform unless `model` was given).
+    #[getter]
+    fn model(&self, py: Python<'_>) -> PyResult<Py<PyPlatform>> {
+        if self.inner.has_own_model() {
+            Py::new(
+                py,
+                PyPlatform {
+                    inner: self.inner.model().clone(),
+                },
+            )
+        } else {
+            Ok(self.platform.clone_ref(py))
+        }
+    }
+
+    /// The controller's command for the current measurement: `controller.update` on the
+    /// plant's model (its own if given), sharing the plant's pose terms when it may.
+    fn control<'py>(
+        &mut self,
+        py: Python<'py>,
+        controller: &mut PyController,
+        measurement: &PyMeasurement,
+        reference: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let r = crate::trajectory::PyJointReference::from_any(reference)?;
+        let (u, _) = self
+            .inner
+            .control(controller.law.as_dyn(), &measurement.inner, &r)
+            .py_err(py)?;
+        Ok(py6(py, &u))
+    }
+
+    /// End-stop contacts so far: a list of `stewart.Event` of kind `end_stop_contact` (time of
+    /// entry, leg 1–6, deepest signed depth in m).
+    fn contacts<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyAny>>> {
+        contact_events(py, self.inner.contacts())
+    }
+
+    /// Time (s) the drive's current reference spent clamped at `actuator.max_current`.
+    #[getter]
+    fn time_at_current_limit(&self) -> f64 {
+        self.inner.time_at_current_limit()
+    }
+
     /// Mean armature voltage over the last period (V).
     #[getter]
     fn last_voltage<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
@@ -419,6 +546,16 @@ impl PyPlant {
     }
 }
 
+fn contact_events<'py>(
+    py: Python<'py>,
+    contacts: &[stewart_core::Contact],
+) -> PyResult<Vec<Bound<'py, PyAny>>> {
+    contacts
+        .iter()
+        .map(|c| crate::errors::event_object(py, c.time, &c.event()))
+        .collect()
+}
+
 impl PyPlant {
     fn wrap(&self, py: Python<'_>, m: stewart_core::Measurement) -> PyMeasurement {
         PyMeasurement {
@@ -437,8 +574,8 @@ type RunOutcome<'py> = (String, f64, Option<Bound<'py, PyAny>>, String);
 /// `(arrays, status)`: a dict of numpy arrays and `(kind, time, event, message)`.
 #[pyfunction]
 #[pyo3(
-    signature = (platform, trajectory, controller, duration, control_rate=None, substeps=None, disturbance=None, sensors=None, initial_pose=None, initial_twist=None, kappa_max=None, kappa_check_every=None, current_bandwidth=None, continuous_control=None, check_signals=true),
-    text_signature = "(platform, trajectory, controller, duration, control_rate=1000.0, substeps=None, disturbance=None, sensors=None, initial_pose=None, initial_twist=None, kappa_max=1000.0, kappa_check_every=1, current_bandwidth=None, continuous_control=False, check_signals=True)"
+    signature = (platform, trajectory, controller, duration, control_rate=None, substeps=None, disturbance=None, sensors=None, initial_pose=None, initial_twist=None, kappa_max=None, kappa_check_every=None, current_bandwidth=None, continuous_control=None, check_signals=true, model=None, command_delay=None),
+    text_signature = "(platform, trajectory, controller, duration, control_rate=1000.0, substeps=None, disturbance=None, sensors=None, initial_pose=None, initial_twist=None, kappa_max=1000.0, kappa_check_every=1, current_bandwidth=None, continuous_control=False, check_signals=True, model=None, command_delay=0)"
 )]
 #[allow(clippy::too_many_arguments)]
 pub fn simulate<'py>(
@@ -458,6 +595,8 @@ pub fn simulate<'py>(
     current_bandwidth: Option<&Bound<'py, PyAny>>,
     continuous_control: Option<&Bound<'py, PyAny>>,
     check_signals: bool,
+    model: Option<PyRef<'py, PyPlatform>>,
+    command_delay: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<(Bound<'py, PyDict>, RunOutcome<'py>)> {
     let continuous_control = opt_flag(continuous_control, "continuous_control", false)?;
     let substeps = opt_count(substeps, "substeps", 1)?.map(|n| n as usize);
@@ -479,6 +618,7 @@ pub fn simulate<'py>(
         kappa_max,
         kappa_check_every,
         current_bandwidth,
+        command_delay,
     )?;
     let options = SimOptions {
         plant,
@@ -486,6 +626,7 @@ pub fn simulate<'py>(
         initial_pose: opt_vec6(initial_pose, "initial_pose")?.map(|x| Pose::from_vector(&x)),
         initial_twist: opt_vec6(initial_twist, "initial_twist")?,
         continuous_control,
+        model: model.map(|m| m.inner.clone()),
     };
     let p = &platform.inner;
     let t = &trajectory.inner;
@@ -541,6 +682,7 @@ pub fn simulate<'py>(
         Array1::from_vec(r.actuator_energy).into_pyarray(py),
     )?;
     d.set_item("lyapunov", Array1::from_vec(r.lyapunov).into_pyarray(py))?;
+    d.set_item("contacts", contact_events(py, &r.contacts)?)?;
     let status = match r.status.unwrap_or(RunStatus::Completed) {
         RunStatus::Completed => ("completed".to_string(), duration, None, String::new()),
         RunStatus::Stopped { time, event } => {
