@@ -25,6 +25,7 @@ from stewart.errors import (
     ConvergenceError,
     InputError,
     ParameterError,
+    RecordTooLargeError,
     SimulationError,
     SingularityError,
     StewartError,
@@ -33,7 +34,17 @@ from stewart.errors import (
 from stewart.results import SimulationResult, load
 from stewart.simulation import simulate
 
+# isort: split
+# Batches and sweeps (docs/batch.md).
+from stewart.batch import Case, simulate_batch
+from stewart.sweep import sweep, sweep_stats
+
 __all__ = [
+    "Case",
+    "RecordTooLargeError",
+    "simulate_batch",
+    "sweep",
+    "sweep_stats",
     "ConvergenceError",
     "Controller",
     "Disturbance",

@@ -1,7 +1,9 @@
 """Command-line entry point: ``stewart``.
 
 ``stewart list`` names the built-in scenarios; ``stewart run SCENARIO|FILE`` runs one and writes
-its result; ``stewart report`` runs the seed paper's scenarios and writes ``report.md``.
+its result; ``stewart report`` runs the seed paper's scenarios and writes ``report.md``;
+``stewart sweep SCENARIO --vary KEY=SPEC ...`` runs a grid or Monte Carlo sweep and writes its
+table and figures.
 
 Exit codes: 0 success; 1 a scenario's ``[expect]`` not met, or another failure; 2 a usage error,
 a missing scenario or a bad key in a scenario file; 3 an unreachable (or singular) pose; 4 a run
@@ -64,6 +66,7 @@ def _parser() -> argparse.ArgumentParser:
     report.add_argument("--no-figures", action="store_true", help="write no figures")
     report.add_argument("--no-animation", action="store_true", help="write no animation")
     report.add_argument("--no-progress", action="store_true", help="draw no progress bar")
+    _sweep_parser(sub)
     return parser
 
 
@@ -98,6 +101,8 @@ def main(argv: list[str] | None = None) -> int:
             return _run(args)
         if args.command == "report":
             return _report(args)
+        if args.command == "sweep":
+            return _sweep(args)
     except SimulationError as exc:
         _error(_stopped(exc))
         return EXIT_STOPPED
@@ -227,6 +232,166 @@ def _report(args: argparse.Namespace) -> int:
     for name, check in failed:
         _error(f"{name}: expectation not met: {check}")
     return EXIT_FAILED if failed else EXIT_OK
+
+
+# ---------------------------------------------------------------------------------------------
+# stewart sweep (docs/batch.md)
+
+
+def _sweep_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    sweep = sub.add_parser(
+        "sweep",
+        help="run a sweep of a scenario (grid or Monte Carlo) and write its table and figures",
+        description="Runs SCENARIO many times, varying KEY by SPEC: a,b,c or lo:hi:n (a grid) "
+        "or uniform(lo,hi), normal(mean,sd), loguniform(lo,hi), choice(a,b) (drawn per "
+        "sample; needs --samples). --perturb KEY=SPREAD draws platform parameters through "
+        "Platform.perturbed (SPREAD: 0.1 is +-10 %%, abs:0.5e-3 an absolute spread, "
+        "add :normal for a normal draw). Writes sweep.csv (and sweep.parquet with pyarrow), "
+        "stats.csv and figures.",
+    )
+    sweep.add_argument("scenario", metavar="SCENARIO|FILE", help="a built-in name or a .toml file")
+    sweep.add_argument(
+        "--vary",
+        action="append",
+        default=[],
+        metavar="KEY=SPEC",
+        help="a varied key, e.g. controller.kp=1000:8000:8 (repeatable)",
+    )
+    sweep.add_argument(
+        "--perturb",
+        action="append",
+        default=[],
+        metavar="KEY=SPREAD",
+        help="a platform parameter drawn by Platform.perturbed (repeatable)",
+    )
+    sweep.add_argument("--samples", type=int, default=None, help="Monte Carlo samples per point")
+    sweep.add_argument("--seed", type=int, default=0, help="seed of the draws (default 0)")
+    sweep.add_argument(
+        "--out", type=Path, default=None, help="output directory (default: out/<scenario>_sweep)"
+    )
+    sweep.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        help="worker processes (a local process pool); default: one process, all cores",
+    )
+    sweep.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="a Dask scheduler address (needs stewart[distributed])",
+    )
+    sweep.add_argument(
+        "--model",
+        choices=("plant", "nominal"),
+        default="plant",
+        help="the controller's model: the drawn plant (default) or the nominal",
+    )
+    sweep.add_argument("--no-figures", action="store_true", help="write no figures")
+    sweep.add_argument("--no-progress", action="store_true", help="draw no progress bar")
+
+
+def _perturb_spec(items: list[str]) -> dict[str, object]:
+    from stewart.errors import InputError
+
+    spec: dict[str, object] = {}
+    for item in items:
+        key, sep, text = item.partition("=")
+        if not sep or not key:
+            raise InputError(f"invalid `--perturb {item}`: expected KEY=SPREAD")
+        parts = text.split(":")
+        dist = "uniform"
+        if parts[-1] in ("uniform", "normal"):
+            dist = parts.pop()
+        kind = "relative"
+        if parts and parts[0] in ("abs", "absolute", "rel", "relative"):
+            kind = "absolute" if parts.pop(0).startswith("abs") else "relative"
+        try:
+            (size,) = (float(x) for x in parts)
+        except ValueError:
+            raise InputError(f"invalid `--perturb {item}`: {text!r} is not a spread") from None
+        spec[key] = {kind: size, "distribution": dist}
+    return spec
+
+
+def _sweep(args: argparse.Namespace) -> int:
+    from stewart.errors import InputError
+
+    try:
+        return _sweep_run(args)
+    except InputError as exc:  # a bad --vary, --perturb or key: a usage error
+        _error(str(exc))
+        return EXIT_USAGE
+
+
+def _sweep_run(args: argparse.Namespace) -> int:
+    from stewart.errors import InputError
+    from stewart.scenarios import load_scenario
+    from stewart.sweep import parse_spec, sweep, sweep_stats, write_figures
+
+    scenario = load_scenario(args.scenario)
+    vary: dict[str, object] = {}
+    for item in args.vary:
+        key, sep, text = item.partition("=")
+        if not sep or not key:
+            raise InputError(f"invalid `--vary {item}`: expected KEY=SPEC")
+        vary[key] = parse_spec(key, text)
+    perturb = _perturb_spec(args.perturb) or None
+    if args.workers is not None and args.workers < 1:
+        raise InputError(f"invalid `--workers`: {args.workers}; give at least 1")
+    out: Path = args.out if args.out is not None else Path("out") / f"{scenario.name}_sweep"
+    t0 = time.perf_counter()
+    kwargs = dict(
+        vary=vary,
+        samples=args.samples,
+        seed=args.seed,
+        perturb=perturb,
+        model=args.model,
+        progress=False if args.no_progress else None,
+    )
+    if args.scheduler is not None:
+        try:
+            from distributed import Client
+        except ImportError as exc:
+            raise ImportError(
+                "--scheduler needs dask.distributed: pip install 'stewart[distributed]'"
+            ) from exc
+        with Client(args.scheduler, timeout="30s") as client:
+            table = sweep(scenario, executor=client.get_executor(), **kwargs)
+    elif args.workers is not None:
+        import concurrent.futures as cf
+
+        with cf.ProcessPoolExecutor(max_workers=args.workers) as pool:
+            table = sweep(scenario, executor=pool, **kwargs)
+    else:
+        table = sweep(scenario, **kwargs)
+    elapsed = time.perf_counter() - t0
+    out.mkdir(parents=True, exist_ok=True)
+    written = [out / "sweep.csv", out / "stats.csv"]
+    table.to_csv(written[0])
+    sweep_stats(table).to_csv(written[1])
+    try:
+        import pyarrow  # noqa: F401
+    except ImportError:
+        _notice("sweep.parquet skipped: pyarrow is not installed")
+    else:
+        table.to_parquet(out / "sweep.parquet")
+        written.append(out / "sweep.parquet")
+    if not args.no_figures:
+        try:
+            written += write_figures(
+                table, [k for k in table.columns if k in vary or k == "seed"], out
+            )
+        except ImportError:
+            _notice("figures skipped: matplotlib is not installed")
+    counts = table["status"].value_counts().to_dict()
+    summary = ", ".join(f"{n} {s}" for s, n in counts.items())
+    worst = table["max_joint_error"].max()
+    print(
+        f"{scenario.name} sweep: {len(table)} runs in {elapsed:.2f} s ({summary}); "
+        f"max |e| over runs {worst:.3g} m; wrote {len(written)} files to {out}"
+    )
+    return EXIT_OK
 
 
 if __name__ == "__main__":

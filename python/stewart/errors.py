@@ -12,6 +12,7 @@ __all__ = [
     "ConvergenceError",
     "InputError",
     "ParameterError",
+    "RecordTooLargeError",
     "SimulationError",
     "SingularityError",
     "StewartError",
@@ -86,3 +87,9 @@ def _rebuild_simulation_error(
 
 class InputError(StewartError, ValueError):
     """An array argument has the wrong shape, or contains NaN or infinity."""
+
+
+class RecordTooLargeError(StewartError, MemoryError):
+    """A run's full record would not fit in memory; refused before the run starts, with the
+    size it would need. Record the summary only (``record="summary"``, constant memory) or
+    every N-th tick (``record_every=N``)."""

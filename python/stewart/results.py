@@ -9,11 +9,32 @@ from typing import Any
 
 import numpy as np
 
+#: The summary metrics every result carries (``result.summary``), computed in Rust over every
+#: tick whatever is recorded: name -> (unit, description). Error metrics cover the summary
+#: window (default: the whole run) and are NaN when no tick fell in it.
+SUMMARY: dict[str, tuple[str, str]] = {
+    "ticks": ("", "control ticks run"),
+    "window_ticks": ("", "ticks inside the summary window"),
+    "max_joint_error": ("m", "max |q - q_desired| over legs and window"),
+    "rms_joint_error": ("m", "RMS of q - q_desired over legs and window"),
+    "max_position_error": ("m", "max task-space position error over the window"),
+    "max_orientation_error": ("rad", "max task-space orientation error over the window"),
+    "max_force": ("N", "max |commanded leg force|"),
+    "max_current": ("A", "max |armature current|"),
+    "max_voltage": ("V", "max |armature voltage| (mean over a period)"),
+    "time_at_voltage_limit": ("s", "time with a leg's period-mean voltage at +-V_max"),
+    "time_at_current_limit": ("s", "time with a leg's current at its limit"),
+    "end_stop_contacts": ("", "end-stop contacts"),
+}
+
 #: Per-tick arrays of a result: name -> (unit, description). Rows are control ticks.
 ARRAYS: dict[str, tuple[str, str]] = {
     "time": ("s", "time of the control tick t_k = k T_c"),
     "pose": ("m, rad", "true pose [px, py, pz, roll, pitch, yaw]"),
     "twist": ("m/s, rad/s", "true twist [v; w], both in the base frame"),
+    "pose_desired": ("m, rad", "desired pose, the trajectory at t_k"),
+    "position_error": ("m", "task-space position error |P - P_desired|"),
+    "orientation_error": ("rad", "task-space orientation error, the angle of R_desired^T R"),
     "q_desired": ("m", "desired leg lengths"),
     "qd_desired": ("m/s", "desired leg rates"),
     "qdd_desired": ("m/s^2", "desired leg accelerations"),
@@ -36,7 +57,10 @@ class SimulationResult:
     """Arrays of a run (see :data:`ARRAYS` for units) and how it ended.
 
     ``status`` is ``"completed"``, ``"stopped"`` (an event; ``stop_time``, ``stop_leg`` 1–6 or
-    None, ``stop_reason`` say which) or ``"interrupted"``.
+    None, ``stop_reason`` say which) or ``"interrupted"``; in a batch also ``"failed"`` (the
+    case could not run: ``stop_reason`` says why) or ``"not_run"`` (the batch was cancelled
+    first). ``summary`` holds the metrics of :data:`SUMMARY`; ``arrays`` is empty for a run
+    recorded with ``record="summary"``.
     """
 
     arrays: dict[str, np.ndarray]
@@ -45,6 +69,7 @@ class SimulationResult:
     stop_leg: int | None = None
     stop_reason: str = ""
     metadata: dict[str, Any] = field(default_factory=dict)
+    summary: dict[str, Any] = field(default_factory=dict)
 
     def __getattr__(self, name: str) -> np.ndarray:
         arrays = self.__dict__.get("arrays", {})
@@ -79,10 +104,10 @@ class SimulationResult:
         return float(np.abs(self.error[sel]).max())
 
     def __len__(self) -> int:
-        return len(self.arrays["time"])
+        return len(self.arrays.get("time", ()))
 
     def __repr__(self) -> str:
-        t = self.arrays["time"]
+        t = self.arrays.get("time", np.empty(0))
         end = f"{t[-1]:.3f} s" if len(t) else "no samples"
         extra = (
             f", stopped at {self.stop_time} s: {self.stop_reason}"
@@ -100,6 +125,7 @@ class SimulationResult:
             "stop_leg": self.stop_leg,
             "stop_reason": self.stop_reason,
             "metadata": self.metadata,
+            "summary": self.summary,
         }
         np.savez_compressed(path, __meta__=np.array(json.dumps(meta)), **self.arrays)
         return path if path.suffix == ".npz" else path.with_name(path.name + ".npz")
@@ -171,4 +197,5 @@ def load(path: str | Path) -> SimulationResult:
         stop_leg=meta["stop_leg"],
         stop_reason=meta["stop_reason"],
         metadata=meta.get("metadata", {}),
+        summary=meta.get("summary", {}),
     )

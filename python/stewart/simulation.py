@@ -29,6 +29,9 @@ def simulate(
     current_bandwidth: float | None = None,
     continuous_control: bool = False,
     on_event: Literal["raise", "return"] = "raise",
+    record: Literal["full", "summary"] = "full",
+    record_every: int = 1,
+    summary_window: tuple[float, float] | None = None,
 ) -> SimulationResult:
     """Runs ``controller`` against the plant along ``trajectory`` for ``duration`` seconds.
 
@@ -46,13 +49,19 @@ def simulate(
     kinematics failing) stops the run: with ``on_event="raise"`` (default) a
     :class:`~stewart.SimulationError` carries ``time``, ``leg`` and the partial ``result``;
     with ``"return"`` the result says so in ``status``. Ctrl-C raises ``KeyboardInterrupt``.
+
+    ``record="full"`` keeps every tick's row (every ``record_every``-th with decimation);
+    ``record="summary"`` keeps only ``result.summary`` (constant memory). Every result has the
+    summary metrics, computed in Rust over every tick; the error metrics cover
+    ``summary_window = (t_from, t_to)`` s (default: the whole run). A full record that cannot
+    fit in memory is refused before the run with :class:`~stewart.RecordTooLargeError`.
     """
     if on_event not in ("raise", "return"):
         raise ValueError(f"on_event must be 'raise' or 'return', got {on_event!r}")
     rate = float(control_rate)
     if not np.isfinite(rate) or rate <= 0:
         raise _input_error("control_rate", f"{control_rate} must be a positive rate in Hz")
-    arrays, (status, time, leg, reason) = _core.simulate(
+    arrays, (status, time, leg, reason), summary = _core.simulate(
         platform,
         trajectory,
         controller,
@@ -68,14 +77,16 @@ def simulate(
         current_bandwidth=current_bandwidth,
         continuous_control=continuous_control,
         check_signals=threading.current_thread() is threading.main_thread(),
+        record=record,
+        record_every=record_every,
+        summary_window=summary_window,
     )
-    result = SimulationResult(
-        arrays=arrays,
-        status=status,
-        stop_time=None if status == "completed" else time,
-        stop_leg=leg,
-        stop_reason=reason,
-        metadata={
+    result = make_result(
+        arrays,
+        (status, time, leg, reason),
+        summary,
+        record,
+        {
             "controller": controller.kind,
             "control_rate": rate,
             "duration": float(duration),
@@ -89,6 +100,26 @@ def simulate(
         err.result = result  # type: ignore[attr-defined]
         raise err
     return result
+
+
+def make_result(
+    arrays: dict[str, np.ndarray] | None,
+    status: tuple[str, float, int | None, str],
+    summary: dict[str, Any],
+    record: str,
+    metadata: dict[str, Any],
+) -> SimulationResult:
+    """A :class:`SimulationResult` from what the core returns for one run."""
+    kind, time, leg, reason = status
+    return SimulationResult(
+        arrays={} if arrays is None or record == "summary" else arrays,
+        status=kind,
+        stop_time=None if kind in ("completed", "failed", "not_run") else time,
+        stop_leg=leg,
+        stop_reason=reason,
+        metadata=metadata,
+        summary=summary,
+    )
 
 
 def _input_error(name: str, reason: str) -> Exception:

@@ -66,6 +66,14 @@ pub enum Error {
         leg: Option<usize>,
         reason: String,
     },
+
+    /// A run's full record would not fit in memory (refused before the run starts).
+    #[error("the record would need {}{}: {reason}", crate::record::format_bytes(*needed), available.map(|a| format!(" with {} available", crate::record::format_bytes(a))).unwrap_or_default())]
+    RecordTooLarge {
+        needed: u64,
+        available: Option<u64>,
+        reason: String,
+    },
 }
 
 impl Error {

@@ -5,6 +5,7 @@
 //! `[v; w]` with both in the base frame; joint space `q = [L1..L6]`, leg forces `u`.
 
 pub mod actuator;
+pub mod batch;
 pub mod controller;
 pub mod dynamics;
 pub mod error;
@@ -12,6 +13,7 @@ pub mod kinematics;
 pub mod lu6;
 pub mod plant;
 pub mod platform;
+pub mod record;
 pub mod rotation;
 pub mod simulator;
 #[cfg(test)]
@@ -28,4 +30,8 @@ pub use plant::{
 };
 pub use platform::{Actuator, DcMotorParams, LegParams, Platform};
 pub use simulator::{control_step, control_with, simulate, RunStatus, SimOptions, SimResult};
+// Recording options, summary metrics and batches.
+pub use batch::{run_batch, BatchControl, Case, CaseOutcome};
+pub use record::{RecordMode, RecordOptions, Summary};
+pub use simulator::{check_run, simulate_recorded};
 pub use trajectory::{JointReference, PoseSample, SampledTrajectory, TaskReference, Trajectory};

@@ -8,6 +8,10 @@ use crate::error::{Error, Result};
 use crate::kinematics::Pose;
 use crate::plant::{Measurement, Plant, PlantOptions};
 use crate::platform::Platform;
+use crate::record::{
+    check_record_fits, orientation_error, RecordMode, RecordOptions, Summary, SummaryAccumulator,
+    TickSample,
+};
 use crate::trajectory::{JointReference, Trajectory};
 
 /// One controller update from a measurement: the command and the law's Lyapunov function.
@@ -121,7 +125,9 @@ impl Default for SimOptions {
     }
 }
 
-/// The record of a run, one row per control tick `t_k = k T_c` (the state before `u_k` acts).
+/// The record of a run, one row per recorded control tick `t_k = k T_c` (the state before
+/// `u_k` acts; every tick, or every `record_every`-th, none with `record = summary`), and the
+/// summary metrics of every tick.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct SimResult {
     /// Time (s).
@@ -130,6 +136,12 @@ pub struct SimResult {
     pub pose: Vec<Vector6<f64>>,
     /// True twist `[v; w]` in B (m/s, rad/s).
     pub twist: Vec<Vector6<f64>>,
+    /// Desired pose, the trajectory's sample at `t_k` (m, rad).
+    pub pose_desired: Vec<Vector6<f64>>,
+    /// Task-space position error `|P − P_d|` (m).
+    pub position_error: Vec<f64>,
+    /// Task-space orientation error, the rotation angle of `R_dᵀ R` (rad).
+    pub orientation_error: Vec<f64>,
     /// Desired leg lengths (m), rates (m/s) and accelerations (m/s²).
     pub q_desired: Vec<Vector6<f64>>,
     pub qd_desired: Vec<Vector6<f64>>,
@@ -156,9 +168,101 @@ pub struct SimResult {
     pub lyapunov: Vec<f64>,
     /// How the run ended.
     pub status: Option<RunStatus>,
+    /// The summary metrics over every tick run (docs/batch.md).
+    pub summary: Summary,
 }
 
-/// Runs the closed loop `controller` → plant along `trajectory` for `options.duration`.
+impl SimResult {
+    /// Makes room for `additional` more rows in every array, or says why it cannot.
+    fn try_reserve(&mut self, additional: usize) -> std::result::Result<(), ()> {
+        macro_rules! each {
+            ($($f:ident),*) => { $( self.$f.try_reserve_exact(additional).map_err(|_| ())?; )* };
+        }
+        each!(
+            time,
+            pose,
+            twist,
+            pose_desired,
+            position_error,
+            orientation_error,
+            q_desired,
+            qd_desired,
+            qdd_desired,
+            q,
+            qd,
+            q_measured,
+            qd_measured,
+            force,
+            current,
+            voltage,
+            disturbance,
+            energy,
+            actuator_energy,
+            lyapunov
+        );
+        Ok(())
+    }
+
+    /// Grows the record geometrically (never past `rows` in all) when it is full.
+    fn grow(&mut self, rows: usize) -> Result<()> {
+        let len = self.time.len();
+        if len < self.time.capacity() {
+            return Ok(());
+        }
+        let target = (len.max(512) * 2).min(rows).max(len + 1);
+        self.try_reserve(target - len)
+            .map_err(|()| Error::RecordTooLarge {
+                needed: rows as u64 * crate::record::ROW_BYTES,
+                available: crate::record::available_memory(),
+                reason: format!("growing the record past {len} rows failed"),
+            })
+    }
+}
+
+/// Checks what [`simulate`] checks before it runs: the duration, the options, the plant's
+/// settings and that a full record fits in memory. Returns the number of control periods.
+pub fn check_run(
+    platform: &Platform,
+    options: &SimOptions,
+    record: &RecordOptions,
+) -> Result<usize> {
+    let tc = options.plant.control_period;
+    if !(options.duration.is_finite() && options.duration >= 0.0) {
+        return Err(Error::input(
+            "duration",
+            format!("{} must be finite and non-negative (s)", options.duration),
+        ));
+    }
+    if !(tc.is_finite() && tc > 0.0) {
+        return Err(Error::input(
+            "control_period",
+            format!("{tc} must be finite and positive (s)"),
+        ));
+    }
+    let ticks = (options.duration / tc).round();
+    // Tick times k·T_c stay exact integers in f64 below 2^53.
+    if ticks >= 2f64.powi(53) {
+        return Err(Error::input(
+            "duration",
+            format!("{} s is too many control periods", options.duration),
+        ));
+    }
+    let ticks = ticks as usize;
+    if options.continuous_control && platform.actuator != crate::platform::Actuator::Ideal {
+        return Err(Error::input(
+            "continuous_control",
+            "continuous control applies forces directly: it needs ideal actuators",
+        ));
+    }
+    record.validate()?;
+    if record.mode == RecordMode::Full {
+        check_record_fits((ticks / record.every + 1) as u64, options.duration)?;
+    }
+    Ok(ticks)
+}
+
+/// Runs the closed loop `controller` → plant along `trajectory` for `options.duration`,
+/// recording every tick (see [`simulate_recorded`]).
 ///
 /// `interrupt(t)` is called every `interrupt_every` ticks; returning `true` ends the run
 /// with [`RunStatus::Interrupted`]. Events end it with [`RunStatus::Stopped`]; invalid
@@ -171,26 +275,32 @@ pub fn simulate(
     interrupt: &mut dyn FnMut(f64) -> bool,
     interrupt_every: usize,
 ) -> Result<SimResult> {
+    simulate_recorded(
+        platform,
+        trajectory,
+        controller,
+        options,
+        &RecordOptions::default(),
+        interrupt,
+        interrupt_every,
+    )
+}
+
+/// [`simulate`] with recording options: full rows (every tick or every `record.every`-th)
+/// or only the summary metrics, which every result carries. The record grows as the run
+/// goes; a full record that cannot fit in memory is refused before the run starts
+/// ([`Error::RecordTooLarge`]).
+pub fn simulate_recorded(
+    platform: &Platform,
+    trajectory: &Trajectory,
+    controller: &mut dyn Controller,
+    options: &SimOptions,
+    record: &RecordOptions,
+    interrupt: &mut dyn FnMut(f64) -> bool,
+    interrupt_every: usize,
+) -> Result<SimResult> {
+    let ticks = check_run(platform, options, record)?;
     let tc = options.plant.control_period;
-    if !(options.duration.is_finite() && options.duration >= 0.0) {
-        return Err(Error::input(
-            "duration",
-            format!("{} must be finite and non-negative (s)", options.duration),
-        ));
-    }
-    let ticks = (options.duration / tc).round() as usize;
-    if ticks > 100_000_000 {
-        return Err(Error::input(
-            "duration",
-            format!("{} s is too many control periods", options.duration),
-        ));
-    }
-    if options.continuous_control && platform.actuator != crate::platform::Actuator::Ideal {
-        return Err(Error::input(
-            "continuous_control",
-            "continuous control applies forces directly: it needs ideal actuators",
-        ));
-    }
     let mut plant = Plant::new(platform.clone(), options.plant.clone())?;
     let start = trajectory.sample(0.0).to_task();
     let pose0 = options.initial_pose.unwrap_or(start.pose);
@@ -201,41 +311,39 @@ pub fn simulate(
         } else {
             start.twist
         });
+    let voltage_limit = match platform.actuator {
+        crate::platform::Actuator::DcMotor(m) => Some(m.max_voltage),
+        crate::platform::Actuator::Ideal => None,
+    };
+    let mut acc = SummaryAccumulator::new(record.window, tc, voltage_limit, None);
     let mut r = SimResult::default();
     let mut meas = match plant.reset(&pose0, &twist0) {
         Ok(m) => m,
         // The first reading can fail (forward kinematics of noisy legs): a stop at t = 0.
         Err(Error::Simulation { time, leg, reason }) => {
             r.status = Some(RunStatus::Stopped { time, leg, reason });
+            r.summary = acc.summary();
             return Ok(r);
         }
         Err(e) => return Err(e),
     };
     controller.reset();
     let n = ticks + 1;
-    for v in [
-        &mut r.pose,
-        &mut r.twist,
-        &mut r.q_desired,
-        &mut r.qd_desired,
-        &mut r.qdd_desired,
-        &mut r.q,
-        &mut r.qd,
-        &mut r.q_measured,
-        &mut r.qd_measured,
-        &mut r.force,
-        &mut r.current,
-        &mut r.voltage,
-        &mut r.disturbance,
-    ] {
-        v.reserve(n);
-    }
-    r.time.reserve(n);
+    let full = record.mode == RecordMode::Full;
+    let every = record.every;
+    let rows = ticks / every + 1;
     let mut status = RunStatus::Completed;
     let estimating = options.plant.sensors.estimate_pose;
     for k in 0..n {
         let t = k as f64 * tc;
-        let reference = platform.joint_reference(&trajectory.sample(t))?;
+        let desired = trajectory.sample(t);
+        let task = desired.to_task();
+        let legs = platform.inverse_kinematics(&task.pose)?;
+        let reference = JointReference {
+            q: legs.length,
+            qd: legs.rates(&task.twist),
+            qdd: legs.accelerations(&task.twist, &task.accel),
+        };
         let stop = |e: Error| match e {
             Error::Simulation { time, leg, reason } => RunStatus::Stopped { time, leg, reason },
             other => RunStatus::Stopped {
@@ -256,29 +364,49 @@ pub fn simulate(
         let (u, lyap) = control_with(platform, controller, &meas, &reference, &model);
         let state = *plant.state();
         let (q, qd) = plant.true_joint_state()?;
-        let (energy, stored) = if estimating {
-            plant.energy()?
-        } else {
-            plant.energy_from(&model.task)
-        };
-        r.time.push(t);
-        r.pose.push(state.pose().to_vector());
-        r.twist.push(state.twist);
-        r.q_desired.push(reference.q);
-        r.qd_desired.push(reference.qd);
-        r.qdd_desired.push(reference.qdd);
-        r.q.push(q);
-        r.qd.push(qd);
-        r.q_measured.push(meas.q);
-        r.qd_measured.push(meas.qdot);
-        r.force.push(u);
-        r.current.push(state.current);
-        r.voltage.push(plant.last_voltage());
-        r.disturbance
-            .push(plant.options().disturbance.at(t, 1e-9 * tc));
-        r.energy.push(energy);
-        r.actuator_energy.push(stored);
-        r.lyapunov.push(lyap);
+        let pose = state.pose();
+        let position_error = (pose.position - task.pose.position).norm();
+        let orient_error = orientation_error(&task.pose.rotation, &pose.rotation);
+        let voltage = plant.last_voltage();
+        acc.add(&TickSample {
+            time: t,
+            q: &q,
+            q_desired: &reference.q,
+            position_error,
+            orientation_error: orient_error,
+            force: &u,
+            current: &state.current,
+            voltage: &voltage,
+        });
+        if full && k % every == 0 {
+            let (energy, stored) = if estimating {
+                plant.energy()?
+            } else {
+                plant.energy_from(&model.task)
+            };
+            r.grow(rows)?;
+            r.time.push(t);
+            r.pose.push(pose.to_vector());
+            r.twist.push(state.twist);
+            r.pose_desired.push(desired.pose);
+            r.position_error.push(position_error);
+            r.orientation_error.push(orient_error);
+            r.q_desired.push(reference.q);
+            r.qd_desired.push(reference.qd);
+            r.qdd_desired.push(reference.qdd);
+            r.q.push(q);
+            r.qd.push(qd);
+            r.q_measured.push(meas.q);
+            r.qd_measured.push(meas.qdot);
+            r.force.push(u);
+            r.current.push(state.current);
+            r.voltage.push(voltage);
+            r.disturbance
+                .push(plant.options().disturbance.at(t, 1e-9 * tc));
+            r.energy.push(energy);
+            r.actuator_energy.push(stored);
+            r.lyapunov.push(lyap);
+        }
         if k == ticks {
             break;
         }
@@ -313,5 +441,6 @@ pub fn simulate(
         }
     }
     r.status = Some(status);
+    r.summary = acc.summary();
     Ok(r)
 }

@@ -50,6 +50,16 @@ pub struct SampledTrajectory {
 }
 
 impl SampledTrajectory {
+    /// The sample times (s).
+    pub fn times(&self) -> &[f64] {
+        &self.times
+    }
+
+    /// The sampled poses.
+    pub fn poses(&self) -> &[Vector6<f64>] {
+        &self.values
+    }
+
     /// A trajectory through `(times[k], poses[k])`: strictly increasing times, at least 2 samples.
     pub fn new(times: Vec<f64>, poses: Vec<Vector6<f64>>) -> Result<Self> {
         if times.len() < 2 || times.len() != poses.len() {

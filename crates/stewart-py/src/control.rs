@@ -15,7 +15,7 @@ use crate::platform::PyPlatform;
 use crate::trajectory::PyJointReference;
 
 /// The four laws as one value the bindings can hold and clone.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum Law {
     PdGravity(PdGravity),
     PdPlus(PdPlus),
@@ -24,6 +24,15 @@ pub enum Law {
 }
 
 impl Law {
+    /// The law as a boxed controller for a batch case.
+    pub fn into_boxed(self) -> Box<dyn Controller> {
+        match self {
+            Law::PdGravity(c) => Box::new(c),
+            Law::PdPlus(c) => Box::new(c),
+            Law::SlotineLi(c) => Box::new(c),
+            Law::ComputedTorque(c) => Box::new(c),
+        }
+    }
     pub fn as_dyn(&mut self) -> &mut dyn Controller {
         match self {
             Law::PdGravity(c) => c,
@@ -146,6 +155,21 @@ impl PyMeasurement {
             self.inner.time,
             self.inner.q.as_slice()
         )
+    }
+
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
+        crate::pickle::reduce(
+            py,
+            "measurement",
+            crate::pickle::measurement_state(py, self)?,
+        )
+    }
+
+    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
+        other.cast::<PyMeasurement>().is_ok_and(|o| {
+            let o = o.get();
+            o.inner == self.inner && o.platform.get().inner == self.platform.get().inner
+        })
     }
 }
 
@@ -271,6 +295,20 @@ impl PyController {
             reference: r,
         };
         Ok(self.law.as_ref().lyapunov(&input))
+    }
+
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
+        crate::pickle::reduce(
+            py,
+            "controller",
+            crate::pickle::controller_state(py, &self.law)?,
+        )
+    }
+
+    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
+        other
+            .cast::<PyController>()
+            .is_ok_and(|o| o.borrow().law == self.law)
     }
 
     fn __repr__(&self) -> String {

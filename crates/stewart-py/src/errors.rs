@@ -33,6 +33,7 @@ pub fn to_pyerr(py: Python<'_>, e: &stewart_core::Error) -> PyErr {
         E::UnreachablePose { .. } => "UnreachablePoseError",
         E::Singular { .. } => "SingularityError",
         E::ForwardKinematics { .. } => "ConvergenceError",
+        E::RecordTooLarge { .. } => "RecordTooLargeError",
         E::Simulation { time, leg, reason } => {
             return simulation_error(py, e.to_string(), *time, *leg, reason);
         }
@@ -62,6 +63,16 @@ pub fn simulation_error(
     match built {
         Ok(v) => PyErr::from_value(v),
         Err(_) => pyo3::exceptions::PyRuntimeError::new_err(message),
+    }
+}
+
+/// The same exception with its message prefixed (`cases[3]: ...`), for errors of one item of
+/// a batch; kept as it is if its class cannot be rebuilt from a message.
+pub fn prefixed_pyerr(py: Python<'_>, prefix: &str, e: PyErr) -> PyErr {
+    let message = format!("{prefix}: {}", e.value(py));
+    match e.get_type(py).call1((message,)) {
+        Ok(v) if v.is_instance_of::<pyo3::exceptions::PyBaseException>() => PyErr::from_value(v),
+        _ => e,
     }
 }
 

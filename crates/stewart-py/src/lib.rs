@@ -3,9 +3,11 @@
 //! Every function here converts its inputs, calls the core and converts the
 //! result back; the physics lives in `stewart-core`.
 
+mod batch;
 mod control;
 mod convert;
 pub mod errors;
+mod pickle;
 mod platform;
 mod sim;
 mod trajectory;
@@ -32,6 +34,9 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<sim::PyDisturbance>()?;
     m.add_class::<sim::PySensors>()?;
     m.add_function(wrap_pyfunction!(sim::simulate, m)?)?;
+    // Batches and pickling.
+    m.add_function(wrap_pyfunction!(batch::simulate_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(pickle::restore, m)?)?;
     m.add_function(wrap_pyfunction!(platform::rotation_matrix, m)?)?;
     m.add_function(wrap_pyfunction!(platform::euler_angles, m)?)?;
     m.add_function(wrap_pyfunction!(

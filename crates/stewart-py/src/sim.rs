@@ -6,9 +6,10 @@ use numpy::{IntoPyArray, PyArray1};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use stewart_core::{
-    CommandKind, Disturbance, Plant, PlantOptions, Pose, RunStatus, SensorOptions, SimOptions,
+    CommandKind, Disturbance, Plant, PlantOptions, Pose, SensorOptions, SimOptions,
 };
 
+use crate::batch::{record_options, result_to_py, RunOutcome};
 use crate::control::{PyController, PyMeasurement};
 use crate::convert::*;
 use crate::errors::IntoPy;
@@ -56,6 +57,20 @@ impl PyDisturbance {
     /// The disturbance (N per leg) at time `t`.
     fn at<'py>(&self, py: Python<'py>, t: f64) -> Bound<'py, PyArray1<f64>> {
         py6(py, &self.inner.at(t, 0.0))
+    }
+
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
+        crate::pickle::reduce(
+            py,
+            "disturbance",
+            crate::pickle::disturbance_state(py, &self.inner)?,
+        )
+    }
+
+    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
+        other
+            .cast::<PyDisturbance>()
+            .is_ok_and(|o| o.get().inner == self.inner)
     }
 }
 
@@ -108,6 +123,20 @@ impl PySensors {
     fn estimate_pose(&self) -> bool {
         self.inner.estimate_pose
     }
+
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
+        crate::pickle::reduce(
+            py,
+            "sensors",
+            crate::pickle::sensors_state(py, &self.inner)?,
+        )
+    }
+
+    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
+        other
+            .cast::<PySensors>()
+            .is_ok_and(|o| o.get().inner == self.inner)
+    }
 }
 
 fn command_kind(py: Python<'_>, s: &str) -> PyResult<CommandKind> {
@@ -124,7 +153,7 @@ fn command_kind(py: Python<'_>, s: &str) -> PyResult<CommandKind> {
 }
 
 #[allow(clippy::too_many_arguments)]
-fn plant_options(
+pub(crate) fn plant_options(
     py: Python<'_>,
     command: &str,
     control_period: f64,
@@ -290,14 +319,12 @@ impl PyPlant {
     }
 }
 
-/// How a run ended: `(kind, time, leg, reason)`, kind `completed`, `stopped` or `interrupted`.
-type RunOutcome = (String, f64, Option<usize>, String);
-
 /// Runs the closed loop wholly in Rust with the GIL released and returns
-/// `(arrays, status)`: a dict of numpy arrays and `(kind, time, leg, reason)`.
+/// `(arrays, status, summary)`: a dict of numpy arrays (empty with `record="summary"`),
+/// `(kind, time, leg, reason)` and the summary metrics.
 #[pyfunction]
-#[pyo3(signature = (platform, trajectory, controller, duration, control_period=1e-3, substeps=None, disturbance=None, sensors=None, initial_pose=None, initial_twist=None, kappa_max=1e3, kappa_check_every=1, current_bandwidth=None, continuous_control=false, check_signals=true))]
-#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (platform, trajectory, controller, duration, control_period=1e-3, substeps=None, disturbance=None, sensors=None, initial_pose=None, initial_twist=None, kappa_max=1e3, kappa_check_every=1, current_bandwidth=None, continuous_control=false, check_signals=true, record="full", record_every=1, summary_window=None))]
+#[allow(clippy::too_many_arguments, clippy::type_complexity)]
 pub fn simulate<'py>(
     py: Python<'py>,
     platform: &PyPlatform,
@@ -315,7 +342,11 @@ pub fn simulate<'py>(
     current_bandwidth: Option<f64>,
     continuous_control: bool,
     check_signals: bool,
-) -> PyResult<(Bound<'py, PyDict>, RunOutcome)> {
+    record: &str,
+    record_every: usize,
+    summary_window: Option<(f64, f64)>,
+) -> PyResult<(Bound<'py, PyDict>, RunOutcome, Bound<'py, PyDict>)> {
+    let record = record_options(py, record, record_every, summary_window)?;
     let plant = plant_options(
         py,
         "force",
@@ -355,46 +386,11 @@ pub fn simulate<'py>(
                 }
             })
         };
-        stewart_core::simulate(p, t, law, &options, &mut interrupt, 50)
+        stewart_core::simulate_recorded(p, t, law, &options, &record, &mut interrupt, 50)
     });
     if let Some(e) = pending {
         return Err(e);
     }
     let r = result.py_err(py)?;
-    let d = PyDict::new(py);
-    d.set_item("time", Array1::from_vec(r.time).into_pyarray(py))?;
-    for (name, rows) in [
-        ("pose", &r.pose),
-        ("twist", &r.twist),
-        ("q_desired", &r.q_desired),
-        ("qd_desired", &r.qd_desired),
-        ("qdd_desired", &r.qdd_desired),
-        ("q", &r.q),
-        ("qd", &r.qd),
-        ("q_measured", &r.q_measured),
-        ("qd_measured", &r.qd_measured),
-        ("force", &r.force),
-        ("current", &r.current),
-        ("voltage", &r.voltage),
-        ("disturbance", &r.disturbance),
-    ] {
-        d.set_item(name, py_rows(py, rows))?;
-    }
-    d.set_item("energy", Array1::from_vec(r.energy).into_pyarray(py))?;
-    d.set_item(
-        "actuator_energy",
-        Array1::from_vec(r.actuator_energy).into_pyarray(py),
-    )?;
-    d.set_item("lyapunov", Array1::from_vec(r.lyapunov).into_pyarray(py))?;
-    let status = match r.status.unwrap_or(RunStatus::Completed) {
-        RunStatus::Completed => ("completed".to_string(), duration, None, String::new()),
-        RunStatus::Stopped { time, leg, reason } => ("stopped".to_string(), time, leg, reason),
-        RunStatus::Interrupted { time } => (
-            "interrupted".to_string(),
-            time,
-            None,
-            "interrupted".to_string(),
-        ),
-    };
-    Ok((d, status))
+    result_to_py(py, r, duration)
 }

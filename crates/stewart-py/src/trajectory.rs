@@ -56,6 +56,20 @@ impl PyJointReference {
     fn __repr__(&self) -> String {
         format!("JointReference(q={:?})", self.inner.q.as_slice())
     }
+
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
+        crate::pickle::reduce(
+            py,
+            "joint_reference",
+            crate::pickle::reference_state(py, &self.inner)?,
+        )
+    }
+
+    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
+        other
+            .cast::<PyJointReference>()
+            .is_ok_and(|o| o.get().inner == self.inner)
+    }
 }
 
 impl PyJointReference {
@@ -242,6 +256,20 @@ impl PyTrajectory {
             py_rows(py, &rows).into_any()
         };
         Ok((pick(|r| r.q), pick(|r| r.qd), pick(|r| r.qdd)))
+    }
+
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
+        crate::pickle::reduce(
+            py,
+            "trajectory",
+            crate::pickle::trajectory_state(py, &self.inner)?,
+        )
+    }
+
+    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
+        other
+            .cast::<PyTrajectory>()
+            .is_ok_and(|o| o.get().inner == self.inner)
     }
 
     fn __repr__(&self) -> String {

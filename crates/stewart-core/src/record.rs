@@ -1,0 +1,335 @@
+//! What a closed-loop run keeps: recording options, the summary metrics accumulated while
+//! the run goes (constant memory), and the memory bound of a full record.
+//!
+//! The summary metrics of a run (docs/batch.md):
+//!
+//! - joint error `e = q − q_d` (true leg lengths minus desired): max `|e|` and RMS over all
+//!   legs and the ticks of the error window;
+//! - task-space errors of the true pose against the desired pose: position `|P − P_d|` (m) and
+//!   orientation, the rotation angle of `R_dᵀ R` (rad), their maxima over the window;
+//! - peaks over the whole run of the commanded force `|u|`, the armature current `|i|` and the
+//!   period-mean armature voltage `|v|`;
+//! - the time spent at the voltage limit (a period whose mean voltage is `±V_max` on some leg)
+//!   and at a current limit.
+
+use nalgebra::{Matrix3, Vector6};
+
+use crate::error::{Error, Result};
+
+/// What a run records.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum RecordMode {
+    /// Every recorded tick's full row (see [`crate::SimResult`]).
+    #[default]
+    Full,
+    /// Only the summary metrics, in constant memory.
+    Summary,
+}
+
+/// Recording options of a run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RecordOptions {
+    /// Full rows or the summary only.
+    pub mode: RecordMode,
+    /// Keep every `every`-th tick's row (`k % every == 0`); 1 keeps all. The summary always
+    /// sees every tick.
+    pub every: usize,
+    /// The time window `[from, to]` (s) of the error metrics; the whole run by default.
+    pub window: (f64, f64),
+}
+
+impl Default for RecordOptions {
+    fn default() -> Self {
+        RecordOptions {
+            mode: RecordMode::Full,
+            every: 1,
+            window: (0.0, f64::INFINITY),
+        }
+    }
+}
+
+impl RecordOptions {
+    /// Only the summary metrics.
+    pub fn summary() -> Self {
+        RecordOptions {
+            mode: RecordMode::Summary,
+            ..RecordOptions::default()
+        }
+    }
+
+    /// Refuses a zero decimation and an empty or non-numeric window.
+    pub fn validate(&self) -> Result<()> {
+        if self.every == 0 {
+            return Err(Error::input(
+                "record_every",
+                "0; keep every N-th tick with N >= 1",
+            ));
+        }
+        let (a, b) = self.window;
+        if a.is_nan() || b.is_nan() || b < a || a == f64::INFINITY {
+            return Err(Error::input(
+                "summary_window",
+                format!("[{a}, {b}] is not a time window from <= to (s)"),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Bytes of one full row: 14 six-vectors (time-stamped pose, twist, desired pose, the leg
+/// references, true and measured legs, force, current, voltage, disturbance) and six scalars
+/// (time, two energies, the Lyapunov function, two task-space errors).
+pub const ROW_BYTES: u64 = 14 * 48 + 6 * 8;
+
+/// The summary metrics of one run (docs/batch.md). Error metrics are NaN when no tick fell
+/// in the window (a run that stopped before it).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Summary {
+    /// Control ticks run (the rows a full record would hold, the last included).
+    pub ticks: usize,
+    /// Ticks inside the error window.
+    pub window_ticks: usize,
+    /// Max `|q − q_d|` over legs and window ticks (m).
+    pub max_joint_error: f64,
+    /// RMS of `q − q_d` over legs and window ticks (m).
+    pub rms_joint_error: f64,
+    /// Max `|P − P_d|` over the window (m).
+    pub max_position_error: f64,
+    /// Max rotation angle of `R_dᵀ R` over the window (rad).
+    pub max_orientation_error: f64,
+    /// Max `|u|` (N), the commanded leg forces.
+    pub max_force: f64,
+    /// Max `|i|` (A).
+    pub max_current: f64,
+    /// Max `|v|` (V), the voltage over a period.
+    pub max_voltage: f64,
+    /// Time (s) with some leg's period-mean voltage at `±V_max`.
+    pub time_at_voltage_limit: f64,
+    /// Time (s) with some leg's current at its limit (0 without a current limit).
+    pub time_at_current_limit: f64,
+    /// End-stop contacts (0 without end stops).
+    pub end_stop_contacts: usize,
+}
+
+impl Default for Summary {
+    fn default() -> Self {
+        Summary {
+            ticks: 0,
+            window_ticks: 0,
+            max_joint_error: f64::NAN,
+            rms_joint_error: f64::NAN,
+            max_position_error: f64::NAN,
+            max_orientation_error: f64::NAN,
+            max_force: 0.0,
+            max_current: 0.0,
+            max_voltage: 0.0,
+            time_at_voltage_limit: 0.0,
+            time_at_current_limit: 0.0,
+            end_stop_contacts: 0,
+        }
+    }
+}
+
+/// One tick as the summary sees it.
+#[derive(Debug, Clone, Copy)]
+pub struct TickSample<'a> {
+    pub time: f64,
+    pub q: &'a Vector6<f64>,
+    pub q_desired: &'a Vector6<f64>,
+    pub position_error: f64,
+    pub orientation_error: f64,
+    pub force: &'a Vector6<f64>,
+    pub current: &'a Vector6<f64>,
+    pub voltage: &'a Vector6<f64>,
+}
+
+/// Accumulates [`Summary`] tick by tick.
+#[derive(Debug, Clone)]
+pub struct SummaryAccumulator {
+    window: (f64, f64),
+    period: f64,
+    max_voltage_limit: Option<f64>,
+    max_current_limit: Option<f64>,
+    sum_sq: f64,
+    s: Summary,
+}
+
+impl SummaryAccumulator {
+    /// For a run of control period `period` (s); `voltage_limit` and `current_limit` are the
+    /// drives' bounds if they have them.
+    pub fn new(
+        window: (f64, f64),
+        period: f64,
+        voltage_limit: Option<f64>,
+        current_limit: Option<f64>,
+    ) -> Self {
+        SummaryAccumulator {
+            window,
+            period,
+            max_voltage_limit: voltage_limit,
+            max_current_limit: current_limit,
+            sum_sq: 0.0,
+            s: Summary::default(),
+        }
+    }
+
+    /// Adds one control tick.
+    pub fn add(&mut self, x: &TickSample<'_>) {
+        let s = &mut self.s;
+        s.ticks += 1;
+        // The same slack as the recorded window selection of SimulationResult.max_abs_error.
+        let (a, b) = self.window;
+        if x.time >= a - 1e-12 && x.time <= b + 1e-12 {
+            let e = x.q - x.q_desired;
+            let first = s.window_ticks == 0;
+            s.window_ticks += 1;
+            self.sum_sq += e.norm_squared();
+            let m = e.amax();
+            if first {
+                s.max_joint_error = m;
+                s.max_position_error = x.position_error;
+                s.max_orientation_error = x.orientation_error;
+            } else {
+                s.max_joint_error = s.max_joint_error.max(m);
+                s.max_position_error = s.max_position_error.max(x.position_error);
+                s.max_orientation_error = s.max_orientation_error.max(x.orientation_error);
+            }
+            s.rms_joint_error = (self.sum_sq / (6.0 * s.window_ticks as f64)).sqrt();
+        }
+        s.max_force = s.max_force.max(x.force.amax());
+        s.max_current = s.max_current.max(x.current.amax());
+        s.max_voltage = s.max_voltage.max(x.voltage.amax());
+        if let Some(v) = self.max_voltage_limit {
+            if x.voltage.amax() >= v * (1.0 - 1e-12) {
+                s.time_at_voltage_limit += self.period;
+            }
+        }
+        if let Some(i) = self.max_current_limit {
+            if x.current.amax() >= i * (1.0 - 1e-12) {
+                s.time_at_current_limit += self.period;
+            }
+        }
+    }
+
+    /// The metrics so far.
+    pub fn summary(&self) -> Summary {
+        self.s
+    }
+}
+
+/// The rotation angle of `R_dᵀ R` (rad, in `[0, π]`), accurate near zero: `atan2` of the
+/// skew part's norm over the symmetric part's trace.
+pub fn orientation_error(desired: &Matrix3<f64>, actual: &Matrix3<f64>) -> f64 {
+    let m = desired.transpose() * actual;
+    let s = 0.5
+        * ((m[(2, 1)] - m[(1, 2)]).powi(2)
+            + (m[(0, 2)] - m[(2, 0)]).powi(2)
+            + (m[(1, 0)] - m[(0, 1)]).powi(2))
+        .sqrt();
+    let c = 0.5 * (m.trace() - 1.0);
+    s.atan2(c)
+}
+
+/// Memory the system can still give (bytes), where the system says (Linux `MemAvailable`
+/// plus free swap).
+pub fn available_memory() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let field = |name: &str| -> Option<u64> {
+        let line = text.lines().find(|l| l.starts_with(name))?;
+        let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+        Some(kb * 1024)
+    };
+    Some(field("MemAvailable:")? + field("SwapFree:").unwrap_or(0))
+}
+
+/// Refuses a full record of `rows` rows that cannot fit in memory, naming the size it needs.
+pub fn check_record_fits(rows: u64, duration: f64) -> Result<()> {
+    let needed = rows.saturating_mul(ROW_BYTES);
+    let fits_address_space = needed <= isize::MAX as u64 / 2;
+    let available = available_memory();
+    if fits_address_space && available.is_none_or(|a| needed <= a) {
+        return Ok(());
+    }
+    Err(Error::RecordTooLarge {
+        needed,
+        available,
+        reason: format!(
+            "a full record of {duration} s is {rows} rows of {ROW_BYTES} B; \
+             use record=\"summary\" (constant memory) or record_every=N"
+        ),
+    })
+}
+
+/// A byte count for messages: `1.50 GB`.
+pub fn format_bytes(n: u64) -> String {
+    const UNITS: [&str; 5] = ["B", "kB", "MB", "GB", "TB"];
+    let mut x = n as f64;
+    let mut u = 0;
+    while x >= 1000.0 && u + 1 < UNITS.len() {
+        x /= 1000.0;
+        u += 1;
+    }
+    if u == 0 {
+        format!("{n} B")
+    } else {
+        format!("{x:.2} {}", UNITS[u])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rotation::rotation_zyx;
+
+    #[test]
+    fn orientation_error_is_the_rotation_angle() {
+        // R_d = R(a), R = R_d · exp(θ n): the angle between them is θ, also at tiny θ and near π.
+        let rd = rotation_zyx(&nalgebra::Vector3::new(0.3, -0.2, 1.1));
+        for &theta in &[0.0, 1e-9, 1e-4, 0.3, 2.0, 3.1] {
+            let n = nalgebra::Vector3::new(1.0, -2.0, 0.5).normalize();
+            let r = rd
+                * nalgebra::Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(n), theta)
+                    .into_inner();
+            let got = orientation_error(&rd, &r);
+            assert!(
+                (got - theta).abs() < 1e-13 * theta.max(1.0),
+                "{theta}: {got}"
+            );
+        }
+    }
+
+    #[test]
+    fn summary_window_and_rms() {
+        let mut acc = SummaryAccumulator::new((0.1, 0.2), 0.1, Some(24.0), None);
+        let z = Vector6::zeros();
+        let v = Vector6::new(0.0, 24.0, 0.0, 0.0, 0.0, 0.0);
+        for k in 0..4 {
+            let e = Vector6::repeat((k + 1) as f64);
+            acc.add(&TickSample {
+                time: k as f64 * 0.1,
+                q: &e,
+                q_desired: &z,
+                position_error: k as f64,
+                orientation_error: 0.0,
+                force: &e,
+                current: &z,
+                voltage: if k == 3 { &v } else { &z },
+            });
+        }
+        let s = acc.summary();
+        assert_eq!((s.ticks, s.window_ticks), (4, 2));
+        assert_eq!(s.max_joint_error, 3.0);
+        assert!((s.rms_joint_error - ((4.0 + 9.0) / 2.0f64).sqrt()).abs() < 1e-15);
+        assert_eq!(s.max_position_error, 2.0);
+        assert_eq!(s.max_force, 4.0);
+        assert_eq!(s.time_at_voltage_limit, 0.1);
+    }
+
+    #[test]
+    fn a_record_beyond_memory_is_refused_with_its_size() {
+        let e = check_record_fits(u64::MAX / 1024, 1e12).unwrap_err();
+        let msg = e.to_string();
+        assert!(msg.contains("record") && msg.contains("summary"), "{msg}");
+        assert!(check_record_fits(1001, 1.0).is_ok());
+    }
+}

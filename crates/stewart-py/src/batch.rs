@@ -1,0 +1,436 @@
+//! `stewart._core.simulate_batch`: many runs on a rayon pool with the GIL released, and the
+//! conversion of a run's record and summary shared with `simulate`.
+
+use std::sync::mpsc;
+use std::time::Duration;
+
+use numpy::ndarray::Array1;
+use numpy::IntoPyArray;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList, PyTuple};
+use stewart_core::{
+    run_batch, BatchControl, Case, CaseOutcome, Pose, RecordMode, RecordOptions, RunStatus,
+    SimOptions, SimResult, Summary,
+};
+
+use crate::control::PyController;
+use crate::convert::*;
+use crate::errors::prefixed_pyerr;
+use crate::platform::PyPlatform;
+use crate::sim::{plant_options, PyDisturbance, PySensors};
+use crate::trajectory::PyTrajectory;
+
+/// How a run ended: `(kind, time, leg, reason)`, kind `completed`, `stopped`,
+/// `interrupted`, `failed` or `not_run`.
+pub type RunOutcome = (String, f64, Option<usize>, String);
+
+/// Recording options from the Python arguments.
+pub fn record_options(
+    py: Python<'_>,
+    record: &str,
+    record_every: usize,
+    summary_window: Option<(f64, f64)>,
+) -> PyResult<RecordOptions> {
+    let mode = match record {
+        "full" => RecordMode::Full,
+        "summary" => RecordMode::Summary,
+        other => {
+            return Err(input_error(
+                py,
+                "record",
+                format!("{other:?}; expected \"full\" or \"summary\""),
+            ))
+        }
+    };
+    let r = RecordOptions {
+        mode,
+        every: record_every,
+        window: summary_window.unwrap_or((0.0, f64::INFINITY)),
+    };
+    r.validate().map_err(|e| crate::errors::to_pyerr(py, &e))?;
+    Ok(r)
+}
+
+/// The summary metrics as a dict.
+pub fn summary_dict<'py>(py: Python<'py>, s: &Summary) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("ticks", s.ticks)?;
+    d.set_item("window_ticks", s.window_ticks)?;
+    d.set_item("max_joint_error", s.max_joint_error)?;
+    d.set_item("rms_joint_error", s.rms_joint_error)?;
+    d.set_item("max_position_error", s.max_position_error)?;
+    d.set_item("max_orientation_error", s.max_orientation_error)?;
+    d.set_item("max_force", s.max_force)?;
+    d.set_item("max_current", s.max_current)?;
+    d.set_item("max_voltage", s.max_voltage)?;
+    d.set_item("time_at_voltage_limit", s.time_at_voltage_limit)?;
+    d.set_item("time_at_current_limit", s.time_at_current_limit)?;
+    d.set_item("end_stop_contacts", s.end_stop_contacts)?;
+    Ok(d)
+}
+
+/// `(arrays, status, summary)` of a run: the record's arrays (empty with `record="summary"`).
+pub fn result_to_py<'py>(
+    py: Python<'py>,
+    r: SimResult,
+    duration: f64,
+) -> PyResult<(Bound<'py, PyDict>, RunOutcome, Bound<'py, PyDict>)> {
+    let summary = summary_dict(py, &r.summary)?;
+    let d = PyDict::new(py);
+    d.set_item("time", Array1::from_vec(r.time).into_pyarray(py))?;
+    for (name, rows) in [
+        ("pose", &r.pose),
+        ("twist", &r.twist),
+        ("pose_desired", &r.pose_desired),
+        ("q_desired", &r.q_desired),
+        ("qd_desired", &r.qd_desired),
+        ("qdd_desired", &r.qdd_desired),
+        ("q", &r.q),
+        ("qd", &r.qd),
+        ("q_measured", &r.q_measured),
+        ("qd_measured", &r.qd_measured),
+        ("force", &r.force),
+        ("current", &r.current),
+        ("voltage", &r.voltage),
+        ("disturbance", &r.disturbance),
+    ] {
+        d.set_item(name, py_rows(py, rows))?;
+    }
+    for (name, v) in [
+        ("position_error", r.position_error),
+        ("orientation_error", r.orientation_error),
+        ("energy", r.energy),
+        ("actuator_energy", r.actuator_energy),
+        ("lyapunov", r.lyapunov),
+    ] {
+        d.set_item(name, Array1::from_vec(v).into_pyarray(py))?;
+    }
+    let status = match r.status.unwrap_or(RunStatus::Completed) {
+        RunStatus::Completed => ("completed".to_string(), duration, None, String::new()),
+        RunStatus::Stopped { time, leg, reason } => ("stopped".to_string(), time, leg, reason),
+        RunStatus::Interrupted { time } => (
+            "interrupted".to_string(),
+            time,
+            None,
+            "interrupted".to_string(),
+        ),
+    };
+    Ok((d, status, summary))
+}
+
+const CASE_KEYS: &[&str] = &[
+    "platform",
+    "model",
+    "trajectory",
+    "controller",
+    "duration",
+    "control_period",
+    "substeps",
+    "disturbance",
+    "sensors",
+    "initial_pose",
+    "initial_twist",
+    "kappa_max",
+    "kappa_check_every",
+    "current_bandwidth",
+    "continuous_control",
+    "record",
+    "record_every",
+    "summary_window",
+];
+
+/// A core case from a dict of `simulate`'s arguments; errors name `cases[i].key`.
+fn case_from_dict(py: Python<'_>, i: usize, d: &Bound<'_, PyDict>) -> PyResult<(Case, f64)> {
+    let name = |key: &str| format!("cases[{i}].{key}");
+    for (k, _) in d.iter() {
+        let k: String = k
+            .extract()
+            .map_err(|_| input_error(py, &format!("cases[{i}]"), "keys must be strings"))?;
+        if !CASE_KEYS.contains(&k.as_str()) {
+            return Err(input_error(
+                py,
+                &name(&k),
+                format!("unknown key; expected one of {}", CASE_KEYS.join(", ")),
+            ));
+        }
+    }
+    let get = |key: &str| -> PyResult<Option<Bound<'_, PyAny>>> {
+        Ok(d.get_item(key)?.filter(|v| !v.is_none()))
+    };
+    let required = |key: &str| -> PyResult<Bound<'_, PyAny>> {
+        get(key)?.ok_or_else(|| input_error(py, &name(key), "missing; it is required"))
+    };
+    fn typed<'py, T: pyo3::PyClass>(
+        py: Python<'py>,
+        v: &Bound<'py, PyAny>,
+        what: &str,
+        class: &str,
+    ) -> PyResult<Bound<'py, T>> {
+        v.cast::<T>().cloned().map_err(|_| {
+            input_error(
+                py,
+                what,
+                format!(
+                    "expected a stewart.{class}, got {}",
+                    v.get_type()
+                        .name()
+                        .map(|n| n.to_string())
+                        .unwrap_or_default()
+                ),
+            )
+        })
+    }
+    fn number<'py, T: for<'a> FromPyObject<'a, 'py, Error = PyErr>>(
+        py: Python<'py>,
+        v: Option<Bound<'py, PyAny>>,
+        what: &str,
+        default: T,
+    ) -> PyResult<T> {
+        match v {
+            None => Ok(default),
+            Some(v) => v
+                .extract::<T>()
+                .map_err(|e| input_error(py, what, e.value(py))),
+        }
+    }
+    let platform = typed::<PyPlatform>(py, &required("platform")?, &name("platform"), "Platform")?
+        .get()
+        .inner
+        .clone();
+    let model = match get("model")? {
+        None => None,
+        Some(m) => Some(
+            typed::<PyPlatform>(py, &m, &name("model"), "Platform")?
+                .get()
+                .inner
+                .clone(),
+        ),
+    };
+    let trajectory = typed::<PyTrajectory>(
+        py,
+        &required("trajectory")?,
+        &name("trajectory"),
+        "Trajectory",
+    )?
+    .get()
+    .inner
+    .clone();
+    let law = typed::<PyController>(
+        py,
+        &required("controller")?,
+        &name("controller"),
+        "Controller",
+    )?
+    .borrow()
+    .law
+    .clone();
+    let duration: f64 = number(py, Some(required("duration")?), &name("duration"), 0.0)?;
+    let control_period: f64 = number(py, get("control_period")?, &name("control_period"), 1e-3)?;
+    let substeps: Option<usize> = number(py, get("substeps")?, &name("substeps"), None)?;
+    let disturbance = match get("disturbance")? {
+        None => None,
+        Some(v) => Some(typed::<PyDisturbance>(
+            py,
+            &v,
+            &name("disturbance"),
+            "Disturbance",
+        )?),
+    };
+    let sensors = match get("sensors")? {
+        None => None,
+        Some(v) => Some(typed::<PySensors>(py, &v, &name("sensors"), "Sensors")?),
+    };
+    let initial_pose = get("initial_pose")?
+        .map(|v| vec6(&v, &name("initial_pose")))
+        .transpose()?;
+    let initial_twist = get("initial_twist")?
+        .map(|v| vec6(&v, &name("initial_twist")))
+        .transpose()?;
+    let kappa_max: f64 = number(py, get("kappa_max")?, &name("kappa_max"), 1e3)?;
+    let kappa_check_every: usize =
+        number(py, get("kappa_check_every")?, &name("kappa_check_every"), 1)?;
+    let current_bandwidth: Option<f64> = number(
+        py,
+        get("current_bandwidth")?,
+        &name("current_bandwidth"),
+        None,
+    )?;
+    let continuous_control: bool = number(
+        py,
+        get("continuous_control")?,
+        &name("continuous_control"),
+        false,
+    )?;
+    let record: String = number(py, get("record")?, &name("record"), "full".to_string())?;
+    let record_every: usize = number(py, get("record_every")?, &name("record_every"), 1)?;
+    let window: Option<(f64, f64)> =
+        number(py, get("summary_window")?, &name("summary_window"), None)?;
+    let prefix = format!("cases[{i}]");
+    let record = record_options(py, &record, record_every, window)
+        .map_err(|e| prefixed_pyerr(py, &prefix, e))?;
+    let plant = plant_options(
+        py,
+        "force",
+        control_period,
+        substeps,
+        disturbance.as_ref().map(|d| d.get()),
+        sensors.as_ref().map(|s| s.get()),
+        kappa_max,
+        kappa_check_every,
+        current_bandwidth,
+    )
+    .map_err(|e| prefixed_pyerr(py, &prefix, e))?;
+    let case = Case {
+        platform,
+        model,
+        trajectory,
+        controller: law.into_boxed(),
+        options: SimOptions {
+            plant,
+            duration,
+            initial_pose: initial_pose.map(|x| Pose::from_vector(&x)),
+            initial_twist,
+            continuous_control,
+        },
+        record,
+    };
+    case.validate()
+        .map_err(|e| prefixed_pyerr(py, &prefix, crate::errors::to_pyerr(py, &e)))?;
+    Ok((case, duration))
+}
+
+/// Runs `cases` (dicts of `simulate`'s arguments, with `record`, `record_every` and
+/// `summary_window`) on `threads` threads (default: one per core) with the GIL released, and
+/// returns one `(arrays, status, summary)` per case in input order. Every case is checked
+/// before any runs; an error names the case's index and the argument. `progress(done, total)`
+/// is called from the calling thread as cases finish. Ctrl-C (or a `progress` that raises)
+/// cancels the batch within `poll` s plus 50 ticks and raises with the outcomes so far in the
+/// exception's `results` attribute.
+#[pyfunction]
+#[pyo3(signature = (cases, threads=None, progress=None, check_signals=true, poll=0.02))]
+pub fn simulate_batch<'py>(
+    py: Python<'py>,
+    cases: &Bound<'py, PyAny>,
+    threads: Option<usize>,
+    progress: Option<Py<PyAny>>,
+    check_signals: bool,
+    poll: f64,
+) -> PyResult<Bound<'py, PyList>> {
+    if threads == Some(0) {
+        return Err(input_error(
+            py,
+            "threads",
+            "0; give at least 1 (or None for all cores)",
+        ));
+    }
+    if !(poll.is_finite() && poll > 0.0 && poll <= 1.0) {
+        return Err(input_error(
+            py,
+            "poll",
+            format!("{poll} must be in (0, 1] s"),
+        ));
+    }
+    let mut core_cases = Vec::new();
+    let mut durations = Vec::new();
+    for (i, item) in cases.try_iter()?.enumerate() {
+        let item = item?;
+        let d = item.cast::<PyDict>().map_err(|_| {
+            input_error(
+                py,
+                &format!("cases[{i}]"),
+                "expected a dict of simulate's arguments",
+            )
+        })?;
+        let (c, duration) = case_from_dict(py, i, d)?;
+        core_cases.push(c);
+        durations.push(duration);
+    }
+    let total = core_cases.len();
+    let control = BatchControl::new();
+    let mut pending: Option<PyErr> = None;
+    let poll = Duration::from_secs_f64(poll);
+    let outcomes = py.detach(|| {
+        std::thread::scope(|s| {
+            let (tx, rx) = mpsc::channel::<()>();
+            let cases = &mut core_cases;
+            let control = &control;
+            let worker = s.spawn(move || {
+                let out = run_batch(cases, threads.unwrap_or(0), control);
+                let _ = tx.send(());
+                out
+            });
+            let mut reported = usize::MAX;
+            while let Err(mpsc::RecvTimeoutError::Timeout) = rx.recv_timeout(poll) {
+                if !check_signals && progress.is_none() {
+                    continue;
+                }
+                Python::attach(|py| {
+                    if check_signals && pending.is_none() {
+                        if let Err(e) = py.check_signals() {
+                            pending = Some(e);
+                            control.cancel();
+                        }
+                    }
+                    let done = control.done();
+                    if let (Some(cb), None) = (&progress, &pending) {
+                        if done != reported {
+                            reported = done;
+                            if let Err(e) = cb.call1(py, (done, total)) {
+                                pending = Some(e);
+                                control.cancel();
+                            }
+                        }
+                    }
+                });
+            }
+            worker.join()
+        })
+    });
+    let outcomes = match outcomes {
+        Ok(Ok(o)) => o,
+        Ok(Err(e)) => return Err(crate::errors::to_pyerr(py, &e)),
+        Err(_) => {
+            return Err(pyo3::exceptions::PyRuntimeError::new_err(
+                "the batch's thread pool panicked",
+            ))
+        }
+    };
+    let list = PyList::empty(py);
+    for (o, duration) in outcomes.into_iter().zip(durations) {
+        let item = match o {
+            CaseOutcome::Ran(r) => {
+                let (a, s, m) = result_to_py(py, *r, duration)?;
+                PyTuple::new(
+                    py,
+                    [a.into_any(), s.into_pyobject(py)?.into_any(), m.into_any()],
+                )?
+            }
+            CaseOutcome::Failed(reason) => failed(py, "failed", reason)?,
+            CaseOutcome::NotRun => failed(py, "not_run", "the batch was cancelled first".into())?,
+        };
+        list.append(item)?;
+    }
+    if let Some(e) = pending {
+        if let Some(progress) = &progress {
+            let _ = progress.call1(py, (control.done(), total));
+        }
+        e.value(py).setattr("results", &list)?;
+        return Err(e);
+    }
+    if let Some(progress) = &progress {
+        progress.call1(py, (total, total))?;
+    }
+    Ok(list)
+}
+
+fn failed<'py>(py: Python<'py>, kind: &str, reason: String) -> PyResult<Bound<'py, PyTuple>> {
+    let status: RunOutcome = (kind.to_string(), f64::NAN, None, reason);
+    PyTuple::new(
+        py,
+        [
+            py.None().into_bound(py),
+            status.into_pyobject(py)?.into_any(),
+            summary_dict(py, &Summary::default())?.into_any(),
+        ],
+    )
+}
