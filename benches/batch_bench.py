@@ -122,7 +122,7 @@ def overhead(n: int, rounds: int) -> dict:
                 a["trajectory"],
                 a["controller"],
                 a["duration"],
-                control_period=a["control_period"],
+                control_rate=a["control_rate"],
                 initial_pose=a["initial_pose"],
                 record="summary",
             )

@@ -180,7 +180,7 @@ def test_a_bad_case_names_its_index_and_argument():
         stewart.simulate_batch([*cases[:2], cases[2].replace(controller="pd+")], progress=False)
     with pytest.raises(stewart.InputError, match=r"cases\[0\]\.initial_pose"):
         stewart.simulate_batch([cases[0].replace(initial_pose=[0.0, 1.0])], progress=False)
-    with pytest.raises(stewart.InputError, match=r"cases\[1\]\.control_rate"):
+    with pytest.raises(stewart.InputError, match=r"cases\[1\].*control_rate"):
         stewart.simulate_batch([cases[0], cases[1].replace(control_rate=0.0)], progress=False)
     with pytest.raises(stewart.InputError, match=r"cases\[1\]"):
         stewart.simulate_batch([cases[0], "case"], progress=False)  # type: ignore[list-item]
@@ -276,7 +276,7 @@ def test_every_core_object_round_trips_through_pickle_exactly():
     m = plant.reset(home + np.array([0.001, 0, 0, 0, 0.02, 0]))
     back = round_trip(m)
     assert back == m
-    for name in ("q", "qdot", "pose", "current"):
+    for name in ("q", "qd", "pose", "current"):
         np.testing.assert_array_equal(getattr(back, name), getattr(m, name))
     assert round_trip(p) == p
 
@@ -290,3 +290,15 @@ def test_a_case_and_its_results_pickle():
     rr = round_trip(r1)
     assert rr.status == r1.status and same_summary(rr.summary, r1.summary)
     assert rr.metadata["label"] == "x"
+
+
+def test_scenarios_take_the_recording_options():
+    from stewart.scenarios import load_scenario
+
+    s = load_scenario("case2")
+    s.duration = 0.2
+    full = s.run(record="full", record_every=10)
+    summary = s.run(record="summary", summary_window=(0.0, 0.2))
+    assert len(full) == 21 and len(summary) == 0
+    assert same_summary(full.summary, summary.summary)
+    assert stewart.Case.from_scenario(s).run().summary == summary.summary

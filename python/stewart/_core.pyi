@@ -7,6 +7,7 @@ origin and the angular velocity, both in the base frame. Methods taking a pose a
 """
 
 import os
+from collections.abc import Callable, Sequence
 from typing import Any, ClassVar, final
 
 import numpy as np
@@ -21,6 +22,7 @@ __all__ = [
     "Controller",
     "Measurement",
     "Plant",
+    "PlantState",
     "Disturbance",
     "Sensors",
     "simulate",
@@ -240,7 +242,7 @@ class Measurement:
         cls,
         platform: Platform,
         q: ArrayLike,
-        qdot: ArrayLike,
+        qd: ArrayLike,
         pose: ArrayLike | None = None,
         time: float = 0.0,
         guess: ArrayLike | None = None,
@@ -252,7 +254,7 @@ class Measurement:
     def q(self) -> _Array:
         """Measured leg lengths (m)."""
     @property
-    def qdot(self) -> _Array:
+    def qd(self) -> _Array:
         """Measured leg rates (m/s)."""
     @property
     def pose(self) -> _Array:
@@ -345,7 +347,7 @@ class Plant:
         cls,
         platform: Platform,
         command: str = "force",
-        control_period: float = 0.001,
+        control_rate: float = 1000.0,
         substeps: int | None = None,
         disturbance: Disturbance | None = None,
         sensors: Sensors | None = None,
@@ -366,27 +368,53 @@ class Plant:
     def substeps(self) -> int:
         """RK4 substeps per control period."""
     @property
-    def control_period(self) -> float:
-        """Control period (s)."""
+    def control_rate(self) -> float:
+        """Control rate (Hz): each ``step`` advances ``1 / control_rate`` seconds."""
     @property
     def platform(self) -> Platform:
         """The platform."""
     @property
-    def state(self) -> dict[str, Any]:
-        """The true state: ``time`` (s) and the arrays ``pose``, ``quaternion`` (scalar first),
-        ``twist``, ``current``, and the true leg lengths ``q`` and rates ``qd``."""
+    def state(self) -> PlantState:
+        """The true state now, as a snapshot."""
     @property
     def last_voltage(self) -> _Array:
         """Mean armature voltage over the last period (V)."""
-    def energy(self) -> tuple[float, float]:
-        """``(mechanical, actuator)`` energy (J)."""
+    def energy(self) -> dict[str, float]:
+        """Energy at the true state (J): ``kinetic``, ``potential`` and ``total`` of platform and
+        legs (as ``Platform.energy``) and ``actuator``, stored in rotors and inductors."""
+
+@final
+class PlantState:
+    """The plant's true state at one tick (a snapshot)."""
+
+    @property
+    def time(self) -> float:
+        """Time of the tick (s)."""
+    @property
+    def pose(self) -> _Array:
+        """True pose ``[px, py, pz, roll, pitch, yaw]`` (m, rad)."""
+    @property
+    def quaternion(self) -> _Array:
+        """Orientation as a unit quaternion ``[w, x, y, z]`` (scalar first)."""
+    @property
+    def twist(self) -> _Array:
+        """True twist ``[v; w]`` in the base frame (m/s, rad/s)."""
+    @property
+    def current(self) -> _Array:
+        """Armature currents (A); zeros with ideal actuators."""
+    @property
+    def q(self) -> _Array:
+        """True leg lengths (m)."""
+    @property
+    def qd(self) -> _Array:
+        """True leg rates (m/s)."""
 
 def simulate(
     platform: Platform,
     trajectory: Trajectory,
     controller: Controller,
     duration: float,
-    control_period: float = 0.001,
+    control_rate: float = 1000.0,
     substeps: int | None = None,
     disturbance: Disturbance | None = None,
     sensors: Sensors | None = None,
@@ -397,8 +425,25 @@ def simulate(
     current_bandwidth: float | None = None,
     continuous_control: bool = False,
     check_signals: bool = True,
-) -> tuple[dict[str, _Array], tuple[str, float, int | None, str]]:
+    record: str = "full",
+    record_every: int = 1,
+    summary_window: tuple[float, float] | None = None,
+) -> tuple[dict[str, _Array], tuple[str, float, int | None, str], dict[str, Any]]:
     """Runs the closed loop in Rust with the GIL released.
 
-    Returns ``(arrays, (kind, time, leg, reason))``: a dict of numpy arrays and the run status.
+    Returns ``(arrays, (kind, time, leg, reason), summary)``: a dict of numpy arrays (empty
+    with ``record="summary"``), the run status and the summary metrics.
     """
+
+# Batches and pickling (docs/batch.md).
+def simulate_batch(
+    cases: Sequence[dict[str, Any]],
+    threads: int | None = None,
+    progress: Callable[[int, int], object] | None = None,
+    check_signals: bool = True,
+    poll: float = 0.02,
+) -> list[tuple[dict[str, _Array] | None, tuple[str, float, int | None, str], dict[str, Any]]]:
+    """Runs the cases (dicts of ``simulate``'s arguments) on a rayon pool, GIL released."""
+
+def _restore(kind: str, state: Any) -> Any:
+    """Rebuilds a pickled core object."""

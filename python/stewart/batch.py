@@ -4,7 +4,6 @@ sequence of them on a thread pool in Rust with the GIL released (docs/batch.md).
 from __future__ import annotations
 
 import dataclasses
-import math
 import threading
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -107,13 +106,6 @@ class Case:
 
     def core_arguments(self, index: int = 0) -> dict[str, Any]:
         """The dict :func:`stewart._core.simulate_batch` takes for this case."""
-        rate = self.control_rate
-        if isinstance(rate, bool) or not isinstance(rate, (int, float)):
-            raise InputError(f"invalid `cases[{index}].control_rate`: {rate!r} is not a number")
-        if not (math.isfinite(rate) and rate > 0):
-            raise InputError(
-                f"invalid `cases[{index}].control_rate`: {rate} must be a positive rate in Hz"
-            )
         window = self.summary_window
         return {
             "platform": self.platform,
@@ -121,7 +113,7 @@ class Case:
             "trajectory": self.trajectory,
             "controller": self.controller,
             "duration": self.duration,
-            "control_period": 1.0 / float(rate),
+            "control_rate": self.control_rate,
             "substeps": self.substeps,
             "disturbance": self.disturbance,
             "sensors": self.sensors,

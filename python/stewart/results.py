@@ -199,3 +199,6 @@ def load(path: str | Path) -> SimulationResult:
         metadata=meta.get("metadata", {}),
         summary=meta.get("summary", {}),
     )
+
+
+_LABELS["pose_desired"] = _LABELS["pose"]

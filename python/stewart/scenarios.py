@@ -193,10 +193,20 @@ class Scenario:
         if self.initial_pose is not None:
             self.platform.check_pose(self.initial_pose, kappa_max=self.kappa_max)
 
-    def run(self, *, on_event: str = "raise", check_reference: bool = True) -> SimulationResult:
+    def run(
+        self,
+        *,
+        on_event: str = "raise",
+        check_reference: bool = True,
+        record: str = "full",
+        record_every: int = 1,
+        summary_window: tuple[float, float] | None = None,
+    ) -> SimulationResult:
         """Runs the scenario. With ``check_reference`` an unreachable reference is refused
         before the run (:meth:`check_reachable`); an event during the run raises
-        :class:`~stewart.SimulationError` (``on_event="raise"``) or ends the result early."""
+        :class:`~stewart.SimulationError` (``on_event="raise"``) or ends the result early.
+        ``record``, ``record_every`` and ``summary_window`` are those of
+        :func:`stewart.simulate` (docs/batch.md)."""
         if check_reference:
             self.check_reachable()
         result = simulate(
@@ -214,6 +224,9 @@ class Scenario:
             current_bandwidth=self.current_bandwidth,
             continuous_control=self.continuous_control,
             on_event=on_event,  # type: ignore[arg-type]
+            record=record,  # type: ignore[arg-type]
+            record_every=record_every,
+            summary_window=summary_window,
         )
         result.metadata["scenario"] = self.name
         return result

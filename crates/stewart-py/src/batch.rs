@@ -124,7 +124,7 @@ const CASE_KEYS: &[&str] = &[
     "trajectory",
     "controller",
     "duration",
-    "control_period",
+    "control_rate",
     "substeps",
     "disturbance",
     "sensors",
@@ -225,7 +225,7 @@ fn case_from_dict(py: Python<'_>, i: usize, d: &Bound<'_, PyDict>) -> PyResult<(
     .law
     .clone();
     let duration: f64 = number(py, Some(required("duration")?), &name("duration"), 0.0)?;
-    let control_period: f64 = number(py, get("control_period")?, &name("control_period"), 1e-3)?;
+    let control_rate: f64 = number(py, get("control_rate")?, &name("control_rate"), 1e3)?;
     let substeps: Option<usize> = number(py, get("substeps")?, &name("substeps"), None)?;
     let disturbance = match get("disturbance")? {
         None => None,
@@ -271,7 +271,7 @@ fn case_from_dict(py: Python<'_>, i: usize, d: &Bound<'_, PyDict>) -> PyResult<(
     let plant = plant_options(
         py,
         "force",
-        control_period,
+        control_rate,
         substeps,
         disturbance.as_ref().map(|d| d.get()),
         sensors.as_ref().map(|s| s.get()),
