@@ -69,12 +69,17 @@ def cases(n: int) -> list[stewart.Case]:
 
 
 def timed(f) -> float:
+    return timed_cpu(f)[0]
+
+
+def timed_cpu(f) -> tuple[float, float]:
+    """Wall and CPU time (all threads of this process) of ``f()``."""
     gc.collect()
     gc.disable()
     try:
-        t0 = time.perf_counter()
+        c0, t0 = time.process_time(), time.perf_counter()
         f()
-        return time.perf_counter() - t0
+        return time.perf_counter() - t0, time.process_time() - c0
     finally:
         gc.enable()
 
@@ -87,13 +92,26 @@ def load() -> str:
 def throughput(n: int, rounds: int) -> dict:
     cs = cases(n)
     stewart.simulate_batch(cs[:4], threads=2, progress=False)  # warm-up
-    t1, t2 = [], []
+    t1, t2, c1, c2 = [], [], [], []
     for _ in range(rounds):
-        t1.append(timed(lambda: stewart.simulate_batch(cs, threads=1, progress=False)))
-        t2.append(timed(lambda: stewart.simulate_batch(cs, threads=2, progress=False)))
+        w, c = timed_cpu(lambda: stewart.simulate_batch(cs, threads=1, progress=False))
+        t1.append(w)
+        c1.append(c)
+        w, c = timed_cpu(lambda: stewart.simulate_batch(cs, threads=2, progress=False))
+        t2.append(w)
+        c2.append(c)
     ratio = statistics.median(a / b for a, b in zip(t1, t2, strict=True))
+    cpu_ratio = statistics.median(b / a for a, b in zip(c1, c2, strict=True))
     per_run_2 = statistics.median(t2) / n
     return {
+        # CPU time per run does not depend on the machine's load: with 2 free cores the
+        # 2-thread batch would take CPU(2 threads) / 2 of wall time, a speedup of
+        # 2 CPU(1) / CPU(2) if the threads never wait on each other.
+        "cpu_per_run_ms_1": 1e3 * statistics.median(c1) / n,
+        "cpu_per_run_ms_2": 1e3 * statistics.median(c2) / n,
+        "cpu_2_over_1": cpu_ratio,
+        "speedup_2_over_1_from_cpu": 2.0 / cpu_ratio,
+        "ten_thousand_runs_s_from_cpu": statistics.median(c2) / n * 10_000 / 2,
         "runs": n,
         "rounds": rounds,
         "one_thread_s": statistics.median(t1),
@@ -107,8 +125,8 @@ def throughput(n: int, rounds: int) -> dict:
 
 def ten_thousand() -> dict:
     cs = cases(10_000)
-    t = timed(lambda: stewart.simulate_batch(cs, threads=2, progress=False))
-    return {"runs": 10_000, "two_threads_s": t}
+    t, c = timed_cpu(lambda: stewart.simulate_batch(cs, threads=2, progress=False))
+    return {"runs": 10_000, "two_threads_s": t, "cpu_s": c, "load_after": load()}
 
 
 def overhead(n: int, rounds: int) -> dict:
@@ -132,12 +150,17 @@ def overhead(n: int, rounds: int) -> dict:
 
     loop()
     batch()
-    tl, tb = [], []
+    tl, tb, cl, cb = [], [], [], []
     for _ in range(rounds):
-        tl.append(timed(loop))
-        tb.append(timed(batch))
+        w, c = timed_cpu(loop)
+        tl.append(w)
+        cl.append(c)
+        w, c = timed_cpu(batch)
+        tb.append(w)
+        cb.append(c)
     ratio = statistics.median(b / a for a, b in zip(tl, tb, strict=True))
     return {
+        "batch_over_loop_cpu": statistics.median(b / a for a, b in zip(cl, cb, strict=True)),
         "runs": n,
         "rounds": rounds,
         "loop_per_run_ms": 1e3 * statistics.median(tl) / n,
@@ -211,6 +234,7 @@ def dask_section(n: int, rounds: int) -> dict:
         stewart.sweep(base, vary, samples=8, seed=1, executor=ex, chunk_size=2)  # warm-up
         tl, td = [], []
         for _ in range(rounds):
+            # Local: one batch on 2 threads; Dask: 2 worker processes of 1 thread.
             tl.append(
                 timed(
                     lambda: stewart.sweep(base, vary, samples=n, seed=1, threads=2, progress=False)

@@ -9,6 +9,8 @@ from typing import Any
 
 import numpy as np
 
+from stewart.events import Event
+
 #: The summary metrics every result carries (``result.summary``), computed in Rust over every
 #: tick whatever is recorded: name -> (unit, description). Error metrics cover the summary
 #: window (default: the whole run) and are NaN when no tick fell in it.
@@ -57,7 +59,8 @@ class SimulationResult:
     """Arrays of a run (see :data:`ARRAYS` for units) and how it ended.
 
     ``status`` is ``"completed"``, ``"stopped"`` (an event; ``stop_time``, ``stop_leg`` 1–6 or
-    None, ``stop_reason`` say which) or ``"interrupted"``; in a batch also ``"failed"`` (the
+    None, ``stop_reason`` say which, and ``event`` gives it as data: a
+    :class:`stewart.events.Event`) or ``"interrupted"``; in a batch also ``"failed"`` (the
     case could not run: ``stop_reason`` says why) or ``"not_run"`` (the batch was cancelled
     first). ``summary`` holds the metrics of :data:`SUMMARY`; ``arrays`` is empty for a run
     recorded with ``record="summary"``.
@@ -69,6 +72,7 @@ class SimulationResult:
     stop_leg: int | None = None
     stop_reason: str = ""
     metadata: dict[str, Any] = field(default_factory=dict)
+    event: Event | None = None
     summary: dict[str, Any] = field(default_factory=dict)
 
     def __getattr__(self, name: str) -> np.ndarray:
@@ -124,6 +128,7 @@ class SimulationResult:
             "stop_time": self.stop_time,
             "stop_leg": self.stop_leg,
             "stop_reason": self.stop_reason,
+            "event": None if self.event is None else self.event.to_dict(),
             "metadata": self.metadata,
             "summary": self.summary,
         }
@@ -197,6 +202,7 @@ def load(path: str | Path) -> SimulationResult:
         stop_leg=meta["stop_leg"],
         stop_reason=meta["stop_reason"],
         metadata=meta.get("metadata", {}),
+        event=None if meta.get("event") is None else Event.from_dict(meta["event"]),
         summary=meta.get("summary", {}),
     )
 

@@ -8,6 +8,7 @@ from typing import Any, Literal
 import numpy as np
 
 from stewart import _core
+from stewart._core import DEFAULT_CONTROL_RATE, DEFAULT_KAPPA_CHECK_EVERY, DEFAULT_KAPPA_MAX
 from stewart.errors import SimulationError
 from stewart.results import SimulationResult
 
@@ -18,14 +19,14 @@ def simulate(
     controller: _core.Controller,
     duration: float,
     *,
-    control_rate: float = 1000.0,
+    control_rate: float = DEFAULT_CONTROL_RATE,
     substeps: int | None = None,
     disturbance: _core.Disturbance | None = None,
     sensors: _core.Sensors | None = None,
     initial_pose: Any = None,
     initial_twist: Any = None,
-    kappa_max: float = 1e3,
-    kappa_check_every: int = 1,
+    kappa_max: float = DEFAULT_KAPPA_MAX,
+    kappa_check_every: int = DEFAULT_KAPPA_CHECK_EVERY,
     current_bandwidth: float | None = None,
     continuous_control: bool = False,
     on_event: Literal["raise", "return"] = "raise",
@@ -47,8 +48,9 @@ def simulate(
 
     An event (a leg leaving its stroke, κ above ``kappa_max``, a non-finite state, forward
     kinematics failing) stops the run: with ``on_event="raise"`` (default) a
-    :class:`~stewart.SimulationError` carries ``time``, ``leg`` and the partial ``result``;
-    with ``"return"`` the result says so in ``status``. Ctrl-C raises ``KeyboardInterrupt``.
+    :class:`~stewart.SimulationError` carries ``time``, ``leg``, the typed ``event``
+    (:class:`stewart.events.Event`) and the partial ``result``; with ``"return"`` the result
+    says so in ``status`` and ``event``. Ctrl-C raises ``KeyboardInterrupt``.
 
     ``record="full"`` keeps every tick's row (every ``record_every``-th with decimation);
     ``record="summary"`` keeps only ``result.summary`` (constant memory). Every result has the
@@ -61,7 +63,7 @@ def simulate(
     rate = float(control_rate)
     if not np.isfinite(rate) or rate <= 0:
         raise _input_error("control_rate", f"{control_rate} must be a positive rate in Hz")
-    arrays, (status, time, leg, reason), summary = _core.simulate(
+    arrays, (status, time, event, message), summary = _core.simulate(
         platform,
         trajectory,
         controller,
@@ -83,7 +85,7 @@ def simulate(
     )
     result = make_result(
         arrays,
-        (status, time, leg, reason),
+        (status, time, event, message),
         summary,
         record,
         {
@@ -94,9 +96,7 @@ def simulate(
         },
     )
     if status == "stopped" and on_event == "raise":
-        err = SimulationError(
-            f"simulation stopped at t = {time:.6f} s: {reason}", time=time, leg=leg, reason=reason
-        )
+        err = SimulationError(message, time=time, leg=event.leg, reason=event.message, event=event)
         err.result = result  # type: ignore[attr-defined]
         raise err
     return result
@@ -104,19 +104,27 @@ def simulate(
 
 def make_result(
     arrays: dict[str, np.ndarray] | None,
-    status: tuple[str, float, int | None, str],
+    status: tuple[str, float, Any, str],
     summary: dict[str, Any],
     record: str,
     metadata: dict[str, Any],
 ) -> SimulationResult:
-    """A :class:`SimulationResult` from what the core returns for one run."""
-    kind, time, leg, reason = status
+    """A :class:`SimulationResult` from what the core returns for one run: its arrays, its
+    status ``(kind, time, event, message)`` and its summary."""
+    kind, time, event, message = status
+    if kind == "interrupted":
+        reason = "interrupted"
+    elif event is not None:
+        reason = event.message
+    else:
+        reason = message
     return SimulationResult(
         arrays={} if arrays is None or record == "summary" else arrays,
         status=kind,
         stop_time=None if kind in ("completed", "failed", "not_run") else time,
-        stop_leg=leg,
+        stop_leg=None if event is None else event.leg,
         stop_reason=reason,
+        event=event,
         metadata=metadata,
         summary=summary,
     )

@@ -107,7 +107,8 @@ pub struct Summary {
     pub time_at_voltage_limit: f64,
     /// Time (s) with some leg's current at its limit (0 without a current limit).
     pub time_at_current_limit: f64,
-    /// End-stop contacts (0 without end stops).
+    /// End-stop contacts seen at the ticks: a leg beyond its stroke after a tick within it
+    /// (0 without end stops).
     pub end_stop_contacts: usize,
 }
 
@@ -150,6 +151,8 @@ pub struct SummaryAccumulator {
     period: f64,
     max_voltage_limit: Option<f64>,
     max_current_limit: Option<f64>,
+    end_stops: Option<(f64, f64)>,
+    in_contact: [bool; 6],
     sum_sq: f64,
     s: Summary,
 }
@@ -168,9 +171,18 @@ impl SummaryAccumulator {
             period,
             max_voltage_limit: voltage_limit,
             max_current_limit: current_limit,
+            end_stops: None,
+            in_contact: [false; 6],
             sum_sq: 0.0,
             s: Summary::default(),
         }
+    }
+
+    /// Counts end-stop contacts: a leg outside the stroke `[min, max]` at a tick after a tick
+    /// inside it (contacts shorter than a control period between two ticks go uncounted).
+    pub fn with_end_stops(mut self, stroke_min: f64, stroke_max: f64) -> Self {
+        self.end_stops = Some((stroke_min, stroke_max));
+        self
     }
 
     /// Adds one control tick.
@@ -202,6 +214,15 @@ impl SummaryAccumulator {
         if let Some(v) = self.max_voltage_limit {
             if x.voltage.amax() >= v * (1.0 - 1e-12) {
                 s.time_at_voltage_limit += self.period;
+            }
+        }
+        if let Some((lo, hi)) = self.end_stops {
+            for (leg, q) in x.q.iter().enumerate() {
+                let outside = *q > hi || *q < lo;
+                if outside && !self.in_contact[leg] {
+                    s.end_stop_contacts += 1;
+                }
+                self.in_contact[leg] = outside;
             }
         }
         if let Some(i) = self.max_current_limit {
@@ -323,6 +344,27 @@ mod tests {
         assert_eq!(s.max_position_error, 2.0);
         assert_eq!(s.max_force, 4.0);
         assert_eq!(s.time_at_voltage_limit, 0.1);
+    }
+
+    #[test]
+    fn end_stop_contacts_count_entries() {
+        let mut acc = SummaryAccumulator::new((0.0, 1.0), 0.1, None, None).with_end_stops(0.0, 1.0);
+        let z = Vector6::zeros();
+        for q0 in [0.5, 1.1, 1.2, 0.9, 1.1, -0.1] {
+            let q = Vector6::new(q0, 0.5, 0.5, 0.5, 0.5, if q0 < 0.0 { 2.0 } else { 0.5 });
+            acc.add(&TickSample {
+                time: 0.0,
+                q: &q,
+                q_desired: &z,
+                position_error: 0.0,
+                orientation_error: 0.0,
+                force: &z,
+                current: &z,
+                voltage: &z,
+            });
+        }
+        // Leg 1 enters at 1.1, again at 1.1 after 0.9, and stays out at -0.1; leg 6 enters once.
+        assert_eq!(acc.summary().end_stop_contacts, 3);
     }
 
     #[test]

@@ -20,9 +20,10 @@ use crate::platform::PyPlatform;
 use crate::sim::{plant_options, PyDisturbance, PySensors};
 use crate::trajectory::PyTrajectory;
 
-/// How a run ended: `(kind, time, leg, reason)`, kind `completed`, `stopped`,
-/// `interrupted`, `failed` or `not_run`.
-pub type RunOutcome = (String, f64, Option<usize>, String);
+/// How a run ended: `(kind, time, event, message)`, kind `completed`, `stopped`,
+/// `interrupted`, or in a batch `failed` or `not_run`; `event` a `stewart.events.Event`
+/// (None unless stopped) and `message` the error's text (empty unless stopped or failed).
+pub type RunOutcome<'py> = (String, f64, Option<Bound<'py, PyAny>>, String);
 
 /// Recording options from the Python arguments.
 pub fn record_options(
@@ -74,7 +75,7 @@ pub fn result_to_py<'py>(
     py: Python<'py>,
     r: SimResult,
     duration: f64,
-) -> PyResult<(Bound<'py, PyDict>, RunOutcome, Bound<'py, PyDict>)> {
+) -> PyResult<(Bound<'py, PyDict>, RunOutcome<'py>, Bound<'py, PyDict>)> {
     let summary = summary_dict(py, &r.summary)?;
     let d = PyDict::new(py);
     d.set_item("time", Array1::from_vec(r.time).into_pyarray(py))?;
@@ -107,13 +108,16 @@ pub fn result_to_py<'py>(
     }
     let status = match r.status.unwrap_or(RunStatus::Completed) {
         RunStatus::Completed => ("completed".to_string(), duration, None, String::new()),
-        RunStatus::Stopped { time, leg, reason } => ("stopped".to_string(), time, leg, reason),
-        RunStatus::Interrupted { time } => (
-            "interrupted".to_string(),
-            time,
-            None,
-            "interrupted".to_string(),
-        ),
+        RunStatus::Stopped { time, event } => {
+            let message = stewart_core::Error::Simulation {
+                time,
+                event: event.clone(),
+            }
+            .to_string();
+            let object = crate::errors::event_object(py, time, &event)?;
+            ("stopped".to_string(), time, Some(object), message)
+        }
+        RunStatus::Interrupted { time } => ("interrupted".to_string(), time, None, String::new()),
     };
     Ok((d, status, summary))
 }
@@ -424,7 +428,7 @@ pub fn simulate_batch<'py>(
 }
 
 fn failed<'py>(py: Python<'py>, kind: &str, reason: String) -> PyResult<Bound<'py, PyTuple>> {
-    let status: RunOutcome = (kind.to_string(), f64::NAN, None, reason);
+    let status: RunOutcome<'py> = (kind.to_string(), f64::NAN, None, reason);
     PyTuple::new(
         py,
         [

@@ -257,7 +257,7 @@ impl PyPlantState {
 #[pymethods]
 impl PyPlant {
     #[new]
-    #[pyo3(signature = (platform, command="force", control_rate=1e3, substeps=None, disturbance=None, sensors=None, kappa_max=1e3, kappa_check_every=1, current_bandwidth=None))]
+    #[pyo3(signature = (platform, command="force", control_rate=stewart_core::defaults::CONTROL_RATE, substeps=None, disturbance=None, sensors=None, kappa_max=stewart_core::defaults::KAPPA_MAX, kappa_check_every=stewart_core::defaults::KAPPA_CHECK_EVERY, current_bandwidth=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -399,9 +399,9 @@ impl PyPlant {
 
 /// Runs the closed loop wholly in Rust with the GIL released and returns
 /// `(arrays, status, summary)`: a dict of numpy arrays (empty with `record="summary"`),
-/// `(kind, time, leg, reason)` and the summary metrics.
+/// `(kind, time, event, message)` and the summary metrics.
 #[pyfunction]
-#[pyo3(signature = (platform, trajectory, controller, duration, control_rate=1e3, substeps=None, disturbance=None, sensors=None, initial_pose=None, initial_twist=None, kappa_max=1e3, kappa_check_every=1, current_bandwidth=None, continuous_control=false, check_signals=true, record="full", record_every=1, summary_window=None))]
+#[pyo3(signature = (platform, trajectory, controller, duration, control_rate=stewart_core::defaults::CONTROL_RATE, substeps=None, disturbance=None, sensors=None, initial_pose=None, initial_twist=None, kappa_max=stewart_core::defaults::KAPPA_MAX, kappa_check_every=stewart_core::defaults::KAPPA_CHECK_EVERY, current_bandwidth=None, continuous_control=false, check_signals=true, record="full", record_every=1, summary_window=None))]
 #[allow(clippy::too_many_arguments, clippy::type_complexity)]
 pub fn simulate<'py>(
     py: Python<'py>,
@@ -423,7 +423,7 @@ pub fn simulate<'py>(
     record: &str,
     record_every: usize,
     summary_window: Option<(f64, f64)>,
-) -> PyResult<(Bound<'py, PyDict>, RunOutcome, Bound<'py, PyDict>)> {
+) -> PyResult<(Bound<'py, PyDict>, RunOutcome<'py>, Bound<'py, PyDict>)> {
     let record = record_options(py, record, record_every, summary_window)?;
     let plant = plant_options(
         py,
