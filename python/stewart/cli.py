@@ -282,6 +282,14 @@ def _sweep_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type
         help="a Dask scheduler address (needs stewart[distributed])",
     )
     sweep.add_argument(
+        "--local-cluster",
+        type=int,
+        default=None,
+        metavar="N",
+        help="start a Dask LocalCluster of N worker processes on 127.0.0.1 "
+        "(needs stewart[distributed])",
+    )
+    sweep.add_argument(
         "--model",
         choices=("plant", "nominal"),
         default="plant",
@@ -349,15 +357,36 @@ def _sweep_run(args: argparse.Namespace) -> int:
         model=args.model,
         progress=False if args.no_progress else None,
     )
-    if args.scheduler is not None:
+    if args.scheduler is not None and args.local_cluster is not None:
+        raise InputError("give either `--scheduler` or `--local-cluster`, not both")
+    if args.local_cluster is not None and args.local_cluster < 1:
+        raise InputError(f"invalid `--local-cluster`: {args.local_cluster}; give at least 1")
+    if args.scheduler is not None or args.local_cluster is not None:
         try:
-            from distributed import Client
+            from distributed import Client, LocalCluster
         except ImportError as exc:
             raise ImportError(
-                "--scheduler needs dask.distributed: pip install 'stewart[distributed]'"
+                "--scheduler and --local-cluster need dask.distributed: "
+                "pip install 'stewart[distributed]'"
             ) from exc
-        with Client(args.scheduler, timeout="30s") as client:
-            table = sweep(scenario, executor=client.get_executor(), **kwargs)
+        if args.local_cluster is not None:
+            cluster = LocalCluster(
+                n_workers=args.local_cluster,
+                threads_per_worker=1,
+                processes=True,
+                host="127.0.0.1",
+                dashboard_address=None,
+                worker_dashboard_address=None,
+            )
+            address = cluster
+        else:
+            cluster, address = None, args.scheduler
+        try:
+            with Client(address, timeout="30s") as client:
+                table = sweep(scenario, executor=client.get_executor(), **kwargs)
+        finally:
+            if cluster is not None:
+                cluster.close()
     elif args.workers is not None:
         import concurrent.futures as cf
 
