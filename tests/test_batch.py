@@ -201,7 +201,8 @@ def test_progress_is_reported_and_ends_at_the_total():
 
 @pytest.mark.skipif(not hasattr(signal, "SIGINT") or os.name == "nt", reason="POSIX signals")
 def test_ctrl_c_stops_a_batch_quickly_and_keeps_what_finished():
-    cases = [c.replace(duration=2.0) for c in varied_cases(2)] * 60  # ~1.7 s of work
+    # 400 two-second runs: about 3 s of CPU time on a free machine, far more when loaded.
+    cases = [c.replace(duration=2.0) for c in varied_cases(2)] * 200
     timer = threading.Timer(0.4, os.kill, (os.getpid(), signal.SIGINT))
     timer.start()
     t0 = time.perf_counter()
