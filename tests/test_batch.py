@@ -102,12 +102,24 @@ def test_task_space_errors_against_an_independent_computation():
     assert dp[-1] < 0.1 * dp[0] and theta[-1] < 0.1 * theta[0]
 
 
+def available_memory() -> float:
+    try:
+        with open("/proc/meminfo") as f:
+            info = {line.split(":")[0]: float(line.split()[1]) * 1024 for line in f}
+    except OSError:
+        return math.inf
+    return info.get("MemAvailable", math.inf) + info.get("SwapFree", 0.0)
+
+
 def test_a_record_that_cannot_fit_is_refused_before_the_run_with_its_size():
+    # 1e5 s at 1 kHz is 1e8 ticks, the most a run may have: 72 GB of full record.
+    if available_memory() > 60e9:
+        pytest.skip("this machine could hold the largest record a run may have")
     p = ideal()
     t0 = time.perf_counter()
     with pytest.raises(stewart.RecordTooLargeError) as info:
         stewart.simulate(
-            p, stewart.Trajectory.hold(p.home_pose), stewart.Controller.pd_plus(KP, KD), 1e9
+            p, stewart.Trajectory.hold(p.home_pose), stewart.Controller.pd_plus(KP, KD), 1e5
         )
     assert time.perf_counter() - t0 < 1.0
     assert isinstance(info.value, MemoryError) and isinstance(info.value, stewart.StewartError)
@@ -242,6 +254,21 @@ def test_every_core_object_round_trips_through_pickle_exactly():
             home, rng.normal(size=6) * 0.01, rng.normal(size=6) * 0.01, omega=2.1
         ),
         stewart.Trajectory.sampled(np.linspace(0, 2, 7), home + rng.normal(size=(7, 6)) * 0.01),
+    ]
+    knots = np.linspace(0, 2, 5)
+    poses = home + rng.normal(size=(5, 6)) * 0.01
+    rates = rng.normal(size=(5, 6)) * 0.01
+    trajectories += [
+        stewart.Trajectory.hermite(knots, poses, rates),
+        stewart.Trajectory.hermite(knots, poses, rates, rng.normal(size=(5, 6)) * 0.01),
+        stewart.Trajectory.per_axis_sine(0.002, rng.uniform(0, 2, 6), phase=0.3, offset=home),
+    ]
+    trajectories += [
+        stewart.Trajectory.sum([trajectories[0], trajectories[-1]]),
+        stewart.Trajectory.sequence(
+            [stewart.Trajectory.hold(home), stewart.Trajectory.kane(home, home + 0.01, 0.5, 1.5)],
+            [0.5],
+        ),
     ]
     for t in trajectories:
         back = round_trip(t)

@@ -48,9 +48,8 @@ impl Case {
                 ));
             }
         }
-        let ticks = check_run(&self.platform, &self.options, &self.record)?;
         crate::plant::Plant::new(self.platform.clone(), self.options.plant.clone())?;
-        Ok(ticks)
+        check_run(&self.platform, &self.options, &self.record)
     }
 
     /// Runs this case alone, as a batch of one would.

@@ -37,7 +37,9 @@ pub use simulator::{control_step, control_with, simulate, RunStatus, SimOptions,
 pub use batch::{run_batch, BatchControl, Case, CaseOutcome};
 pub use record::{RecordMode, RecordOptions, Summary};
 pub use simulator::{check_run, simulate_recorded};
-pub use trajectory::{JointReference, PoseSample, SampledTrajectory, TaskReference, Trajectory};
+pub use trajectory::{
+    HermiteTrajectory, JointReference, PoseSample, SampledTrajectory, TaskReference, Trajectory,
+};
 // Payload, perturbed platforms, dry friction and end stops (realism of the plant).
 pub use friction::{DryFriction, EndStop};
 pub use perturb::{Distribution, Perturbation, PerturbationSpec, Spread};

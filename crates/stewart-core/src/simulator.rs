@@ -5,7 +5,7 @@ use nalgebra::Vector6;
 use crate::actuator::ActuatorModel;
 use crate::controller::{ControlInput, Controller};
 use crate::dynamics::JointDynamics;
-use crate::error::{Error, Result};
+use crate::error::{num, Error, Result};
 use crate::kinematics::Pose;
 use crate::plant::{Event, Measurement, Plant, PlantOptions};
 use crate::platform::Platform;
@@ -23,13 +23,81 @@ pub fn control_step(
     reference: &JointReference,
 ) -> Result<(Vector6<f64>, f64)> {
     let model = platform.joint_dynamics(&measurement.pose)?;
-    Ok(control_with(
-        platform,
-        controller,
-        measurement,
-        reference,
-        &model,
-    ))
+    let (u, v) = control_with(platform, controller, measurement, reference, &model);
+    check_command(controller, &u, measurement, reference)?;
+    Ok((u, v))
+}
+
+/// Refuses a command with a non-finite entry (inputs so large that the law overflows),
+/// naming the controller, the leg and the measurement and reference it came from.
+pub fn check_command(
+    controller: &dyn Controller,
+    u: &Vector6<f64>,
+    measurement: &Measurement,
+    reference: &JointReference,
+) -> Result<()> {
+    match u.iter().position(|x| !x.is_finite()) {
+        None => Ok(()),
+        Some(i) => Err(Error::input(
+            "controller",
+            format!(
+                "`{}` gave a non-finite command ({} N on leg {}) for the measurement q = {:?}, \
+                 qd = {:?} and the reference q = {:?}, qd = {:?}, qdd = {:?}",
+                controller.name(),
+                u[i],
+                i + 1,
+                measurement.q.as_slice(),
+                measurement.qdot.as_slice(),
+                reference.q.as_slice(),
+                reference.qd.as_slice(),
+                reference.qdd.as_slice()
+            ),
+        )),
+    }
+}
+
+/// The number of control periods of `period` (s) in `duration` (s): refuses a duration that
+/// is not finite and positive, or not a whole number of periods within 1e-9 relative (naming
+/// the nearest valid durations), or more than 1e8 periods.
+pub fn whole_periods(duration: f64, period: f64) -> Result<usize> {
+    if !(duration.is_finite() && duration > 0.0) {
+        return Err(Error::input(
+            "duration",
+            format!("{duration} must be finite and positive (s)"),
+        ));
+    }
+    let n = duration / period;
+    if n > 1e8 {
+        return Err(Error::input(
+            "duration` and `control_rate",
+            format!(
+                "{} s at {} Hz is {} control periods, more than 1e8",
+                num(duration),
+                num(1.0 / period),
+                num(n)
+            ),
+        ));
+    }
+    let k = n.round();
+    if (n - k).abs() > 1e-9 * n || k < 1.0 {
+        let (lo, hi) = (n.floor(), n.floor() + 1.0);
+        let nearest = if lo >= 1.0 {
+            format!("{} s or {} s", num(lo * period), num(hi * period))
+        } else {
+            format!("{} s", num(hi * period))
+        };
+        return Err(Error::input(
+            "duration",
+            format!(
+                "{} s is {} control periods of {} s, not a whole number; the nearest valid \
+                 durations are {nearest}",
+                num(duration),
+                num(n),
+                num(period)
+            ),
+        ));
+    }
+    Ok(k as usize)
 }
 
 /// [`control_step`] with the joint-space model at the measured pose already built.
@@ -193,27 +261,13 @@ pub fn check_run(
     record: &RecordOptions,
 ) -> Result<usize> {
     let tc = options.plant.control_period;
-    if !(options.duration.is_finite() && options.duration >= 0.0) {
-        return Err(Error::input(
-            "duration",
-            format!("{} must be finite and non-negative (s)", options.duration),
-        ));
-    }
     if !(tc.is_finite() && tc > 0.0) {
         return Err(Error::input(
             "control_period",
             format!("{tc} must be finite and positive (s)"),
         ));
     }
-    let ticks = (options.duration / tc).round();
-    // Tick times k·T_c stay exact integers in f64 below 2^53.
-    if ticks >= 2f64.powi(53) {
-        return Err(Error::input(
-            "duration",
-            format!("{} s is too many control periods", options.duration),
-        ));
-    }
-    let ticks = ticks as usize;
+    let ticks = whole_periods(options.duration, tc)?;
     if options.continuous_control && platform.actuator.has_states() {
         return Err(Error::input(
             "continuous_control",
@@ -265,9 +319,10 @@ pub fn simulate_recorded(
     interrupt: &mut dyn FnMut(f64) -> bool,
     interrupt_every: usize,
 ) -> Result<SimResult> {
-    let ticks = check_run(platform, options, record)?;
     let tc = options.plant.control_period;
+    // The plant first: it refuses a bad control period before the duration is divided by it.
     let mut plant = Plant::new(platform.clone(), options.plant.clone())?;
+    let ticks = check_run(platform, options, record)?;
     let start = trajectory.sample(0.0).to_task();
     let pose0 = options.initial_pose.unwrap_or(start.pose);
     let twist0 = options
@@ -313,6 +368,33 @@ pub fn simulate_recorded(
             qd: legs.rates(&task.twist),
             qdd: legs.accelerations(&task.twist, &task.accel),
         };
+        if let Some(what) = [
+            ("q", &reference.q),
+            ("qd", &reference.qd),
+            ("qdd", &reference.qdd),
+        ]
+        .iter()
+        .find(|(_, v)| !v.iter().all(|x| x.is_finite()))
+        {
+            let cause = Error::input(
+                "trajectory",
+                format!(
+                    "its joint reference `{}` is not finite at t = {} s ({:?}): its pose, rate \
+                     or acceleration overflows",
+                    what.0,
+                    num(t),
+                    what.1.as_slice()
+                ),
+            );
+            status = RunStatus::Stopped {
+                time: t,
+                event: Event::NonFiniteSignal {
+                    leg: None,
+                    cause: Box::new(cause),
+                },
+            };
+            break;
+        }
         let stop = |e: Error| match e {
             Error::Simulation { time, event } => RunStatus::Stopped { time, event },
             other => RunStatus::Stopped {
@@ -330,6 +412,16 @@ pub fn simulate_recorded(
             }
         };
         let (u, lyap) = control_with(platform, controller, &meas, &reference, &model);
+        if let Err(cause) = check_command(controller, &u, &meas, &reference) {
+            status = RunStatus::Stopped {
+                time: t,
+                event: Event::NonFiniteSignal {
+                    leg: u.iter().position(|x| !x.is_finite()).map(|i| i + 1),
+                    cause: Box::new(cause),
+                },
+            };
+            break;
+        }
         let state = *plant.state();
         let (q, qd) = plant.true_joint_state()?;
         let pose = state.pose();

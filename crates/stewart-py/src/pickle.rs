@@ -6,8 +6,8 @@ use nalgebra::{Matrix3, Vector3, Vector6};
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 use stewart_core::{
-    ComputedTorque, Disturbance, JointReference, Measurement, PdGravity, PdPlus, Pose,
-    SampledTrajectory, SensorOptions, SlotineLi, Trajectory,
+    ComputedTorque, Disturbance, HermiteTrajectory, JointReference, Measurement, PdGravity, PdPlus,
+    Pose, SampledTrajectory, SensorOptions, SlotineLi, Trajectory,
 };
 
 use crate::control::{Law, PyController, PyMeasurement};
@@ -59,6 +59,145 @@ pub fn trajectory_state<'py>(py: Python<'py>, t: &Trajectory) -> PyResult<Bound<
         Trajectory::Sampled(s) => ("sampled", s.times().to_vec(), rows(s.poses()))
             .into_pyobject(py)?
             .into_any(),
+        Trajectory::Hermite(h) => {
+            let (times, poses, rates, accels) = h.knots();
+            (
+                "hermite",
+                times.to_vec(),
+                rows(poses),
+                rows(rates),
+                accels.map(rows),
+            )
+                .into_pyobject(py)?
+                .into_any()
+        }
+        Trajectory::PerAxisSine {
+            offset,
+            amplitude,
+            frequency,
+            phase,
+        } => (
+            "per_axis_sine",
+            v6(offset),
+            v6(amplitude),
+            v6(frequency),
+            v6(phase),
+        )
+            .into_pyobject(py)?
+            .into_any(),
+        Trajectory::Sum(terms) => {
+            let states = terms
+                .iter()
+                .map(|x| trajectory_state(py, x))
+                .collect::<PyResult<Vec<_>>>()?;
+            ("sum", states).into_pyobject(py)?.into_any()
+        }
+        Trajectory::Sequence {
+            segments,
+            switch_times,
+        } => {
+            let states = segments
+                .iter()
+                .map(|x| trajectory_state(py, x))
+                .collect::<PyResult<Vec<_>>>()?;
+            ("sequence", states, switch_times.clone())
+                .into_pyobject(py)?
+                .into_any()
+        }
+        #[allow(unreachable_patterns)]
+        other => {
+            return Err(input_error(
+                py,
+                "trajectory",
+                format!("{other:?} cannot be pickled yet"),
+            ))
+        }
+    })
+}
+
+/// The trajectory of a pickled state (recursive for sums and sequences).
+fn trajectory_from_state(py: Python<'_>, state: &Bound<'_, PyAny>) -> PyResult<Trajectory> {
+    let tag: String = state.get_item(0)?.extract()?;
+    Ok(match tag.as_str() {
+        "hold" => {
+            let (_, p): (String, Vec<f64>) = state.extract()?;
+            Trajectory::Hold(to_v6(py, p, "pose")?)
+        }
+        "kane" => {
+            let (_, s, e, t0, tf): (String, Vec<f64>, Vec<f64>, f64, f64) = state.extract()?;
+            Trajectory::kane(to_v6(py, s, "start")?, to_v6(py, e, "end")?, t0, tf).py_err(py)?
+        }
+        "ramp_sine" => {
+            let (_, base, a, b, omega): (String, Vec<f64>, Vec<f64>, Vec<f64>, f64) =
+                state.extract()?;
+            Trajectory::RampSine {
+                base: to_v6(py, base, "base")?,
+                a: to_v6(py, a, "a")?,
+                b: to_v6(py, b, "b")?,
+                omega,
+            }
+        }
+        "sampled" => {
+            let (_, t, p): (String, Vec<f64>, Vec<Vec<f64>>) = state.extract()?;
+            Trajectory::Sampled(SampledTrajectory::new(t, to_rows(py, p, "poses")?).py_err(py)?)
+        }
+        "hermite" => {
+            #[allow(clippy::type_complexity)]
+            let (_, t, p, r, a): (
+                String,
+                Vec<f64>,
+                Vec<Vec<f64>>,
+                Vec<Vec<f64>>,
+                Option<Vec<Vec<f64>>>,
+            ) = state.extract()?;
+            let accels = a.map(|a| to_rows(py, a, "accels")).transpose()?;
+            Trajectory::Hermite(
+                HermiteTrajectory::new(
+                    t,
+                    to_rows(py, p, "poses")?,
+                    to_rows(py, r, "rates")?,
+                    accels,
+                )
+                .py_err(py)?,
+            )
+        }
+        "per_axis_sine" => {
+            let (_, o, a, f, ph): (String, Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>) =
+                state.extract()?;
+            Trajectory::PerAxisSine {
+                offset: to_v6(py, o, "offset")?,
+                amplitude: to_v6(py, a, "amplitude")?,
+                frequency: to_v6(py, f, "frequency")?,
+                phase: to_v6(py, ph, "phase")?,
+            }
+        }
+        "sum" => {
+            let (_, terms): (String, Vec<Bound<'_, PyAny>>) = state.extract()?;
+            Trajectory::Sum(
+                terms
+                    .iter()
+                    .map(|x| trajectory_from_state(py, x))
+                    .collect::<PyResult<_>>()?,
+            )
+        }
+        "sequence" => {
+            let (_, segments, switch_times): (String, Vec<Bound<'_, PyAny>>, Vec<f64>) =
+                state.extract()?;
+            Trajectory::Sequence {
+                segments: segments
+                    .iter()
+                    .map(|x| trajectory_from_state(py, x))
+                    .collect::<PyResult<_>>()?,
+                switch_times,
+            }
+        }
+        other => {
+            return Err(input_error(
+                py,
+                "trajectory",
+                format!("unknown kind {other:?}"),
+            ))
+        }
     })
 }
 
@@ -137,42 +276,7 @@ pub fn restore<'py>(
 ) -> PyResult<Bound<'py, PyAny>> {
     match kind {
         "trajectory" => {
-            let tag: String = state.get_item(0)?.extract()?;
-            let inner = match tag.as_str() {
-                "hold" => {
-                    let (_, p): (String, Vec<f64>) = state.extract()?;
-                    Trajectory::Hold(to_v6(py, p, "pose")?)
-                }
-                "kane" => {
-                    let (_, s, e, t0, tf): (String, Vec<f64>, Vec<f64>, f64, f64) =
-                        state.extract()?;
-                    Trajectory::kane(to_v6(py, s, "start")?, to_v6(py, e, "end")?, t0, tf)
-                        .py_err(py)?
-                }
-                "ramp_sine" => {
-                    let (_, base, a, b, omega): (String, Vec<f64>, Vec<f64>, Vec<f64>, f64) =
-                        state.extract()?;
-                    Trajectory::RampSine {
-                        base: to_v6(py, base, "base")?,
-                        a: to_v6(py, a, "a")?,
-                        b: to_v6(py, b, "b")?,
-                        omega,
-                    }
-                }
-                "sampled" => {
-                    let (_, t, p): (String, Vec<f64>, Vec<Vec<f64>>) = state.extract()?;
-                    Trajectory::Sampled(
-                        SampledTrajectory::new(t, to_rows(py, p, "poses")?).py_err(py)?,
-                    )
-                }
-                other => {
-                    return Err(input_error(
-                        py,
-                        "trajectory",
-                        format!("unknown kind {other:?}"),
-                    ))
-                }
-            };
+            let inner = trajectory_from_state(py, state)?;
             Ok(Bound::new(py, PyTrajectory { inner })?.into_any())
         }
         "controller" => {
