@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import math
+import multiprocessing as mp
 
 import numpy as np
 import pandas as pd
@@ -124,7 +125,8 @@ def test_monte_carlo_through_perturbed_platforms_and_payloads():
 def test_an_executor_gives_the_local_table():
     vary = {"controller.kp": uniform(2000.0, 6000.0)}
     local = stewart.sweep(base_case(), vary, samples=6, seed=5)
-    with cf.ProcessPoolExecutor(max_workers=2) as pool:
+    # spawn: no fork of a process that has run thread pools
+    with cf.ProcessPoolExecutor(max_workers=2, mp_context=mp.get_context("spawn")) as pool:
         remote = stewart.sweep(base_case(), vary, samples=6, seed=5, executor=pool, chunk_size=2)
     pd.testing.assert_frame_equal(local, remote)
 

@@ -389,8 +389,11 @@ def _sweep_run(args: argparse.Namespace) -> int:
                 cluster.close()
     elif args.workers is not None:
         import concurrent.futures as cf
+        import multiprocessing as mp
 
-        with cf.ProcessPoolExecutor(max_workers=args.workers) as pool:
+        # spawn: never fork a process that has run thread pools
+        context = mp.get_context("spawn")
+        with cf.ProcessPoolExecutor(max_workers=args.workers, mp_context=context) as pool:
             table = sweep(scenario, executor=pool, **kwargs)
     else:
         table = sweep(scenario, **kwargs)
