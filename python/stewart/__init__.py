@@ -6,6 +6,12 @@ origin and the angular velocity, both in the base frame; joint space is the six 
 ``q`` and the axial leg forces ``u``.
 """
 
+# Workspace: pose checks, maps, travel ranges (stewart.workspace).
+# Hardware-in-the-loop serving: stewart.hil.Server, stewart.hil.Client.
+from stewart import (
+    hil,  # noqa: E402
+    workspace,  # noqa: E402
+)
 from stewart._core import (
     DEFAULT_CONTROL_PERIOD,
     DEFAULT_CONTROL_RATE,
@@ -96,4 +102,6 @@ __all__ = [
     "load",
     "rotation_matrix",
     "simulate",
+    "workspace",
+    "hil",
 ]

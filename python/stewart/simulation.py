@@ -30,6 +30,7 @@ def simulate(
     current_bandwidth: float | None = None,
     continuous_control: bool = False,
     on_event: Literal["raise", "return"] = "raise",
+    check_reference: bool = False,
     record: Literal["full", "summary"] = "full",
     record_every: int = 1,
     summary_window: tuple[float, float] | None = None,
@@ -52,6 +53,11 @@ def simulate(
     (:class:`stewart.events.Event`) and the partial ``result``; with ``"return"`` the result
     says so in ``status`` and ``event``. Ctrl-C raises ``KeyboardInterrupt``.
 
+    With ``check_reference`` the reference is first checked against every limit at each
+    control tick (:meth:`~stewart.Platform.check_trajectory`) and, like ``initial_pose``,
+    refused with :class:`~stewart.UnreachablePoseError` (κ: :class:`~stewart.SingularityError`)
+    naming the first time and the leg.
+
     ``record="full"`` keeps every tick's row (every ``record_every``-th with decimation);
     ``record="summary"`` keeps only ``result.summary`` (constant memory). Every result has the
     summary metrics, computed in Rust over every tick; the error metrics cover
@@ -64,6 +70,17 @@ def simulate(
     if not np.isfinite(rate) or rate <= 0:
         raise _input_error("control_rate", f"{control_rate} must be a positive rate in Hz")
     duration = _real(duration, "duration")
+    if check_reference:
+        from stewart.workspace import check_reference as _check_reference
+
+        _check_reference(
+            platform,
+            trajectory,
+            duration,
+            control_rate=rate,
+            kappa_max=kappa_max,
+            initial_pose=initial_pose,
+        )
     arrays, (status, time, event, message), summary = _core.simulate(
         platform,
         trajectory,

@@ -11,6 +11,8 @@ pub mod defaults;
 pub mod dynamics;
 pub mod error;
 pub mod friction;
+// Hardware-in-the-loop server (UDP).
+pub mod hil;
 pub mod kinematics;
 pub mod lu6;
 pub mod perturb;
@@ -22,6 +24,7 @@ pub mod simulator;
 #[cfg(test)]
 mod test_states;
 pub mod trajectory;
+pub mod workspace;
 
 pub use actuator::{ActuatorModel, CurrentLoop, Drive, IdealActuator};
 pub use controller::{ComputedTorque, ControlInput, Controller, PdGravity, PdPlus, SlotineLi};
@@ -35,7 +38,7 @@ pub use platform::{Actuator, DcMotorParams, LegParams, Platform};
 pub use simulator::{control_step, control_with, simulate, RunStatus, SimOptions, SimResult};
 // Recording options, summary metrics and batches.
 pub use batch::{run_batch, BatchControl, Case, CaseOutcome};
-pub use record::{RecordMode, RecordOptions, Summary};
+pub use record::{RecordMode, RecordOptions, Summary as RunSummary};
 pub use simulator::{check_run, simulate_recorded};
 pub use trajectory::{
     HermiteTrajectory, JointReference, PoseSample, SampledTrajectory, TaskReference, Trajectory,
@@ -44,3 +47,4 @@ pub use trajectory::{
 pub use friction::{DryFriction, EndStop};
 pub use perturb::{Distribution, Perturbation, PerturbationSpec, Spread};
 pub use platform::{Design, ParameterWarning};
+pub use workspace::{Checker, Limit, Limits, PoseCheck, Summary};

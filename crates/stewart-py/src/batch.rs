@@ -10,7 +10,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
 use stewart_core::{
     run_batch, BatchControl, Case, CaseOutcome, Pose, RecordMode, RecordOptions, RunStatus,
-    SimOptions, SimResult, Summary,
+    RunSummary as Summary, SimOptions, SimResult,
 };
 
 use crate::control::PyController;
