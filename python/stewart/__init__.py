@@ -51,6 +51,7 @@ from stewart.errors import (
     UnreachablePoseError,
 )
 from stewart.events import Event
+from stewart.linearize import LinearModel, Mode, linearize, static_stiffness
 from stewart.results import SimulationResult, load
 from stewart.simulation import simulate
 
@@ -81,7 +82,9 @@ __all__ = [
     "Event",
     "InputError",
     "JointReference",
+    "LinearModel",
     "Measurement",
+    "Mode",
     "ParameterError",
     "ParameterWarning",
     "Plant",
@@ -99,9 +102,11 @@ __all__ = [
     "angular_velocity_to_euler_rates",
     "euler_angles",
     "euler_rates_to_angular_velocity",
+    "linearize",
     "load",
     "rotation_matrix",
     "simulate",
+    "static_stiffness",
     "workspace",
     "hil",
 ]

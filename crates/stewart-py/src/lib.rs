@@ -10,6 +10,7 @@ pub mod errors;
 mod pickle;
 // Hardware-in-the-loop server.
 mod hil;
+mod linearize;
 mod platform;
 mod sim;
 mod trajectory;
@@ -79,5 +80,9 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(hil::hil_encode, m)?)?;
     m.add_function(wrap_pyfunction!(hil::hil_decode, m)?)?;
     m.add_function(wrap_pyfunction!(hil::hil_measurement, m)?)?;
+    // Linearization (python/stewart/linearize.py).
+    m.add_function(wrap_pyfunction!(linearize::linearize_plant, m)?)?;
+    m.add_function(wrap_pyfunction!(linearize::law_jacobian, m)?)?;
+    m.add_function(wrap_pyfunction!(linearize::zoh, m)?)?;
     Ok(())
 }
