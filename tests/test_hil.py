@@ -158,8 +158,8 @@ def test_lockstep_session_is_bit_identical_to_simulate() -> None:
         if name == "lyapunov":
             assert np.isnan(r.arrays[name]).all()  # the plant does not know the law
             continue
-        if name in ("pose_desired", "pose_measured"):
-            continue
+        if name in ("pose_desired", "pose_measured", "position_error", "orientation_error"):
+            continue  # the trajectory and the controller's pose: simulate's record only
         assert np.array_equal(r.arrays[name], arr), name
     assert np.array_equal(r.arrays["command"], ref.force)
     assert (r.arrays["command_seq"] == np.arange(301)).all()

@@ -24,6 +24,7 @@ BUILTIN_BASE = {
     stewart.InputError: ValueError,
     stewart.ConvergenceError: RuntimeError,
     stewart.SimulationError: RuntimeError,
+    stewart.RecordTooLargeError: MemoryError,
 }
 
 

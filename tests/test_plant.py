@@ -39,12 +39,18 @@ def loop_of_steps(platform, controller, trajectory, ticks, *, pose, substeps, **
         u = controller.update(m, ref)
         state = plant.state
         energy = plant.energy()
+        desired = trajectory.sample(t)[0]
+        r_d = stewart.rotation_matrix(desired[3:])
+        r_true = stewart.rotation_matrix(state.pose[3:])
         record = {
             "time": t,
             "pose": state.pose,
             "twist": state.twist,
-            "pose_desired": trajectory.sample(t)[0],
+            "pose_desired": desired,
             "pose_measured": m.pose,
+            "position_error": np.linalg.norm(state.pose[:3] - desired[:3]),
+            # |R_d − R|_F = 2√2 sin(θ/2), θ the angle of R_dᵀ R (docs/batch.md).
+            "orientation_error": 2 * np.arcsin(np.linalg.norm(r_d - r_true) / (2 * np.sqrt(2))),
             "q_desired": ref.q,
             "qd_desired": ref.qd,
             "qdd_desired": ref.qdd,
@@ -115,11 +121,17 @@ def test_a_python_loop_of_plant_steps_is_the_batch_run_exactly(platform, plant_k
     assert batch.completed and len(batch) == ticks + 1
     assert set(loop) == set(batch.arrays)
     for name, value in loop.items():
+        if name in ("position_error", "orientation_error"):  # computed another way here
+            np.testing.assert_allclose(value, batch.arrays[name], rtol=1e-9, atol=1e-15)
+            continue
         assert np.array_equal(value, batch.arrays[name]), name
     # The Recorder does the same bookkeeping, and saves the same metadata.
     recorded = record_loop(platform, pd_plus(), CASE2, ticks, START_2MM, substeps, plant_kw)
     assert set(recorded.arrays) == set(batch.arrays)
     for name, value in recorded.arrays.items():
+        if name in ("position_error", "orientation_error"):  # NumPy's products, not the core's
+            np.testing.assert_allclose(value, batch.arrays[name], rtol=1e-9, atol=1e-15)
+            continue
         assert np.array_equal(value, batch.arrays[name]), name
     assert recorded.metadata == batch.metadata
     if "sensors" in plant_kw:

@@ -43,6 +43,7 @@ from stewart.errors import (
     InputError,
     ParameterError,
     ParameterWarning,
+    RecordTooLargeError,
     SimulationError,
     SingularityError,
     StewartError,
@@ -54,7 +55,17 @@ from stewart.linearize import LinearModel, Mode, linearize, static_stiffness
 from stewart.results import Recorder, SimulationResult, load
 from stewart.simulation import simulate
 
+# isort: split
+# Batches and sweeps (docs/batch.md).
+from stewart.batch import Case, simulate_batch
+from stewart.sweep import sweep, sweep_stats
+
 __all__ = [
+    "Case",
+    "RecordTooLargeError",
+    "simulate_batch",
+    "sweep",
+    "sweep_stats",
     "DEFAULT_CONTROL_PERIOD",
     "DEFAULT_CONTROL_RATE",
     "DEFAULT_CURRENT_BANDWIDTH",

@@ -623,12 +623,15 @@ def simulate(
     check_signals: bool = True,
     model: Platform | None = None,
     command_delay: int = 0,
-) -> tuple[dict[str, _Array], tuple[str, float, Event | None, str]]:
+    record: str = "full",
+    record_every: int = 1,
+    summary_window: tuple[float, float] | None = None,
+) -> tuple[dict[str, _Array], tuple[str, float, Event | None, str], dict[str, Any]]:
     """Runs the closed loop in Rust with the GIL released.
 
-    Returns ``(arrays, (kind, time, event, message))``: a dict of numpy arrays and the run
-    status; ``event`` (a :class:`stewart.events.Event`) and the error ``message`` are set when
-    an event stopped the run.
+    Returns ``(arrays, (kind, time, event, message), summary)``: a dict of numpy arrays (empty
+    with ``record="summary"``), the run status (``event``, a :class:`stewart.events.Event`, and
+    the error ``message`` are set when an event stopped the run) and the summary metrics.
     """
 
 # workspace maps (wrapped by stewart.workspace)
@@ -766,3 +769,16 @@ def _law_jacobian(platform: Platform, controller: Controller, pose: ArrayLike) -
 
 def _zoh(a: ArrayLike, b: ArrayLike, period: float) -> tuple[_Array, _Array]:
     """Zero-order-hold discretisation ``(Φ, Γ)`` of ``(A, B)`` over ``period``."""
+
+# Batches and pickling (docs/batch.md).
+def simulate_batch(
+    cases: Sequence[dict[str, Any]],
+    threads: int | None = None,
+    progress: Callable[[int, int], object] | None = None,
+    check_signals: bool = True,
+    poll: float = 0.02,
+) -> list[tuple[dict[str, _Array] | None, tuple[str, float, Event | None, str], dict[str, Any]]]:
+    """Runs the cases (dicts of ``simulate``'s arguments) on a rayon pool, GIL released."""
+
+def _restore(kind: str, state: Any) -> Any:
+    """Rebuilds a pickled core object."""

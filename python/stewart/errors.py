@@ -15,6 +15,7 @@ __all__ = [
     "InputError",
     "ParameterError",
     "ParameterWarning",
+    "RecordTooLargeError",
     "SimulationError",
     "SingularityError",
     "StewartError",
@@ -101,6 +102,12 @@ def _rebuild_simulation_error(
 
 class InputError(StewartError, ValueError):
     """An array argument has the wrong shape, or contains NaN or infinity."""
+
+
+class RecordTooLargeError(StewartError, MemoryError):
+    """A run's full record would not fit in memory; refused before the run starts, with the
+    size it would need. Record the summary only (``record="summary"``, constant memory) or
+    every N-th tick (``record_every=N``)."""
 
 
 # --- Warnings ---------------------------------------------------------------------------------

@@ -23,6 +23,23 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
     from stewart import _core
+#: The summary metrics every result carries (``result.summary``), computed in Rust over every
+#: tick whatever is recorded: name -> (unit, description). Error metrics cover the summary
+#: window (default: the whole run) and are NaN when no tick fell in it.
+SUMMARY: dict[str, tuple[str, str]] = {
+    "ticks": ("", "control ticks run"),
+    "window_ticks": ("", "ticks inside the summary window"),
+    "max_joint_error": ("m", "max |q - q_desired| over legs and window"),
+    "rms_joint_error": ("m", "RMS of q - q_desired over legs and window"),
+    "max_position_error": ("m", "max task-space position error over the window"),
+    "max_orientation_error": ("rad", "max task-space orientation error over the window"),
+    "max_force": ("N", "max |commanded leg force|"),
+    "max_current": ("A", "max |armature current|"),
+    "max_voltage": ("V", "max |armature voltage| (mean over a period)"),
+    "time_at_voltage_limit": ("s", "time with a leg's period-mean voltage at +-V_max"),
+    "time_at_current_limit": ("s", "time with a leg's current at its limit"),
+    "end_stop_contacts": ("", "end-stop contacts"),
+}
 
 #: Per-tick arrays of a result: name -> (unit, description). Rows are control ticks.
 ARRAYS: dict[str, tuple[str, str]] = {
@@ -31,6 +48,8 @@ ARRAYS: dict[str, tuple[str, str]] = {
     "twist": ("m/s, rad/s", "true twist [v; w], both in the base frame"),
     "pose_desired": ("m, rad", "the trajectory's pose at t_k"),
     "pose_measured": ("m, rad", "the pose the controller used: true, or estimated by FK"),
+    "position_error": ("m", "task-space position error |P - P_desired|"),
+    "orientation_error": ("rad", "task-space orientation error, the angle of R_desired^T R"),
     "q_desired": ("m", "desired leg lengths"),
     "qd_desired": ("m/s", "desired leg rates"),
     "qdd_desired": ("m/s^2", "desired leg accelerations"),
@@ -69,6 +88,9 @@ class SimulationResult:
     (the parameter file as a dict), ``actuator``, ``trajectory`` (its ``description``),
     ``control_rate`` (Hz), ``substeps``, ``duration`` (s), ``sensors`` and, for a scenario,
     ``scenario``; every value is plain JSON.
+    In a batch ``status`` may also be ``"failed"`` (the case could not run: ``stop_reason``
+    says why) or ``"not_run"`` (the batch was cancelled first). ``summary`` holds the metrics
+    of :data:`SUMMARY`; ``arrays`` is empty for a run recorded with ``record="summary"``.
     """
 
     arrays: dict[str, np.ndarray]
@@ -81,6 +103,7 @@ class SimulationResult:
     #: End-stop contacts (events of kind ``end_stop_contact``: time of entry, leg, deepest
     #: signed depth), in order of entry; empty without end stops.
     contacts: list[Event] = field(default_factory=list)
+    summary: dict[str, Any] = field(default_factory=dict)
 
     def __getattr__(self, name: str) -> np.ndarray:
         arrays: dict[str, np.ndarray] = self.__dict__.get("arrays", {})
@@ -117,10 +140,10 @@ class SimulationResult:
         return float(np.abs(self.error[sel]).max())
 
     def __len__(self) -> int:
-        return len(self.arrays["time"])
+        return len(self.arrays.get("time", ()))
 
     def __repr__(self) -> str:
-        t = self.arrays["time"]
+        t = self.arrays.get("time", np.empty(0))
         end = f"{t[-1]:.3f} s" if len(t) else "no samples"
         extra = (
             f", stopped at {self.stop_time} s: {self.stop_reason}"
@@ -142,6 +165,7 @@ class SimulationResult:
             "event": None if self.event is None else self.event.to_dict(),
             "metadata": self.metadata,
             "contacts": [c.to_dict() for c in self.contacts],
+            "summary": self.summary,
         }
         # A file object, so that NumPy does not append ".npz" to another suffix.
         payload: dict[str, Any] = {"__meta__": np.array(json.dumps(meta)), **self.arrays}
@@ -265,6 +289,7 @@ def load(path: str | Path) -> SimulationResult:
             metadata=meta.get("metadata", {}),
             event=None if meta.get("event") is None else Event.from_dict(meta["event"]),
             contacts=[Event.from_dict(c) for c in meta.get("contacts", [])],
+            summary=meta.get("summary", {}),
         )
     except InputError:
         raise
@@ -374,7 +399,7 @@ class Recorder:
     ) -> None:
         """Records the tick of ``measurement`` (the plant's current tick) and the ``command``
         about to be applied (N, or A or V for the plant's command kind)."""
-        from stewart import InputError, JointReference
+        from stewart import InputError, JointReference, rotation_matrix
 
         plant = self.plant
         t = measurement.time
@@ -395,12 +420,19 @@ class Recorder:
         state = plant.state
         energy = plant.energy()
         nan6 = np.full(6, math.nan)
+        desired = nan6 if self.trajectory is None else self.trajectory.sample(t)[0]
         row = {
             "time": t,
             "pose": state.pose,
             "twist": state.twist,
-            "pose_desired": nan6 if self.trajectory is None else self.trajectory.sample(t)[0],
+            "pose_desired": desired,
             "pose_measured": measurement.pose,
+            "position_error": math.nan
+            if self.trajectory is None
+            else float(np.linalg.norm(state.pose[:3] - desired[:3])),
+            "orientation_error": math.nan
+            if self.trajectory is None
+            else _rotation_angle(rotation_matrix(desired[3:]).T @ rotation_matrix(state.pose[3:])),
             "q_desired": reference.q,
             "qd_desired": reference.qd,
             "qdd_desired": reference.qdd,
@@ -442,4 +474,22 @@ class Recorder:
         return SimulationResult(arrays=arrays, status=status, metadata=meta)
 
 
-_SCALARS = {"time", "energy", "actuator_energy", "lyapunov"}
+def _rotation_angle(r: np.ndarray) -> float:
+    """The angle (rad) of the rotation ``r``: atan2 of its skew part's size and its trace, which
+    stays accurate near 0 and near pi (as the core computes the orientation error)."""
+    s = 0.5 * np.sqrt(
+        (r[2, 1] - r[1, 2]) ** 2 + (r[0, 2] - r[2, 0]) ** 2 + (r[1, 0] - r[0, 1]) ** 2
+    )
+    return float(np.arctan2(s, 0.5 * (np.trace(r) - 1.0)))
+
+
+_SCALARS = {
+    "time",
+    "position_error",
+    "orientation_error",
+    "energy",
+    "actuator_energy",
+    "lyapunov",
+}
+
+_LABELS["pose_desired"] = _LABELS["pose"]

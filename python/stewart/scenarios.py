@@ -211,10 +211,20 @@ class Scenario:
             prefix=f"scenario {self.name!r}: ",
         )
 
-    def run(self, *, on_event: str = "raise", check_reference: bool = True) -> SimulationResult:
+    def run(
+        self,
+        *,
+        on_event: str = "raise",
+        check_reference: bool = True,
+        record: str = "full",
+        record_every: int = 1,
+        summary_window: tuple[float, float] | None = None,
+    ) -> SimulationResult:
         """Runs the scenario. With ``check_reference`` an unreachable reference is refused
         before the run (:meth:`check_reachable`); an event during the run raises
-        :class:`~stewart.SimulationError` (``on_event="raise"``) or ends the result early."""
+        :class:`~stewart.SimulationError` (``on_event="raise"``) or ends the result early.
+        ``record``, ``record_every`` and ``summary_window`` are those of
+        :func:`stewart.simulate` (docs/batch.md)."""
         if check_reference:
             self.check_reachable()
         result = simulate(
@@ -234,6 +244,9 @@ class Scenario:
             on_event=on_event,  # type: ignore[arg-type]
             model=self.model,
             command_delay=self.command_delay,
+            record=record,  # type: ignore[arg-type]
+            record_every=record_every,
+            summary_window=summary_window,
         )
         result.metadata["scenario"] = self.name
         return result

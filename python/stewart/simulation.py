@@ -33,6 +33,9 @@ def simulate(
     check_reference: bool = False,
     model: _core.Platform | None = None,
     command_delay: int = 0,
+    record: Literal["full", "summary"] = "full",
+    record_every: int = 1,
+    summary_window: tuple[float, float] | None = None,
 ) -> SimulationResult:
     """Runs ``controller`` against the plant along ``trajectory`` for ``duration`` seconds.
 
@@ -65,6 +68,12 @@ def simulate(
     control tick (:meth:`~stewart.Platform.check_trajectory`) and, like ``initial_pose``,
     refused with :class:`~stewart.UnreachablePoseError` (κ: :class:`~stewart.SingularityError`)
     naming the first time and the leg.
+
+    ``record="full"`` keeps every tick's row (every ``record_every``-th with decimation);
+    ``record="summary"`` keeps only ``result.summary`` (constant memory). Every result has the
+    summary metrics, computed in Rust over every tick; the error metrics cover
+    ``summary_window = (t_from, t_to)`` s (default: the whole run). A full record that cannot
+    fit in memory is refused before the run with :class:`~stewart.RecordTooLargeError`.
     """
     if not isinstance(on_event, str) or on_event not in ("raise", "return"):
         raise _input_error("on_event", f"{on_event!r}; expected 'raise' or 'return'")
@@ -83,7 +92,7 @@ def simulate(
             kappa_max=kappa_max,
             initial_pose=initial_pose,
         )
-    arrays, (status, time, event, message) = _core.simulate(
+    arrays, (status, time, event, message), summary = _core.simulate(
         platform,
         trajectory,
         controller,
@@ -101,17 +110,16 @@ def simulate(
         check_signals=threading.current_thread() is threading.main_thread(),
         model=model,
         command_delay=command_delay,
+        record=record,
+        record_every=record_every,
+        summary_window=summary_window,
     )
-    contacts = arrays.pop("contacts", [])
-    result = SimulationResult(
-        arrays=arrays,
-        status=status,
-        stop_time=None if status == "completed" else time,
-        stop_leg=None if event is None else event.leg,
-        stop_reason="interrupted" if status == "interrupted" else (event.message if event else ""),
-        event=event,
-        contacts=list(contacts),
-        metadata=run_metadata(
+    result = make_result(
+        arrays,
+        (status, time, event, message),
+        summary,
+        record,
+        run_metadata(
             platform,
             controller,
             trajectory,
@@ -127,6 +135,36 @@ def simulate(
         err.result = result  # type: ignore[attr-defined]
         raise err
     return result
+
+
+def make_result(
+    arrays: dict[str, np.ndarray] | None,
+    status: tuple[str, float, Any, str],
+    summary: dict[str, Any],
+    record: str,
+    metadata: dict[str, Any],
+) -> SimulationResult:
+    """A :class:`SimulationResult` from what the core returns for one run: its arrays, its
+    status ``(kind, time, event, message)`` and its summary."""
+    kind, time, event, message = status
+    contacts = [] if arrays is None else list(arrays.pop("contacts", []))
+    if kind == "interrupted":
+        reason = "interrupted"
+    elif event is not None:
+        reason = event.message
+    else:
+        reason = message
+    return SimulationResult(
+        arrays={} if arrays is None or record == "summary" else arrays,
+        status=kind,
+        stop_time=None if kind in ("completed", "failed", "not_run") else time,
+        stop_leg=None if event is None else event.leg,
+        stop_reason=reason,
+        event=event,
+        contacts=contacts,
+        metadata=metadata,
+        summary=summary,
+    )
 
 
 def _real(value: Any, name: str) -> float:

@@ -9,6 +9,10 @@ use crate::error::{num, Error, Result};
 use crate::kinematics::Pose;
 use crate::plant::{Event, Measurement, Plant, PlantOptions};
 use crate::platform::Platform;
+use crate::record::{
+    check_record_fits, orientation_error, RecordMode, RecordOptions, Summary, SummaryAccumulator,
+    TickSample,
+};
 use crate::trajectory::{JointReference, Trajectory};
 
 /// One controller update from a measurement: the command and the law's Lyapunov function.
@@ -160,7 +164,9 @@ impl Default for SimOptions {
     }
 }
 
-/// The record of a run, one row per control tick `t_k = k T_c` (the state before `u_k` acts).
+/// The record of a run, one row per recorded control tick `t_k = k T_c` (the state before
+/// `u_k` acts; every tick, or every `record_every`-th, none with `record = summary`), and the
+/// summary metrics of every tick.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct SimResult {
     /// Time (s).
@@ -173,6 +179,10 @@ pub struct SimResult {
     pub pose_desired: Vec<Vector6<f64>>,
     /// The pose the controller used: the true pose, or its estimate from the measured legs.
     pub pose_measured: Vec<Vector6<f64>>,
+    /// Task-space position error `|P − P_d|` (m).
+    pub position_error: Vec<f64>,
+    /// Task-space orientation error, the rotation angle of `R_dᵀ R` (rad).
+    pub orientation_error: Vec<f64>,
     /// Desired leg lengths (m), rates (m/s) and accelerations (m/s²).
     pub q_desired: Vec<Vector6<f64>>,
     pub qd_desired: Vec<Vector6<f64>>,
@@ -201,9 +211,87 @@ pub struct SimResult {
     pub status: Option<RunStatus>,
     /// End-stop contacts over the run (empty without end stops).
     pub contacts: Vec<crate::plant::Contact>,
+    /// The summary metrics over every tick run (docs/batch.md).
+    pub summary: Summary,
 }
 
-/// Runs the closed loop `controller` → plant along `trajectory` for `options.duration`.
+impl SimResult {
+    /// Makes room for `additional` more rows in every array, or says why it cannot.
+    fn try_reserve(&mut self, additional: usize) -> std::result::Result<(), ()> {
+        macro_rules! each {
+            ($($f:ident),*) => { $( self.$f.try_reserve_exact(additional).map_err(|_| ())?; )* };
+        }
+        each!(
+            time,
+            pose,
+            twist,
+            pose_desired,
+            position_error,
+            orientation_error,
+            q_desired,
+            qd_desired,
+            qdd_desired,
+            q,
+            qd,
+            q_measured,
+            qd_measured,
+            force,
+            current,
+            voltage,
+            disturbance,
+            energy,
+            actuator_energy,
+            lyapunov
+        );
+        Ok(())
+    }
+
+    /// Grows the record geometrically (never past `rows` in all) when it is full.
+    fn grow(&mut self, rows: usize) -> Result<()> {
+        let len = self.time.len();
+        if len < self.time.capacity() {
+            return Ok(());
+        }
+        let target = (len.max(512) * 2).min(rows).max(len + 1);
+        self.try_reserve(target - len)
+            .map_err(|()| Error::RecordTooLarge {
+                needed: rows as u64 * crate::record::ROW_BYTES,
+                available: crate::record::available_memory(),
+                reason: format!("growing the record past {len} rows failed"),
+            })
+    }
+}
+
+/// Checks what [`simulate`] checks before it runs: the duration, the options, the plant's
+/// settings and that a full record fits in memory. Returns the number of control periods.
+pub fn check_run(
+    platform: &Platform,
+    options: &SimOptions,
+    record: &RecordOptions,
+) -> Result<usize> {
+    let tc = options.plant.control_period;
+    if !(tc.is_finite() && tc > 0.0) {
+        return Err(Error::input(
+            "control_period",
+            format!("{tc} must be finite and positive (s)"),
+        ));
+    }
+    let ticks = whole_periods(options.duration, tc)?;
+    if options.continuous_control && platform.actuator.has_states() {
+        return Err(Error::input(
+            "continuous_control",
+            "continuous control applies forces directly: it needs ideal actuators",
+        ));
+    }
+    record.validate()?;
+    if record.mode == RecordMode::Full {
+        check_record_fits((ticks / record.every + 1) as u64, options.duration)?;
+    }
+    Ok(ticks)
+}
+
+/// Runs the closed loop `controller` → plant along `trajectory` for `options.duration`,
+/// recording every tick (see [`simulate_recorded`]).
 ///
 /// `interrupt(t)` is called every `interrupt_every` ticks; returning `true` ends the run
 /// with [`RunStatus::Interrupted`]. Events end it with [`RunStatus::Stopped`]; invalid
@@ -216,16 +304,34 @@ pub fn simulate(
     interrupt: &mut dyn FnMut(f64) -> bool,
     interrupt_every: usize,
 ) -> Result<SimResult> {
+    simulate_recorded(
+        platform,
+        trajectory,
+        controller,
+        options,
+        &RecordOptions::default(),
+        interrupt,
+        interrupt_every,
+    )
+}
+
+/// [`simulate`] with recording options: full rows (every tick or every `record.every`-th)
+/// or only the summary metrics, which every result carries. The record grows as the run
+/// goes; a full record that cannot fit in memory is refused before the run starts
+/// ([`Error::RecordTooLarge`]).
+pub fn simulate_recorded(
+    platform: &Platform,
+    trajectory: &Trajectory,
+    controller: &mut dyn Controller,
+    options: &SimOptions,
+    record: &RecordOptions,
+    interrupt: &mut dyn FnMut(f64) -> bool,
+    interrupt_every: usize,
+) -> Result<SimResult> {
     let tc = options.plant.control_period;
     // The plant first: it refuses a bad control period before the duration is divided by it.
     let mut plant = Plant::new(platform.clone(), options.plant.clone())?;
-    let ticks = whole_periods(options.duration, tc)?;
-    if options.continuous_control && platform.actuator.has_states() {
-        return Err(Error::input(
-            "continuous_control",
-            "continuous control applies forces directly: it needs ideal actuators",
-        ));
-    }
+    let ticks = check_run(platform, options, record)?;
     plant.set_model(options.model.clone())?;
     let own_model = plant.has_own_model();
     let model_platform = plant.model().clone();
@@ -249,44 +355,37 @@ pub fn simulate(
         } else {
             start.twist
         });
+    let (voltage_limit, current_limit) = match platform.actuator {
+        crate::platform::Actuator::DcMotor(m) => (Some(m.max_voltage), m.max_current),
+        crate::platform::Actuator::Ideal => (None, None),
+    };
+    let mut acc = SummaryAccumulator::new(record.window, tc, voltage_limit, current_limit);
+    if platform.legs.end_stop.is_some() {
+        acc = acc.with_end_stops(platform.legs.stroke_min, platform.legs.stroke_max);
+    }
     let mut r = SimResult::default();
     let mut meas = match plant.reset(&pose0, &twist0) {
         Ok(m) => m,
         // The first reading can fail (forward kinematics of noisy legs): a stop at t = 0.
         Err(Error::Simulation { time, event }) => {
             r.status = Some(RunStatus::Stopped { time, event });
+            r.summary = acc.summary();
             return Ok(r);
         }
         Err(e) => return Err(e),
     };
     controller.reset();
     let n = ticks + 1;
-    for v in [
-        &mut r.pose,
-        &mut r.twist,
-        &mut r.pose_desired,
-        &mut r.pose_measured,
-        &mut r.q_desired,
-        &mut r.qd_desired,
-        &mut r.qdd_desired,
-        &mut r.q,
-        &mut r.qd,
-        &mut r.q_measured,
-        &mut r.qd_measured,
-        &mut r.force,
-        &mut r.current,
-        &mut r.voltage,
-        &mut r.disturbance,
-    ] {
-        v.reserve(n);
-    }
-    r.time.reserve(n);
+    let full = record.mode == RecordMode::Full;
+    let every = record.every;
+    let rows = ticks / every + 1;
     let mut status = RunStatus::Completed;
     let estimating = options.plant.sensors.estimate_pose;
     for k in 0..n {
         let t = k as f64 * tc;
-        let sample = trajectory.sample(t);
-        let reference = control_platform.joint_reference(&sample)?;
+        let desired = trajectory.sample(t);
+        let task = desired.to_task();
+        let reference = control_platform.joint_reference(&desired)?;
         if let Some(what) = [
             ("q", &reference.q),
             ("qd", &reference.qd),
@@ -343,35 +442,54 @@ pub fn simulate(
         }
         let state = *plant.state();
         let (q, qd) = plant.true_joint_state()?;
-        let (energy, stored) = if estimating || own_model {
-            plant.energy()?
-        } else {
-            plant.energy_from(&model.task)
-        };
-        r.time.push(t);
-        r.pose.push(state.pose().to_vector());
-        r.twist.push(state.twist);
-        r.pose_desired.push(sample.pose);
-        r.pose_measured.push(meas.pose.to_vector());
-        r.q_desired.push(reference.q);
-        r.qd_desired.push(reference.qd);
-        r.qdd_desired.push(reference.qdd);
-        r.q.push(q);
-        r.qd.push(qd);
-        r.q_measured.push(meas.q);
-        r.qd_measured.push(meas.qdot);
-        r.force.push(u);
-        r.current.push(state.current);
-        r.voltage.push(plant.last_voltage());
-        r.disturbance.push(
-            plant
-                .options()
-                .disturbance
-                .at(t, crate::defaults::TIME_SLACK * tc),
-        );
-        r.energy.push(energy);
-        r.actuator_energy.push(stored);
-        r.lyapunov.push(lyap);
+        let pose = state.pose();
+        let position_error = (pose.position - task.pose.position).norm();
+        let orient_error = orientation_error(&task.pose.rotation, &pose.rotation);
+        let voltage = plant.last_voltage();
+        acc.add(&TickSample {
+            time: t,
+            q: &q,
+            q_desired: &reference.q,
+            position_error,
+            orientation_error: orient_error,
+            force: &u,
+            current: &state.current,
+            voltage: &voltage,
+        });
+        if full && k % every == 0 {
+            let (energy, stored) = if estimating || own_model {
+                plant.energy()?
+            } else {
+                plant.energy_from(&model.task)
+            };
+            r.grow(rows)?;
+            r.time.push(t);
+            r.pose.push(pose.to_vector());
+            r.twist.push(state.twist);
+            r.pose_desired.push(desired.pose);
+            r.pose_measured.push(meas.pose.to_vector());
+            r.position_error.push(position_error);
+            r.orientation_error.push(orient_error);
+            r.q_desired.push(reference.q);
+            r.qd_desired.push(reference.qd);
+            r.qdd_desired.push(reference.qdd);
+            r.q.push(q);
+            r.qd.push(qd);
+            r.q_measured.push(meas.q);
+            r.qd_measured.push(meas.qdot);
+            r.force.push(u);
+            r.current.push(state.current);
+            r.voltage.push(voltage);
+            r.disturbance.push(
+                plant
+                    .options()
+                    .disturbance
+                    .at(t, crate::defaults::TIME_SLACK * tc),
+            );
+            r.energy.push(energy);
+            r.actuator_energy.push(stored);
+            r.lyapunov.push(lyap);
+        }
         if k == ticks {
             break;
         }
@@ -407,5 +525,6 @@ pub fn simulate(
     }
     r.status = Some(status);
     r.contacts = plant.contacts().to_vec();
+    r.summary = acc.summary();
     Ok(r)
 }

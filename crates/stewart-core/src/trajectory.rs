@@ -50,6 +50,16 @@ pub struct SampledTrajectory {
 }
 
 impl SampledTrajectory {
+    /// The sample times (s).
+    pub fn times(&self) -> &[f64] {
+        &self.times
+    }
+
+    /// The sampled poses.
+    pub fn poses(&self) -> &[Vector6<f64>] {
+        &self.values
+    }
+
     /// A trajectory through `(times[k], poses[k])`: strictly increasing times, at least 2 samples.
     pub fn new(times: Vec<f64>, poses: Vec<Vector6<f64>>) -> Result<Self> {
         if times.len() < 2 || times.len() != poses.len() {
@@ -221,6 +231,24 @@ pub struct HermiteTrajectory {
 }
 
 impl HermiteTrajectory {
+    /// The knots: times (s), poses, rates and, if given, accelerations.
+    #[allow(clippy::type_complexity)]
+    pub fn knots(
+        &self,
+    ) -> (
+        &[f64],
+        &[Vector6<f64>],
+        &[Vector6<f64>],
+        Option<&[Vector6<f64>]>,
+    ) {
+        (
+            &self.times,
+            &self.poses,
+            &self.rates,
+            self.accels.as_deref(),
+        )
+    }
+
     /// Through `(times[k], poses[k])` with rate `rates[k]` and, if given, acceleration
     /// `accels[k]` at each knot: strictly increasing finite times, at least two samples.
     pub fn new(

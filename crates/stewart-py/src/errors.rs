@@ -20,10 +20,11 @@ pub enum Exc {
     Singularity,
     Convergence,
     Simulation,
+    RecordTooLarge,
 }
 
 impl Exc {
-    const ALL: [Exc; 7] = [
+    const ALL: [Exc; 8] = [
         Exc::Stewart,
         Exc::Input,
         Exc::Parameter,
@@ -31,6 +32,7 @@ impl Exc {
         Exc::Singularity,
         Exc::Convergence,
         Exc::Simulation,
+        Exc::RecordTooLarge,
     ];
 
     /// The class's name in `stewart.errors`.
@@ -43,6 +45,7 @@ impl Exc {
             Exc::Singularity => "SingularityError",
             Exc::Convergence => "ConvergenceError",
             Exc::Simulation => "SimulationError",
+            Exc::RecordTooLarge => "RecordTooLargeError",
         }
     }
 }
@@ -100,6 +103,7 @@ pub fn to_pyerr(py: Python<'_>, e: &stewart_core::Error) -> PyErr {
         E::UnreachablePose { .. } => Exc::UnreachablePose,
         E::Singular { .. } => Exc::Singularity,
         E::ForwardKinematics { .. } => Exc::Convergence,
+        E::RecordTooLarge { .. } => Exc::RecordTooLarge,
         E::Simulation { time, event } => {
             return simulation_error(py, e.to_string(), *time, event);
         }
@@ -185,6 +189,16 @@ pub fn simulation_error(
     match built {
         Ok(v) => PyErr::from_value(v),
         Err(e) => e,
+    }
+}
+
+/// The same exception with its message prefixed (`cases[3]: ...`), for errors of one item of
+/// a batch; kept as it is if its class cannot be rebuilt from a message.
+pub fn prefixed_pyerr(py: Python<'_>, prefix: &str, e: PyErr) -> PyErr {
+    let message = format!("{prefix}: {}", e.value(py));
+    match e.get_type(py).call1((message,)) {
+        Ok(v) if v.is_instance_of::<pyo3::exceptions::PyBaseException>() => PyErr::from_value(v),
+        _ => e,
     }
 }
 

@@ -6,10 +6,10 @@ use numpy::{IntoPyArray, PyArray1};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use stewart_core::{
-    CommandKind, Disturbance, Plant, PlantOptions, Pose, RateSource, RunStatus, SensorOptions,
-    SimOptions,
+    CommandKind, Disturbance, Plant, PlantOptions, Pose, RateSource, SensorOptions, SimOptions,
 };
 
+use crate::batch::{record_options, result_to_py, RunOutcome};
 use crate::control::{PyController, PyMeasurement};
 use crate::convert::*;
 use crate::errors::IntoPy;
@@ -70,6 +70,20 @@ impl PyDisturbance {
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let t = finite(t, "t")?;
         Ok(py6(py, &self.inner.at(t, 0.0)))
+    }
+
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
+        crate::pickle::reduce(
+            py,
+            "disturbance",
+            crate::pickle::disturbance_state(py, &self.inner)?,
+        )
+    }
+
+    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
+        other
+            .cast::<PyDisturbance>()
+            .is_ok_and(|o| o.get().inner == self.inner)
     }
 }
 
@@ -205,6 +219,20 @@ impl PySensors {
     fn estimate_pose(&self) -> bool {
         self.inner.estimate_pose
     }
+
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
+        crate::pickle::reduce(
+            py,
+            "sensors",
+            crate::pickle::sensors_state(py, &self.inner)?,
+        )
+    }
+
+    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
+        other
+            .cast::<PySensors>()
+            .is_ok_and(|o| o.get().inner == self.inner)
+    }
 }
 
 fn command_kind(py: Python<'_>, s: &str) -> PyResult<CommandKind> {
@@ -221,7 +249,7 @@ fn command_kind(py: Python<'_>, s: &str) -> PyResult<CommandKind> {
 }
 
 #[allow(clippy::too_many_arguments)]
-fn plant_options(
+pub(crate) fn plant_options(
     py: Python<'_>,
     command: &str,
     control_rate: f64,
@@ -546,7 +574,7 @@ impl PyPlant {
     }
 }
 
-fn contact_events<'py>(
+pub(crate) fn contact_events<'py>(
     py: Python<'py>,
     contacts: &[stewart_core::Contact],
 ) -> PyResult<Vec<Bound<'py, PyAny>>> {
@@ -565,19 +593,15 @@ impl PyPlant {
     }
 }
 
-/// How a run ended: `(kind, time, event, message)`, kind `completed`, `stopped` or
-/// `interrupted`; `event` a `stewart.events.Event` (None unless stopped) and `message` the
-/// error's text (empty unless stopped).
-type RunOutcome<'py> = (String, f64, Option<Bound<'py, PyAny>>, String);
-
 /// Runs the closed loop wholly in Rust with the GIL released and returns
-/// `(arrays, status)`: a dict of numpy arrays and `(kind, time, event, message)`.
+/// `(arrays, status, summary)`: a dict of numpy arrays (empty with `record="summary"`),
+/// `(kind, time, event, message)` and the summary metrics.
 #[pyfunction]
 #[pyo3(
-    signature = (platform, trajectory, controller, duration, control_rate=None, substeps=None, disturbance=None, sensors=None, initial_pose=None, initial_twist=None, kappa_max=None, kappa_check_every=None, current_bandwidth=None, continuous_control=None, check_signals=true, model=None, command_delay=None),
-    text_signature = "(platform, trajectory, controller, duration, control_rate=1000.0, substeps=None, disturbance=None, sensors=None, initial_pose=None, initial_twist=None, kappa_max=1000.0, kappa_check_every=1, current_bandwidth=None, continuous_control=False, check_signals=True, model=None, command_delay=0)"
+    signature = (platform, trajectory, controller, duration, control_rate=None, substeps=None, disturbance=None, sensors=None, initial_pose=None, initial_twist=None, kappa_max=None, kappa_check_every=None, current_bandwidth=None, continuous_control=None, check_signals=true, model=None, command_delay=None, record="full", record_every=1, summary_window=None),
+    text_signature = "(platform, trajectory, controller, duration, control_rate=1000.0, substeps=None, disturbance=None, sensors=None, initial_pose=None, initial_twist=None, kappa_max=1000.0, kappa_check_every=1, current_bandwidth=None, continuous_control=False, check_signals=True, model=None, command_delay=0, record='full', record_every=1, summary_window=None)"
 )]
-#[allow(clippy::too_many_arguments)]
+#[allow(clippy::too_many_arguments, clippy::type_complexity)]
 pub fn simulate<'py>(
     py: Python<'py>,
     platform: &PyPlatform,
@@ -597,7 +621,10 @@ pub fn simulate<'py>(
     check_signals: bool,
     model: Option<PyRef<'py, PyPlatform>>,
     command_delay: Option<&Bound<'py, PyAny>>,
-) -> PyResult<(Bound<'py, PyDict>, RunOutcome<'py>)> {
+    record: &str,
+    record_every: usize,
+    summary_window: Option<(f64, f64)>,
+) -> PyResult<(Bound<'py, PyDict>, RunOutcome<'py>, Bound<'py, PyDict>)> {
     let continuous_control = opt_flag(continuous_control, "continuous_control", false)?;
     let substeps = opt_count(substeps, "substeps", 1)?.map(|n| n as usize);
     let duration = real(duration, "duration")?;
@@ -608,6 +635,7 @@ pub fn simulate<'py>(
     let kappa_check_every = opt_count(kappa_check_every, "kappa_check_every", 0)?
         .unwrap_or(stewart_core::defaults::KAPPA_CHECK_EVERY as u64)
         as usize;
+    let record = record_options(py, record, record_every, summary_window)?;
     let plant = plant_options(
         py,
         "force",
@@ -649,52 +677,11 @@ pub fn simulate<'py>(
                 }
             })
         };
-        stewart_core::simulate(p, t, law, &options, &mut interrupt, 50)
+        stewart_core::simulate_recorded(p, t, law, &options, &record, &mut interrupt, 50)
     });
     if let Some(e) = pending {
         return Err(e);
     }
     let r = result.py_err(py)?;
-    let d = PyDict::new(py);
-    d.set_item("time", Array1::from_vec(r.time).into_pyarray(py))?;
-    for (name, rows) in [
-        ("pose", &r.pose),
-        ("twist", &r.twist),
-        ("pose_desired", &r.pose_desired),
-        ("pose_measured", &r.pose_measured),
-        ("q_desired", &r.q_desired),
-        ("qd_desired", &r.qd_desired),
-        ("qdd_desired", &r.qdd_desired),
-        ("q", &r.q),
-        ("qd", &r.qd),
-        ("q_measured", &r.q_measured),
-        ("qd_measured", &r.qd_measured),
-        ("force", &r.force),
-        ("current", &r.current),
-        ("voltage", &r.voltage),
-        ("disturbance", &r.disturbance),
-    ] {
-        d.set_item(name, py_rows(py, rows))?;
-    }
-    d.set_item("energy", Array1::from_vec(r.energy).into_pyarray(py))?;
-    d.set_item(
-        "actuator_energy",
-        Array1::from_vec(r.actuator_energy).into_pyarray(py),
-    )?;
-    d.set_item("lyapunov", Array1::from_vec(r.lyapunov).into_pyarray(py))?;
-    d.set_item("contacts", contact_events(py, &r.contacts)?)?;
-    let status = match r.status.unwrap_or(RunStatus::Completed) {
-        RunStatus::Completed => ("completed".to_string(), duration, None, String::new()),
-        RunStatus::Stopped { time, event } => {
-            let message = stewart_core::Error::Simulation {
-                time,
-                event: event.clone(),
-            }
-            .to_string();
-            let object = crate::errors::event_object(py, time, &event)?;
-            ("stopped".to_string(), time, Some(object), message)
-        }
-        RunStatus::Interrupted { time } => ("interrupted".to_string(), time, None, String::new()),
-    };
-    Ok((d, status))
+    result_to_py(py, r, duration)
 }
