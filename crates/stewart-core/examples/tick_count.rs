@@ -12,7 +12,8 @@
 //! (`Plant::step`, default substeps: 1 with ideal actuators, 10 with DC motors). The loop
 //! restarts at Case 2's start after every 1000 ticks.
 //!
-//! Arguments: `N` (default 1000), `ideal` or `dc` (default `ideal`), then optionally the RK4
+//! Arguments: `N` (default 1000), `ideal`, `dc` (DC motors, multirate scheme) or
+//! `dc-reference` (DC motors, full RK4 at every drive substep) (default `ideal`), then optionally the RK4
 //! substeps per period (default: the plant's) and the ticks between condition-number checks
 //! (default 1), to price those settings.
 
@@ -20,11 +21,13 @@ use std::hint::black_box;
 use std::process::ExitCode;
 
 use nalgebra::Vector6;
-use stewart_core::{ActuatorModel, Controller, PdPlus, Plant, PlantOptions, Platform, Trajectory};
+use stewart_core::{
+    ActuatorModel, Controller, MotorScheme, PdPlus, Plant, PlantOptions, Platform, Trajectory,
+};
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().collect();
-    let usage = "usage: tick_count [N] [ideal|dc] [substeps] [kappa_check_every]";
+    let usage = "usage: tick_count [N] [ideal|dc|dc-reference] [substeps] [kappa_check_every]";
     let ticks: usize = match args.get(1).map(|s| s.parse()) {
         None => 1000,
         Some(Ok(n)) => n,
@@ -33,9 +36,14 @@ fn main() -> ExitCode {
             return ExitCode::FAILURE;
         }
     };
+    let mut motor_scheme = MotorScheme::Multirate;
     let platform = match args.get(2).map(String::as_str) {
         None | Some("ideal") => Platform::default().with_ideal_actuators(),
         Some("dc") => Platform::default(),
+        Some("dc-reference") => {
+            motor_scheme = MotorScheme::Reference;
+            Platform::default()
+        }
         Some(other) => {
             eprintln!("unknown actuator `{other}`; {usage}");
             return ExitCode::FAILURE;
@@ -58,6 +66,7 @@ fn main() -> ExitCode {
     let options = PlantOptions {
         substeps,
         kappa_check_every,
+        motor_scheme,
         ..PlantOptions::default()
     };
     let period = 1e-3;
@@ -83,10 +92,11 @@ fn main() -> ExitCode {
         }
     }
     println!(
-        "{ticks} PD+ ticks ({}, {} substeps, condition number every {kappa_check_every} ticks): \
-         max |e| {worst:.3e} m",
+        "{ticks} PD+ ticks ({}, {} substeps, scheme {:?}, condition number every \
+         {kappa_check_every} ticks): max |e| {worst:.3e} m",
         platform.actuator.name(),
-        plant.substeps()
+        plant.substeps(),
+        plant.scheme()
     );
     ExitCode::SUCCESS
 }

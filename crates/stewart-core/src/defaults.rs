@@ -16,6 +16,9 @@ pub const SUBSTEPS_IDEAL: usize = 1;
 
 /// RK4 substeps per control period with DC motors: `h ≤ 0.15 / max(R_a/L_a, |λ|max)`.
 pub const SUBSTEPS_DC_MOTOR: usize = 10;
+/// Mechanical RK4 steps per control period of the multirate DC-motor scheme (capped at the
+/// drive substeps).
+pub const MECHANICAL_SUBSTEPS: usize = 1;
 
 /// Largest number of substeps a plant accepts.
 pub const MAX_SUBSTEPS: usize = 100_000;

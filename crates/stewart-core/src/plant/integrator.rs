@@ -205,3 +205,186 @@ pub(crate) fn rk4_period(
         disturbance_sum: dsum,
     })
 }
+
+/// `φ₂(x) = (eˣ − 1 − x)/x²`, accurate near 0 (a series there).
+fn phi2(x: f64) -> f64 {
+    if x.abs() < 0.5 {
+        // Σ x^k / (k + 2)!; 16 terms leave < 1e-20 at |x| = 0.5.
+        let mut term = 0.5;
+        let mut sum = 0.0;
+        for k in 0..16 {
+            sum += term;
+            term *= x / (k as f64 + 3.0);
+        }
+        sum
+    } else {
+        (x.exp() - 1.0 - x) / (x * x)
+    }
+}
+
+/// The armature currents `τ` after `i0` under the voltage `voltage` held from there, the leg
+/// rates moving linearly as `rate + slope·τ`: the exact solution of
+/// `L_a di/dt = V − R_a i − k_b N L̇` (dynamics.md §3.2), leg by leg.
+fn electrical_exact(
+    motor: &crate::platform::DcMotorParams,
+    i0: &Vector6<f64>,
+    voltage: &Vector6<f64>,
+    rate: &Vector6<f64>,
+    slope: &Vector6<f64>,
+    tau: f64,
+) -> Vector6<f64> {
+    let r = motor.armature_resistance;
+    let a = r / motor.armature_inductance;
+    let emf = motor.back_emf_constant * motor.ratio();
+    let z = a * tau;
+    let decay = (-z).exp();
+    // 1 − e^{−z} and ∫₀^τ e^{−a(τ−σ)} σ dσ = τ² φ₂(−z), without cancellation.
+    let rise = -(-z).exp_m1();
+    let ramp = tau * tau * phi2(-z);
+    Vector6::from_fn(|k, _| {
+        i0[k] * decay + (voltage[k] - emf * rate[k]) / r * rise
+            - emf * slope[k] / motor.armature_inductance * ramp
+    })
+}
+
+/// The multirate scheme for DC motors (dynamics.md §6): the current loop and the electrical
+/// states at the drive rate (`drive_steps` per period), each drive period solved exactly for
+/// its held voltage; the mechanics by `mech_steps` RK4 steps per period, each stage seeing the
+/// currents of the electrical solution at its time. Over a mechanical step the electrics
+/// take the leg rates as the linear prediction `L̇₀ + L̈₀ τ` from the step's first stage.
+/// `drive_steps` must be a multiple of `mech_steps`. A failing stage is an
+/// [`Event::NonFinite`] at the end of its mechanical step.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn multirate_period(
+    platform: &Platform,
+    drive: &mut Drive,
+    disturbance: &Disturbance,
+    command: &Vector6<f64>,
+    mut raw: Raw,
+    t0: f64,
+    period: f64,
+    drive_steps: usize,
+    mech_steps: usize,
+    start: &PoseDynamics,
+) -> Result<Period> {
+    let motor =
+        match drive {
+            Drive::Motor { motor, .. } => *motor,
+            Drive::Direct => return Err(Error::input(
+                "motor_scheme",
+                "the multirate scheme is for DC motors; ideal actuators use the reference scheme",
+            )),
+        };
+    let per_mech = drive_steps / mech_steps;
+    let big_h = period / mech_steps as f64;
+    let h = big_h / per_mech as f64;
+    let slack = crate::defaults::TIME_SLACK * period;
+    let mut vsum = Vector6::zeros();
+    let mut dsum = Vector6::zeros();
+    let zero = Vector6::zeros();
+    // Per drive period of the current mechanical step: start current and held voltage.
+    let mut segments: Vec<(Vector6<f64>, Vector6<f64>)> = Vec::with_capacity(per_mech);
+    for m in 0..mech_steps {
+        let ts = t0 + m as f64 * big_h;
+        let mut step = |drive: &mut Drive,
+                        segments: &mut Vec<(Vector6<f64>, Vector6<f64>)>,
+                        vsum: &mut Vector6<f64>|
+         -> Result<Raw> {
+            let d = disturbance.at(ts, slack);
+            dsum += d * per_mech as f64;
+            let held = drive.held_force(command, &d);
+            let fresh;
+            let d0 = if m == 0 {
+                start
+            } else {
+                fresh = platform.pose_dynamics(&raw.pose())?;
+                &fresh
+            };
+            let k1 = derivative(platform, &raw, Some(d0), &held, &zero)?;
+            let rate0 = d0.legs.rates(&raw.t);
+            let slope = d0.legs.accelerations(&raw.t, &k1.t);
+            // The first stage at the fitted current (below) instead of the state's.
+            // The electrics over the step, drive period by drive period.
+            segments.clear();
+            let mut i = raw.i;
+            for j in 0..per_mech {
+                let rate = rate0 + slope * (j as f64 * h);
+                let v = drive.voltage(command, &i, || Ok(rate), h)?;
+                *vsum += v;
+                segments.push((i, v));
+                i = electrical_exact(&motor, &i, &v, &rate, &slope, h);
+            }
+            let end_current = i;
+            // The mechanics see the currents' projection on quadratics over the step (its
+            // Legendre moments to degree 2, by 3-point Gauss per drive period, where the
+            // currents are smooth): the impulse and its first moments are exact wherever
+            // the stages fall relative to the voltage switches.
+            let mut c = [Vector6::zeros(); 3];
+            let g = (0.6f64).sqrt();
+            for (j, (i0, v)) in segments.iter().enumerate() {
+                let rate = rate0 + slope * (j as f64 * h);
+                for (x, wt) in [(-g, 5.0 / 9.0), (0.0, 8.0 / 9.0), (g, 5.0 / 9.0)] {
+                    let local = 0.5 * h * (1.0 + x);
+                    let cur = electrical_exact(&motor, i0, v, &rate, &slope, local);
+                    let sv = 2.0 * (j as f64 * h + local) / big_h - 1.0;
+                    let wt = wt * 0.5 * h;
+                    c[0] += cur * wt;
+                    c[1] += cur * (wt * sv);
+                    c[2] += cur * (wt * 0.5 * (3.0 * sv * sv - 1.0));
+                }
+            }
+            let c0 = c[0] / big_h;
+            let c1 = c[1] * (3.0 / big_h);
+            let c2 = c[2] * (5.0 / big_h);
+            let start_fit = c0 - c1 + c2;
+            let mid_fit = c0 - c2 * 0.5;
+            let end_fit = c0 + c1 + c2;
+            let current_at = |tau: f64| -> Vector6<f64> {
+                if tau >= big_h {
+                    end_fit
+                } else {
+                    mid_fit
+                }
+            };
+            let stage = |x: Raw, tau: f64| -> Result<Raw> {
+                let x = Raw {
+                    i: current_at(tau),
+                    ..x
+                };
+                derivative(platform, &x, None, &held, &zero)
+            };
+            let k1 = derivative(
+                platform,
+                &Raw {
+                    i: start_fit,
+                    ..raw
+                },
+                Some(d0),
+                &held,
+                &zero,
+            )?;
+            let k2 = stage(raw.axpy(0.5 * big_h, &k1), 0.5 * big_h)?;
+            let k3 = stage(raw.axpy(0.5 * big_h, &k2), 0.5 * big_h)?;
+            let k4 = stage(raw.axpy(big_h, &k3), big_h)?;
+            let s = &raw;
+            let w = big_h / 6.0;
+            Ok(Raw {
+                p: s.p + (k1.p + k2.p * 2.0 + k3.p * 2.0 + k4.p) * w,
+                q: (s.q + (k1.q + k2.q * 2.0 + k3.q * 2.0 + k4.q) * w).normalize(),
+                t: s.t + (k1.t + k2.t * 2.0 + k3.t * 2.0 + k4.t) * w,
+                i: end_current,
+            })
+        };
+        raw = step(drive, &mut segments, &mut vsum).map_err(|e| Error::Simulation {
+            time: ts + big_h,
+            event: Event::NonFinite {
+                cause: Some(Box::new(e)),
+            },
+        })?;
+    }
+    Ok(Period {
+        state: raw,
+        voltage_sum: vsum,
+        disturbance_sum: dsum,
+    })
+}

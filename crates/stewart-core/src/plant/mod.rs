@@ -49,6 +49,45 @@ pub struct PlantOptions {
     pub disturbance: Disturbance,
     /// Sensors.
     pub sensors: SensorOptions,
+    /// How DC motors are integrated (dynamics.md §6); ideal actuators have one scheme.
+    pub motor_scheme: MotorScheme,
+    /// RK4 steps of the mechanics per control period under [`MotorScheme::Multirate`]
+    /// (`None`: [`defaults::MECHANICAL_SUBSTEPS`]); must divide the drive substeps.
+    pub mechanical_substeps: Option<usize>,
+}
+
+/// How a plant with DC motors integrates a control period.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum MotorScheme {
+    /// The current loop and the electrical states at the drive rate (`substeps` per period),
+    /// each drive period solved exactly; the mechanics by fewer RK4 steps
+    /// (`mechanical_substeps`). The default.
+    #[default]
+    Multirate,
+    /// Full RK4 of mechanics and electrics at every drive substep.
+    Reference,
+}
+
+impl MotorScheme {
+    /// Its name in bindings and scenario files (`multirate`, `reference`).
+    pub fn name(&self) -> &'static str {
+        match self {
+            MotorScheme::Multirate => "multirate",
+            MotorScheme::Reference => "reference",
+        }
+    }
+
+    /// The scheme of a name, or an error naming `motor_scheme`.
+    pub fn from_name(name: &str) -> Result<Self> {
+        match name {
+            "multirate" => Ok(MotorScheme::Multirate),
+            "reference" => Ok(MotorScheme::Reference),
+            other => Err(Error::input(
+                "motor_scheme",
+                format!("{other:?} is not one of \"multirate\", \"reference\""),
+            )),
+        }
+    }
 }
 
 impl Default for PlantOptions {
@@ -62,6 +101,8 @@ impl Default for PlantOptions {
             kappa_check_every: defaults::KAPPA_CHECK_EVERY,
             disturbance: Disturbance::None,
             sensors: SensorOptions::default(),
+            motor_scheme: MotorScheme::default(),
+            mechanical_substeps: None,
         }
     }
 }
@@ -97,6 +138,8 @@ pub struct Plant {
     platform: Platform,
     options: PlantOptions,
     substeps: usize,
+    /// Mechanical RK4 steps per period when the multirate scheme runs (0: it does not).
+    mechanical_substeps: usize,
     state: PlantState,
     tick: u64,
     /// The drive between command and actuators, with its state (the current loop).
@@ -136,6 +179,22 @@ impl Plant {
                 ),
             ));
         }
+        let multirate =
+            options.motor_scheme == MotorScheme::Multirate && platform.actuator.has_states();
+        let mechanical_substeps = if multirate {
+            let m = options
+                .mechanical_substeps
+                .unwrap_or(defaults::MECHANICAL_SUBSTEPS.min(substeps));
+            if m == 0 || substeps % m != 0 {
+                return Err(Error::input(
+                    "mechanical_substeps",
+                    format!("{m} must be at least 1 and divide substeps ({substeps})"),
+                ));
+            }
+            m
+        } else {
+            0
+        };
         if options.kappa_max.is_nan() || options.kappa_max <= 1.0 {
             return Err(Error::input(
                 "kappa_max",
@@ -168,6 +227,7 @@ impl Plant {
             platform,
             options,
             substeps,
+            mechanical_substeps,
             state: PlantState {
                 position: home.position,
                 orientation: UnitQuaternion::identity(),
@@ -228,9 +288,17 @@ impl Plant {
     pub fn options(&self) -> &PlantOptions {
         &self.options
     }
-    /// RK4 substeps per control period.
+    /// RK4 substeps per control period (drive substeps under the multirate scheme).
     pub fn substeps(&self) -> usize {
         self.substeps
+    }
+    /// The scheme in use: multirate (with its mechanical RK4 steps per period) or reference.
+    pub fn scheme(&self) -> (MotorScheme, usize) {
+        if self.mechanical_substeps > 0 {
+            (MotorScheme::Multirate, self.mechanical_substeps)
+        } else {
+            (MotorScheme::Reference, self.substeps)
+        }
     }
     /// The true state.
     pub fn state(&self) -> &PlantState {
@@ -379,17 +447,31 @@ impl Plant {
                 .platform
                 .pose_dynamics_of(&self.state.pose(), self.legs),
         };
-        let period = integrator::rk4_period(
-            &self.platform,
-            &mut drive,
-            &self.options.disturbance,
-            input,
-            raw,
-            t0,
-            tc,
-            self.substeps,
-            &start,
-        )?;
+        let period = match input {
+            Input::Held(command) if self.mechanical_substeps > 0 => integrator::multirate_period(
+                &self.platform,
+                &mut drive,
+                &self.options.disturbance,
+                command,
+                raw,
+                t0,
+                tc,
+                self.substeps,
+                self.mechanical_substeps,
+                &start,
+            )?,
+            input => integrator::rk4_period(
+                &self.platform,
+                &mut drive,
+                &self.options.disturbance,
+                input,
+                raw,
+                t0,
+                tc,
+                self.substeps,
+                &start,
+            )?,
+        };
         let raw = period.state;
         let t1 = (self.tick + 1) as f64 * tc;
         let stop = |event: Event| Error::Simulation { time: t1, event };
