@@ -429,6 +429,8 @@ class Plant:
         kappa_max: float = 1000.0,
         kappa_check_every: int = 1,
         current_bandwidth: float | None = None,
+        motor_scheme: str = "multirate",
+        mechanical_substeps: int | None = None,
     ) -> Plant: ...
     def reset(self, pose: ArrayLike | None = None, twist: ArrayLike | None = None) -> Measurement:
         """Puts the plant at ``pose`` (default home) with ``twist`` (default rest) at time 0."""
@@ -500,6 +502,8 @@ def simulate(
     current_bandwidth: float | None = None,
     continuous_control: bool = False,
     check_signals: bool = True,
+    motor_scheme: str = "multirate",
+    mechanical_substeps: int | None = None,
 ) -> tuple[dict[str, _Array], tuple[str, float, Event | None, str]]:
     """Runs the closed loop in Rust with the GIL released.
 

@@ -5,7 +5,8 @@ same schema. Every table and key is optional unless marked, unknown keys are ref
 may be given absolutely or as offsets from the platform's home pose (m, rad)::
 
     [scenario]        name, description, duration (s, required), control_rate (Hz, 1000),
-                      substeps, kappa_max (1e3), current_bandwidth (rad/s), continuous_control
+                      substeps, kappa_max (1e3), current_bandwidth (rad/s), continuous_control,
+                      motor_scheme ("multirate" or "reference", DC motors only)
     [platform]        file = "params.toml" (relative to the scenario file), or the tables of the
                       parameter file inline (gravity, geometry, platform, legs, actuator; a
                       missing actuator table means ideal actuators, as in a parameter file), or
@@ -89,6 +90,7 @@ _SCENARIO_KEYS = (
     "kappa_max",
     "current_bandwidth",
     "continuous_control",
+    "motor_scheme",
 )
 _PLATFORM_TABLES = ("gravity", "geometry", "platform", "legs", "actuator")
 _PLATFORM_FLAGS = ("ideal_actuators", "massless_legs")
@@ -153,6 +155,7 @@ class Scenario:
     kappa_max: float = _core.DEFAULT_KAPPA_MAX
     current_bandwidth: float | None = None
     continuous_control: bool = False
+    motor_scheme: str = "multirate"
     disturbance: _core.Disturbance | None = None
     sensors: _core.Sensors | None = None
     initial_pose: np.ndarray | None = None
@@ -214,6 +217,7 @@ class Scenario:
             current_bandwidth=self.current_bandwidth,
             continuous_control=self.continuous_control,
             on_event=on_event,  # type: ignore[arg-type]
+            motor_scheme=self.motor_scheme,  # type: ignore[arg-type]
         )
         result.metadata["scenario"] = self.name
         return result
@@ -351,6 +355,14 @@ class _Parser:
             raise self.fail(f"{section}.{key}", f"expected true or false, got {_describe(value)}")
         return value
 
+    def motor_scheme(self, head: Mapping[str, Any]) -> str:
+        scheme = self.string(head, "scenario", "motor_scheme", "multirate")
+        if scheme not in ("multirate", "reference"):
+            raise self.fail(
+                "scenario.motor_scheme", f"expected 'multirate' or 'reference', got {scheme!r}"
+            )
+        return scheme
+
     def string(self, table: Mapping[str, Any], section: str, key: str, default: str) -> str:
         value = table.get(key, default)
         if not isinstance(value, str):
@@ -439,6 +451,7 @@ class _Parser:
             kappa_max=kappa_max,
             current_bandwidth=bandwidth,
             continuous_control=self.boolean(head, "scenario", "continuous_control"),
+            motor_scheme=self.motor_scheme(head),
             disturbance=disturbance,
             sensors=sensors,
             initial_pose=initial_pose,

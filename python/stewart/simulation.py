@@ -30,6 +30,8 @@ def simulate(
     current_bandwidth: float | None = None,
     continuous_control: bool = False,
     on_event: Literal["raise", "return"] = "raise",
+    motor_scheme: Literal["multirate", "reference"] = "multirate",
+    mechanical_substeps: int | None = None,
 ) -> SimulationResult:
     """Runs ``controller`` against the plant along ``trajectory`` for ``duration`` seconds.
 
@@ -37,7 +39,10 @@ def simulate(
     (Hz) with a zero-order hold, the plant integrated by RK4 in ``substeps`` per period
     (default: 10 with DC motors, 1 with ideal actuators). With DC motors the controller's
     force command goes through the drive's current loop (bandwidth ``current_bandwidth``
-    rad/s, default 2π·300 Hz).
+    rad/s, default 2π·300 Hz). ``motor_scheme="multirate"`` (default) runs that loop and the
+    armature currents at the drive rate (``substeps`` per period, each solved exactly) and
+    the mechanics by ``mechanical_substeps`` RK4 steps per period (default 1);
+    ``"reference"`` integrates everything by RK4 at every substep (docs/performance.md).
 
     ``initial_pose``/``initial_twist`` default to the trajectory's start (at rest when only
     the pose is given). ``disturbance`` acts on the plant only; ``sensors`` adds
@@ -70,6 +75,8 @@ def simulate(
         current_bandwidth=current_bandwidth,
         continuous_control=continuous_control,
         check_signals=threading.current_thread() is threading.main_thread(),
+        motor_scheme=motor_scheme,
+        mechanical_substeps=mechanical_substeps,
     )
     result = SimulationResult(
         arrays=arrays,

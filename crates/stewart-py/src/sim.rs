@@ -134,7 +134,9 @@ fn plant_options(
     kappa_max: f64,
     kappa_check_every: usize,
     current_bandwidth: Option<f64>,
+    scheme: (&str, Option<usize>),
 ) -> PyResult<PlantOptions> {
+    let motor_scheme = stewart_core::MotorScheme::from_name(scheme.0).py_err(py)?;
     if !(control_rate.is_finite() && control_rate > 0.0) {
         return Err(input_error(
             py,
@@ -152,6 +154,8 @@ fn plant_options(
         kappa_check_every,
         disturbance: disturbance.map(|x| x.inner.clone()).unwrap_or_default(),
         sensors: sensors.map(|x| x.inner.clone()).unwrap_or_default(),
+        motor_scheme,
+        mechanical_substeps: scheme.1,
     })
 }
 
@@ -228,7 +232,7 @@ impl PyPlantState {
 #[pymethods]
 impl PyPlant {
     #[new]
-    #[pyo3(signature = (platform, command="force", control_rate=stewart_core::defaults::CONTROL_RATE, substeps=None, disturbance=None, sensors=None, kappa_max=stewart_core::defaults::KAPPA_MAX, kappa_check_every=stewart_core::defaults::KAPPA_CHECK_EVERY, current_bandwidth=None))]
+    #[pyo3(signature = (platform, command="force", control_rate=stewart_core::defaults::CONTROL_RATE, substeps=None, disturbance=None, sensors=None, kappa_max=stewart_core::defaults::KAPPA_MAX, kappa_check_every=stewart_core::defaults::KAPPA_CHECK_EVERY, current_bandwidth=None, motor_scheme="multirate", mechanical_substeps=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -241,6 +245,8 @@ impl PyPlant {
         kappa_max: f64,
         kappa_check_every: usize,
         current_bandwidth: Option<f64>,
+        motor_scheme: &str,
+        mechanical_substeps: Option<usize>,
     ) -> PyResult<Self> {
         let opts = plant_options(
             py,
@@ -252,6 +258,7 @@ impl PyPlant {
             kappa_max,
             kappa_check_every,
             current_bandwidth,
+            (motor_scheme, mechanical_substeps),
         )?;
         let plant = Plant::new(platform.get().inner.clone(), opts).py_err(py)?;
         Ok(PyPlant {
@@ -376,7 +383,7 @@ type RunOutcome<'py> = (String, f64, Option<Bound<'py, PyAny>>, String);
 /// Runs the closed loop wholly in Rust with the GIL released and returns
 /// `(arrays, status)`: a dict of numpy arrays and `(kind, time, event, message)`.
 #[pyfunction]
-#[pyo3(signature = (platform, trajectory, controller, duration, control_rate=stewart_core::defaults::CONTROL_RATE, substeps=None, disturbance=None, sensors=None, initial_pose=None, initial_twist=None, kappa_max=stewart_core::defaults::KAPPA_MAX, kappa_check_every=stewart_core::defaults::KAPPA_CHECK_EVERY, current_bandwidth=None, continuous_control=false, check_signals=true))]
+#[pyo3(signature = (platform, trajectory, controller, duration, control_rate=stewart_core::defaults::CONTROL_RATE, substeps=None, disturbance=None, sensors=None, initial_pose=None, initial_twist=None, kappa_max=stewart_core::defaults::KAPPA_MAX, kappa_check_every=stewart_core::defaults::KAPPA_CHECK_EVERY, current_bandwidth=None, continuous_control=false, check_signals=true, motor_scheme="multirate", mechanical_substeps=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn simulate<'py>(
     py: Python<'py>,
@@ -395,6 +402,8 @@ pub fn simulate<'py>(
     current_bandwidth: Option<f64>,
     continuous_control: bool,
     check_signals: bool,
+    motor_scheme: &str,
+    mechanical_substeps: Option<usize>,
 ) -> PyResult<(Bound<'py, PyDict>, RunOutcome<'py>)> {
     let plant = plant_options(
         py,
@@ -406,6 +415,7 @@ pub fn simulate<'py>(
         kappa_max,
         kappa_check_every,
         current_bandwidth,
+        (motor_scheme, mechanical_substeps),
     )?;
     let options = SimOptions {
         plant,
