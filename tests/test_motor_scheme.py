@@ -2,10 +2,9 @@
 (full RK4 at every drive substep) on Case 2, the option on Plant, simulate and scenarios, and
 bad values refused by name."""
 
-import tomllib
-
 import numpy as np
 import pytest
+import tomllib
 
 import stewart
 from stewart.scenarios import ScenarioError, parse_scenario
