@@ -6,6 +6,8 @@ origin and the angular velocity, both in the base frame; joint space is the six 
 ``q`` and the axial leg forces ``u``.
 """
 
+# Workspace: pose checks, maps, travel ranges (stewart.workspace).
+from stewart import workspace  # noqa: E402
 from stewart._core import (
     DEFAULT_CONTROL_PERIOD,
     DEFAULT_CONTROL_RATE,
@@ -85,4 +87,5 @@ __all__ = [
     "load",
     "rotation_matrix",
     "simulate",
+    "workspace",
 ]

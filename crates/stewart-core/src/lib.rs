@@ -20,6 +20,7 @@ pub mod simulator;
 #[cfg(test)]
 mod test_states;
 pub mod trajectory;
+pub mod workspace;
 
 pub use actuator::{ActuatorModel, CurrentLoop, Drive, IdealActuator};
 pub use controller::{ComputedTorque, ControlInput, Controller, PdGravity, PdPlus, SlotineLi};
@@ -32,8 +33,11 @@ pub use plant::{
 };
 pub use platform::{Actuator, DcMotorParams, LegParams, Platform};
 pub use simulator::{control_step, control_with, simulate, RunStatus, SimOptions, SimResult};
-pub use trajectory::{JointReference, PoseSample, SampledTrajectory, TaskReference, Trajectory};
+pub use trajectory::{
+    HermiteTrajectory, JointReference, PoseSample, SampledTrajectory, TaskReference, Trajectory,
+};
 // Payload, perturbed platforms, dry friction and end stops (realism of the plant).
 pub use friction::{DryFriction, EndStop};
 pub use perturb::{Distribution, Perturbation, PerturbationSpec, Spread};
 pub use platform::{Design, ParameterWarning};
+pub use workspace::{Checker, Limit, Limits, PoseCheck, Summary};

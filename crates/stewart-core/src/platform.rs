@@ -127,6 +127,9 @@ pub struct Platform {
     pub legs: LegParams,
     /// Actuators.
     pub actuator: Actuator,
+    // Workspace limits: joint bending and leg radius (`[joints]`, `legs.leg_radius`).
+    /// Optional limits beyond the stroke (workspace module); `Limits::default()` has none.
+    pub limits: crate::workspace::Limits,
 }
 
 /// Angle `a_p` (rad) of the default geometry that makes every leg `leg` long at height `z`.
@@ -187,6 +190,7 @@ impl Default for Platform {
                 screw_lead: 0.004,
                 max_voltage: 24.0,
             }),
+            limits: crate::workspace::Limits::default(),
         }
     }
 }
@@ -208,6 +212,9 @@ pub(crate) struct FileRoot {
     legs: Option<FileLegs>,
     #[serde(skip_serializing_if = "Option::is_none")]
     actuator: Option<FileActuator>,
+    // Workspace limits.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    joints: Option<crate::workspace::FileJoints>,
 }
 
 #[derive(Debug, Default, Clone, Serialize, Deserialize)]
@@ -245,6 +252,9 @@ struct FileLegs {
     end_stop_stiffness: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     end_stop_damping: Option<f64>,
+    // Workspace limits.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    leg_radius: Option<f64>,
 }
 
 #[derive(Debug, Default, Clone, Serialize, Deserialize)]
@@ -377,7 +387,14 @@ impl Platform {
         let mut de = serde_json::Deserializer::from_str(text);
         let root: FileRoot = serde_path_to_error::deserialize(&mut de).map_err(|e| {
             let path = e.path().to_string();
-            parse_error(e.inner(), path)
+            // serde_json's message ends with a position in the JSON text, which the caller
+            // (a dict) never saw: keep the key path and the reason only.
+            let msg = e.inner().to_string();
+            let msg = match msg.rfind(" at line ") {
+                Some(i) if e.inner().line() > 0 => msg[..i].to_string(),
+                _ => msg,
+            };
+            parse_error(msg, path)
         })?;
         Self::from_file_with_warnings(root)
     }
@@ -425,6 +442,8 @@ impl Platform {
                 stribeck_velocity: Some(l.stribeck_velocity),
                 end_stop_stiffness: l.end_stop.map(|e| e.stiffness),
                 end_stop_damping: l.end_stop.map(|e| e.damping),
+                // Workspace limits.
+                leg_radius: self.limits.leg_radius,
             }),
             actuator: match &self.actuator {
                 Actuator::Ideal => None,
@@ -440,6 +459,8 @@ impl Platform {
                     max_voltage: Some(m.max_voltage),
                 }),
             },
+            // Workspace limits.
+            joints: self.limits.file_table(),
         }
     }
 
@@ -584,6 +605,11 @@ impl Platform {
                 }
             }
         };
+        // Workspace limits.
+        p.limits = crate::workspace::Limits::from_file(
+            f.joints.as_ref(),
+            f.legs.as_ref().and_then(|l| l.leg_radius),
+        )?;
         p.validate()?;
         Ok((p, warnings))
     }
@@ -687,6 +713,8 @@ impl Platform {
                 format!("the home pose is singular (scaled condition number {kappa:.3e})"),
             ));
         }
+        // Workspace limits: their values, and that the home pose satisfies them.
+        self.limits.validate(self)?;
         Ok(())
     }
 
@@ -913,6 +941,8 @@ impl Platform {
                 ..d.legs
             },
             actuator: design.actuator,
+            // Workspace limits: none for a design (add them to the file or the value).
+            limits: crate::workspace::Limits::default(),
         };
         if let Some([lo, hi]) = design.stroke {
             p.legs.stroke_min = lo;

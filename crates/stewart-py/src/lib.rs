@@ -9,6 +9,8 @@ pub mod errors;
 mod platform;
 mod sim;
 mod trajectory;
+// Workspace: pose and trajectory checks, maps.
+mod workspace;
 
 use pyo3::prelude::*;
 
@@ -38,6 +40,8 @@ fn add_defaults(m: &Bound<'_, PyModule>) -> PyResult<()> {
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    // The exception classes, resolved once: a missing one fails the import.
+    errors::init(m.py())?;
     add_defaults(m)?;
     m.add_function(wrap_pyfunction!(ping, m)?)?;
     m.add_class::<platform::PyPlatform>()?;
@@ -60,5 +64,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         platform::angular_velocity_to_euler_rates,
         m
     )?)?;
+    // Workspace: pose and trajectory checks, maps.
+    workspace::register(m)?;
     Ok(())
 }

@@ -28,8 +28,13 @@ impl PyDisturbance {
     /// A step `d(t) = amplitude` for `t ≥ time` (N per leg; a number for all legs). The seed's
     /// "unit step" is `step(0.0, 1.0)`. Put `time` on a control tick.
     #[staticmethod]
-    #[pyo3(signature = (time=0.0, amplitude=None))]
-    fn step(py: Python<'_>, time: f64, amplitude: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+    #[pyo3(signature = (time=None, amplitude=None))]
+    fn step(
+        py: Python<'_>,
+        time: Option<&Bound<'_, PyAny>>,
+        amplitude: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let time = opt_finite(time, "time")?.unwrap_or(0.0);
         let a = match amplitude {
             Some(a) => per_leg(a, "amplitude")?,
             None => Vector6::repeat(1.0),
@@ -54,8 +59,13 @@ impl PyDisturbance {
     }
 
     /// The disturbance (N per leg) at time `t`.
-    fn at<'py>(&self, py: Python<'py>, t: f64) -> Bound<'py, PyArray1<f64>> {
-        py6(py, &self.inner.at(t, 0.0))
+    fn at<'py>(
+        &self,
+        py: Python<'py>,
+        t: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let t = finite(t, "t")?;
+        Ok(py6(py, &self.inner.at(t, 0.0)))
     }
 }
 
@@ -70,15 +80,20 @@ pub struct PySensors {
 #[pymethods]
 impl PySensors {
     #[new]
-    #[pyo3(signature = (quantization=0.0, length_noise=0.0, rate_noise=0.0, seed=0, estimate_pose=false))]
+    #[pyo3(signature = (quantization=None, length_noise=None, rate_noise=None, seed=None, estimate_pose=None))]
     fn new(
-        quantization: f64,
-        length_noise: f64,
-        rate_noise: f64,
-        seed: u64,
-        estimate_pose: bool,
-    ) -> Self {
-        PySensors {
+        quantization: Option<&Bound<'_, PyAny>>,
+        length_noise: Option<&Bound<'_, PyAny>>,
+        rate_noise: Option<&Bound<'_, PyAny>>,
+        seed: Option<&Bound<'_, PyAny>>,
+        estimate_pose: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let estimate_pose = opt_flag(estimate_pose, "estimate_pose", false)?;
+        let quantization = opt_finite(quantization, "quantization")?.unwrap_or(0.0);
+        let length_noise = opt_finite(length_noise, "length_noise")?.unwrap_or(0.0);
+        let rate_noise = opt_finite(rate_noise, "rate_noise")?.unwrap_or(0.0);
+        let seed = opt_count(seed, "seed", 0)?.unwrap_or(0);
+        Ok(PySensors {
             inner: SensorOptions {
                 quantization,
                 length_noise,
@@ -86,7 +101,7 @@ impl PySensors {
                 seed,
                 estimate_pose,
             },
-        }
+        })
     }
     #[getter]
     fn quantization(&self) -> f64 {
@@ -108,6 +123,26 @@ impl PySensors {
     fn estimate_pose(&self) -> bool {
         self.inner.estimate_pose
     }
+}
+
+/// The DC-motor scheme's name and mechanical substeps from Python arguments.
+fn scheme_options(
+    py: Python<'_>,
+    motor_scheme: Option<&Bound<'_, PyAny>>,
+    mechanical_substeps: Option<&Bound<'_, PyAny>>,
+) -> PyResult<(String, Option<usize>)> {
+    let name = match motor_scheme {
+        Some(x) if !x.is_none() => x.extract::<String>().map_err(|_| {
+            input_error(
+                py,
+                "motor_scheme",
+                "expected \"multirate\" or \"reference\"",
+            )
+        })?,
+        _ => "multirate".to_string(),
+    };
+    let m = opt_count(mechanical_substeps, "mechanical_substeps", 0)?.map(|n| n as usize);
+    Ok((name, m))
 }
 
 fn command_kind(py: Python<'_>, s: &str) -> PyResult<CommandKind> {
@@ -232,22 +267,43 @@ impl PyPlantState {
 #[pymethods]
 impl PyPlant {
     #[new]
-    #[pyo3(signature = (platform, command="force", control_rate=stewart_core::defaults::CONTROL_RATE, substeps=None, disturbance=None, sensors=None, kappa_max=stewart_core::defaults::KAPPA_MAX, kappa_check_every=stewart_core::defaults::KAPPA_CHECK_EVERY, current_bandwidth=None, motor_scheme="multirate", mechanical_substeps=None))]
+    #[pyo3(signature = (platform, command=None, control_rate=None, substeps=None, disturbance=None, sensors=None, kappa_max=None, kappa_check_every=None, current_bandwidth=None, motor_scheme=None, mechanical_substeps=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         platform: Py<PyPlatform>,
-        command: &str,
-        control_rate: f64,
-        substeps: Option<usize>,
+        command: Option<&Bound<'_, PyAny>>,
+        control_rate: Option<&Bound<'_, PyAny>>,
+        substeps: Option<&Bound<'_, PyAny>>,
         disturbance: Option<PyRef<'_, PyDisturbance>>,
         sensors: Option<PyRef<'_, PySensors>>,
-        kappa_max: f64,
-        kappa_check_every: usize,
-        current_bandwidth: Option<f64>,
-        motor_scheme: &str,
-        mechanical_substeps: Option<usize>,
+        kappa_max: Option<&Bound<'_, PyAny>>,
+        kappa_check_every: Option<&Bound<'_, PyAny>>,
+        current_bandwidth: Option<&Bound<'_, PyAny>>,
+        motor_scheme: Option<&Bound<'_, PyAny>>,
+        mechanical_substeps: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
+        let scheme = scheme_options(py, motor_scheme, mechanical_substeps)?;
+        let command = match command {
+            Some(c) if !c.is_none() => c.extract::<String>().map_err(|_| {
+                input_error(
+                    py,
+                    "command",
+                    "expected \"force\", \"current\" or \"voltage\"",
+                )
+            })?,
+            _ => "force".to_string(),
+        };
+        let command = command.as_str();
+        let substeps = opt_count(substeps, "substeps", 1)?.map(|n| n as usize);
+        let control_rate =
+            opt_real(control_rate, "control_rate")?.unwrap_or(stewart_core::defaults::CONTROL_RATE);
+        let kappa_max =
+            opt_real(kappa_max, "kappa_max")?.unwrap_or(stewart_core::defaults::KAPPA_MAX);
+        let current_bandwidth = opt_real(current_bandwidth, "current_bandwidth")?;
+        let kappa_check_every = opt_count(kappa_check_every, "kappa_check_every", 0)?
+            .unwrap_or(stewart_core::defaults::KAPPA_CHECK_EVERY as u64)
+            as usize;
         let opts = plant_options(
             py,
             command,
@@ -258,7 +314,7 @@ impl PyPlant {
             kappa_max,
             kappa_check_every,
             current_bandwidth,
-            (motor_scheme, mechanical_substeps),
+            (&scheme.0, scheme.1),
         )?;
         let plant = Plant::new(platform.get().inner.clone(), opts).py_err(py)?;
         Ok(PyPlant {
@@ -383,28 +439,39 @@ type RunOutcome<'py> = (String, f64, Option<Bound<'py, PyAny>>, String);
 /// Runs the closed loop wholly in Rust with the GIL released and returns
 /// `(arrays, status)`: a dict of numpy arrays and `(kind, time, event, message)`.
 #[pyfunction]
-#[pyo3(signature = (platform, trajectory, controller, duration, control_rate=stewart_core::defaults::CONTROL_RATE, substeps=None, disturbance=None, sensors=None, initial_pose=None, initial_twist=None, kappa_max=stewart_core::defaults::KAPPA_MAX, kappa_check_every=stewart_core::defaults::KAPPA_CHECK_EVERY, current_bandwidth=None, continuous_control=false, check_signals=true, motor_scheme="multirate", mechanical_substeps=None))]
+#[pyo3(signature = (platform, trajectory, controller, duration, control_rate=None, substeps=None, disturbance=None, sensors=None, initial_pose=None, initial_twist=None, kappa_max=None, kappa_check_every=None, current_bandwidth=None, continuous_control=None, check_signals=true, motor_scheme=None, mechanical_substeps=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn simulate<'py>(
     py: Python<'py>,
     platform: &PyPlatform,
     trajectory: &PyTrajectory,
     controller: &mut PyController,
-    duration: f64,
-    control_rate: f64,
-    substeps: Option<usize>,
+    duration: &Bound<'py, PyAny>,
+    control_rate: Option<&Bound<'py, PyAny>>,
+    substeps: Option<&Bound<'py, PyAny>>,
     disturbance: Option<PyRef<'py, PyDisturbance>>,
     sensors: Option<PyRef<'py, PySensors>>,
     initial_pose: Option<&Bound<'py, PyAny>>,
     initial_twist: Option<&Bound<'py, PyAny>>,
-    kappa_max: f64,
-    kappa_check_every: usize,
-    current_bandwidth: Option<f64>,
-    continuous_control: bool,
+    kappa_max: Option<&Bound<'py, PyAny>>,
+    kappa_check_every: Option<&Bound<'py, PyAny>>,
+    current_bandwidth: Option<&Bound<'py, PyAny>>,
+    continuous_control: Option<&Bound<'py, PyAny>>,
     check_signals: bool,
-    motor_scheme: &str,
-    mechanical_substeps: Option<usize>,
+    motor_scheme: Option<&Bound<'py, PyAny>>,
+    mechanical_substeps: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<(Bound<'py, PyDict>, RunOutcome<'py>)> {
+    let scheme = scheme_options(py, motor_scheme, mechanical_substeps)?;
+    let continuous_control = opt_flag(continuous_control, "continuous_control", false)?;
+    let substeps = opt_count(substeps, "substeps", 1)?.map(|n| n as usize);
+    let duration = real(duration, "duration")?;
+    let control_rate =
+        opt_real(control_rate, "control_rate")?.unwrap_or(stewart_core::defaults::CONTROL_RATE);
+    let kappa_max = opt_real(kappa_max, "kappa_max")?.unwrap_or(stewart_core::defaults::KAPPA_MAX);
+    let current_bandwidth = opt_real(current_bandwidth, "current_bandwidth")?;
+    let kappa_check_every = opt_count(kappa_check_every, "kappa_check_every", 0)?
+        .unwrap_or(stewart_core::defaults::KAPPA_CHECK_EVERY as u64)
+        as usize;
     let plant = plant_options(
         py,
         "force",
@@ -415,7 +482,7 @@ pub fn simulate<'py>(
         kappa_max,
         kappa_check_every,
         current_bandwidth,
-        (motor_scheme, mechanical_substeps),
+        (&scheme.0, scheme.1),
     )?;
     let options = SimOptions {
         plant,
