@@ -52,7 +52,9 @@ pub struct PlantOptions {
     /// How DC motors are integrated (dynamics.md §6); ideal actuators have one scheme.
     pub motor_scheme: MotorScheme,
     /// RK4 steps of the mechanics per control period under [`MotorScheme::Multirate`]
-    /// (`None`: [`defaults::MECHANICAL_SUBSTEPS`]); must divide the drive substeps.
+    /// (`None`: [`defaults::MECHANICAL_SUBSTEPS`]); must divide the drive substeps. When it
+    /// equals them (e.g. `substeps = 1`) the plant runs the reference scheme, which then
+    /// costs the same.
     pub mechanical_substeps: Option<usize>,
 }
 
@@ -191,7 +193,13 @@ impl Plant {
                     format!("{m} must be at least 1 and divide substeps ({substeps})"),
                 ));
             }
-            m
+            // With one drive period per mechanical step the scheme saves nothing: full RK4
+            // of the coupled states costs the same stages and is more accurate.
+            if m < substeps {
+                m
+            } else {
+                0
+            }
         } else {
             0
         };
