@@ -7,7 +7,11 @@ origin and the angular velocity, both in the base frame; joint space is the six 
 """
 
 # Workspace: pose checks, maps, travel ranges (stewart.workspace).
-from stewart import workspace  # noqa: E402
+# Hardware-in-the-loop serving: stewart.hil.Server, stewart.hil.Client.
+from stewart import (
+    hil,  # noqa: E402
+    workspace,  # noqa: E402
+)
 from stewart._core import (
     DEFAULT_CONTROL_PERIOD,
     DEFAULT_CONTROL_RATE,
@@ -46,6 +50,7 @@ from stewart.errors import (
     UnreachablePoseError,
 )
 from stewart.events import Event
+from stewart.linearize import LinearModel, Mode, linearize, static_stiffness
 from stewart.results import SimulationResult, load
 from stewart.simulation import simulate
 
@@ -66,7 +71,9 @@ __all__ = [
     "Event",
     "InputError",
     "JointReference",
+    "LinearModel",
     "Measurement",
+    "Mode",
     "ParameterError",
     "ParameterWarning",
     "Plant",
@@ -84,8 +91,11 @@ __all__ = [
     "angular_velocity_to_euler_rates",
     "euler_angles",
     "euler_rates_to_angular_velocity",
+    "linearize",
     "load",
     "rotation_matrix",
     "simulate",
+    "static_stiffness",
     "workspace",
+    "hil",
 ]

@@ -10,8 +10,12 @@ pub mod defaults;
 pub mod dynamics;
 pub mod error;
 pub mod friction;
+// Hardware-in-the-loop server (UDP).
+pub mod hil;
 pub mod kinematics;
 pub mod lu6;
+// Linearization (docs/linearization.md).
+pub mod linearize;
 pub mod perturb;
 pub mod plant;
 pub mod platform;

@@ -6,6 +6,9 @@
 mod control;
 mod convert;
 pub mod errors;
+// Hardware-in-the-loop server.
+mod hil;
+mod linearize;
 mod platform;
 mod sim;
 mod trajectory;
@@ -66,5 +69,15 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     )?)?;
     // Workspace: pose and trajectory checks, maps.
     workspace::register(m)?;
+    // Hardware-in-the-loop server and protocol.
+    m.add_class::<hil::PyHilServer>()?;
+    m.add_function(wrap_pyfunction!(hil::hil_layout, m)?)?;
+    m.add_function(wrap_pyfunction!(hil::hil_encode, m)?)?;
+    m.add_function(wrap_pyfunction!(hil::hil_decode, m)?)?;
+    m.add_function(wrap_pyfunction!(hil::hil_measurement, m)?)?;
+    // Linearization (python/stewart/linearize.py).
+    m.add_function(wrap_pyfunction!(linearize::linearize_plant, m)?)?;
+    m.add_function(wrap_pyfunction!(linearize::law_jacobian, m)?)?;
+    m.add_function(wrap_pyfunction!(linearize::zoh, m)?)?;
     Ok(())
 }
