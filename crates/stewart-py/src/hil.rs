@@ -158,6 +158,7 @@ impl PyHilServer {
             kappa_check_every,
             disturbance: disturbance.map(|x| x.inner.clone()).unwrap_or_default(),
             sensors: sensors.map(|x| x.inner.clone()).unwrap_or_default(),
+            ..d
         };
         let plant = Plant::new(platform.inner.clone(), opts).py_err(py)?;
         let config = ServerConfig {
