@@ -290,6 +290,23 @@ def test_every_core_object_round_trips_through_pickle_exactly():
         quantization=1e-6, length_noise=2e-7, rate_noise=1e-5, seed=2**63 + 5, estimate_pose=True
     )
     assert round_trip(sensors) == sensors and round_trip(sensors).seed == 2**63 + 5
+    timed = stewart.Sensors(
+        1e-6,
+        bias=rng.normal(0, 1e-5, 6),
+        delay=2,
+        dropout=0.1,
+        rate_source="difference",
+        rate_cutoff=200.0,
+    )
+    back = round_trip(timed)
+    assert back == timed and back != stewart.Sensors(1e-6)
+    np.testing.assert_array_equal(back.bias, timed.bias)
+    assert (back.delay, back.dropout, back.rate_source, back.rate_cutoff) == (
+        2,
+        0.1,
+        "difference",
+        200.0,
+    )
     for d in (
         stewart.Disturbance.step(0.5, rng.normal(size=6)),
         stewart.Disturbance.series(times, rng.normal(size=(9, 6))),

@@ -532,6 +532,8 @@ class Plant:
         *,
         model: Platform | None = None,
         command_delay: int = 0,
+        motor_scheme: str = "multirate",
+        mechanical_substeps: int | None = None,
     ) -> Plant: ...
     def reset(self, pose: ArrayLike | None = None, twist: ArrayLike | None = None) -> Measurement:
         """Puts the plant at ``pose`` (default home) with ``twist`` (default rest) at time 0."""
@@ -626,6 +628,8 @@ def simulate(
     record: str = "full",
     record_every: int = 1,
     summary_window: tuple[float, float] | None = None,
+    motor_scheme: str = "multirate",
+    mechanical_substeps: int | None = None,
 ) -> tuple[dict[str, _Array], tuple[str, float, Event | None, str], dict[str, Any]]:
     """Runs the closed loop in Rust with the GIL released.
 

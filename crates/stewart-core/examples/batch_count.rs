@@ -26,7 +26,6 @@ fn case(i: usize) -> Case {
     let kp = 3000.0 + 100.0 * i as f64;
     Case {
         platform,
-        model: None,
         trajectory,
         controller: Box::new(
             PdPlus::new(Vector6::repeat(kp), Vector6::repeat(150.0), None).unwrap(),

@@ -36,7 +36,8 @@ pub struct Case {
 impl Case {
     /// Everything the run would refuse before it starts, and the control periods it has.
     pub fn validate(&self) -> Result<usize> {
-        let mut plant = crate::plant::Plant::new(self.platform.clone(), self.options.plant.clone())?;
+        let mut plant =
+            crate::plant::Plant::new(self.platform.clone(), self.options.plant.clone())?;
         // A controller model (`options.model`) the run would refuse is refused here.
         plant.set_model(self.options.model.clone())?;
         check_run(&self.platform, &self.options, &self.record)

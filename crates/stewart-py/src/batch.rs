@@ -141,6 +141,8 @@ const CASE_KEYS: &[&str] = &[
     "current_bandwidth",
     "continuous_control",
     "command_delay",
+    "motor_scheme",
+    "mechanical_substeps",
     "record",
     "record_every",
     "summary_window",
@@ -269,6 +271,12 @@ fn case_from_dict(py: Python<'_>, i: usize, d: &Bound<'_, PyDict>) -> PyResult<(
         false,
     )?;
     let command_delay = get("command_delay")?;
+    let scheme = crate::sim::scheme_options(
+        py,
+        get("motor_scheme")?.as_ref(),
+        get("mechanical_substeps")?.as_ref(),
+    )
+    .map_err(|e| prefixed_pyerr(py, &format!("cases[{i}]"), e))?;
     let record: String = number(py, get("record")?, &name("record"), "full".to_string())?;
     let record_every: usize = number(py, get("record_every")?, &name("record_every"), 1)?;
     let window: Option<(f64, f64)> =
@@ -287,6 +295,7 @@ fn case_from_dict(py: Python<'_>, i: usize, d: &Bound<'_, PyDict>) -> PyResult<(
         kappa_check_every,
         current_bandwidth,
         command_delay.as_ref(),
+        (&scheme.0, scheme.1),
     )
     .map_err(|e| prefixed_pyerr(py, &prefix, e))?;
     let case = Case {

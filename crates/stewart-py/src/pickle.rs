@@ -232,12 +232,16 @@ pub fn disturbance_state<'py>(py: Python<'py>, d: &Disturbance) -> PyResult<Boun
 }
 
 pub fn sensors_state<'py>(py: Python<'py>, s: &SensorOptions) -> PyResult<Bound<'py, PyAny>> {
+    let difference = s.rate_source == stewart_core::RateSource::Difference;
     Ok((
-        s.quantization,
-        s.length_noise,
-        s.rate_noise,
-        s.seed,
-        s.estimate_pose,
+        (
+            s.quantization,
+            s.length_noise,
+            s.rate_noise,
+            s.seed,
+            s.estimate_pose,
+        ),
+        (v6(&s.bias), s.delay, s.dropout, difference, s.rate_cutoff),
     )
         .into_pyobject(py)?
         .into_any())
@@ -322,21 +326,32 @@ pub fn restore<'py>(
             Ok(Bound::new(py, PyDisturbance { inner })?.into_any())
         }
         "sensors" => {
-            let (quantization, length_noise, rate_noise, seed, estimate_pose): (
-                f64,
-                f64,
-                f64,
-                u64,
-                bool,
+            type Timing = (Vec<f64>, usize, f64, bool, Option<f64>);
+            let ((quantization, length_noise, rate_noise, seed, estimate_pose), timing): (
+                (f64, f64, f64, u64, bool),
+                Timing,
             ) = state.extract()?;
-            #[allow(clippy::needless_update)]
+            let (bias, delay, dropout, difference, rate_cutoff) = timing;
+            if bias.len() != 6 {
+                return Err(pyo3::exceptions::PyValueError::new_err(
+                    "a pickled Sensors has 6 bias values",
+                ));
+            }
             let inner = SensorOptions {
                 quantization,
                 length_noise,
                 rate_noise,
                 seed,
                 estimate_pose,
-                ..SensorOptions::default()
+                bias: nalgebra::Vector6::from_column_slice(&bias),
+                delay,
+                dropout,
+                rate_source: if difference {
+                    stewart_core::RateSource::Difference
+                } else {
+                    stewart_core::RateSource::True
+                },
+                rate_cutoff,
             };
             Ok(Bound::new(py, PySensors { inner })?.into_any())
         }

@@ -235,6 +235,26 @@ impl PySensors {
     }
 }
 
+/// The DC-motor scheme's name and mechanical substeps from Python arguments.
+pub(crate) fn scheme_options(
+    py: Python<'_>,
+    motor_scheme: Option<&Bound<'_, PyAny>>,
+    mechanical_substeps: Option<&Bound<'_, PyAny>>,
+) -> PyResult<(String, Option<usize>)> {
+    let name = match motor_scheme {
+        Some(x) if !x.is_none() => x.extract::<String>().map_err(|_| {
+            input_error(
+                py,
+                "motor_scheme",
+                "expected \"multirate\" or \"reference\"",
+            )
+        })?,
+        _ => "multirate".to_string(),
+    };
+    let m = opt_count(mechanical_substeps, "mechanical_substeps", 0)?.map(|n| n as usize);
+    Ok((name, m))
+}
+
 fn command_kind(py: Python<'_>, s: &str) -> PyResult<CommandKind> {
     match s {
         "force" => Ok(CommandKind::Force),
@@ -260,7 +280,9 @@ pub(crate) fn plant_options(
     kappa_check_every: usize,
     current_bandwidth: Option<f64>,
     command_delay: Option<&Bound<'_, PyAny>>,
+    scheme: (&str, Option<usize>),
 ) -> PyResult<PlantOptions> {
+    let motor_scheme = stewart_core::MotorScheme::from_name(scheme.0).py_err(py)?;
     if !(control_rate.is_finite() && control_rate > 0.0) {
         return Err(input_error(
             py,
@@ -280,6 +302,8 @@ pub(crate) fn plant_options(
         disturbance: disturbance.map(|x| x.inner.clone()).unwrap_or_default(),
         sensors: sensors.map(|x| x.inner.clone()).unwrap_or_default(),
         command_delay,
+        motor_scheme,
+        mechanical_substeps: scheme.1,
     })
 }
 
@@ -357,8 +381,8 @@ impl PyPlantState {
 impl PyPlant {
     #[new]
     #[pyo3(
-        signature = (platform, command=None, control_rate=None, substeps=None, disturbance=None, sensors=None, kappa_max=None, kappa_check_every=None, current_bandwidth=None, *, model=None, command_delay=None),
-        text_signature = "(platform, command='force', control_rate=1000.0, substeps=None, disturbance=None, sensors=None, kappa_max=1000.0, kappa_check_every=1, current_bandwidth=None, *, model=None, command_delay=0)"
+        signature = (platform, command=None, control_rate=None, substeps=None, disturbance=None, sensors=None, kappa_max=None, kappa_check_every=None, current_bandwidth=None, *, model=None, command_delay=None, motor_scheme=None, mechanical_substeps=None),
+        text_signature = "(platform, command='force', control_rate=1000.0, substeps=None, disturbance=None, sensors=None, kappa_max=1000.0, kappa_check_every=1, current_bandwidth=None, *, model=None, command_delay=0, motor_scheme='multirate', mechanical_substeps=None)"
     )]
     #[allow(clippy::too_many_arguments)]
     fn new(
@@ -374,7 +398,10 @@ impl PyPlant {
         current_bandwidth: Option<&Bound<'_, PyAny>>,
         model: Option<PyRef<'_, PyPlatform>>,
         command_delay: Option<&Bound<'_, PyAny>>,
+        motor_scheme: Option<&Bound<'_, PyAny>>,
+        mechanical_substeps: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
+        let scheme = scheme_options(py, motor_scheme, mechanical_substeps)?;
         let command = match command {
             Some(c) if !c.is_none() => c.extract::<String>().map_err(|_| {
                 input_error(
@@ -406,6 +433,7 @@ impl PyPlant {
             kappa_check_every,
             current_bandwidth,
             command_delay,
+            (&scheme.0, scheme.1),
         )?;
         let mut plant = Plant::new(platform.get().inner.clone(), opts).py_err(py)?;
         plant.set_model(model.map(|m| m.inner.clone())).py_err(py)?;
@@ -598,8 +626,8 @@ impl PyPlant {
 /// `(kind, time, event, message)` and the summary metrics.
 #[pyfunction]
 #[pyo3(
-    signature = (platform, trajectory, controller, duration, control_rate=None, substeps=None, disturbance=None, sensors=None, initial_pose=None, initial_twist=None, kappa_max=None, kappa_check_every=None, current_bandwidth=None, continuous_control=None, check_signals=true, model=None, command_delay=None, record="full", record_every=1, summary_window=None),
-    text_signature = "(platform, trajectory, controller, duration, control_rate=1000.0, substeps=None, disturbance=None, sensors=None, initial_pose=None, initial_twist=None, kappa_max=1000.0, kappa_check_every=1, current_bandwidth=None, continuous_control=False, check_signals=True, model=None, command_delay=0, record='full', record_every=1, summary_window=None)"
+    signature = (platform, trajectory, controller, duration, control_rate=None, substeps=None, disturbance=None, sensors=None, initial_pose=None, initial_twist=None, kappa_max=None, kappa_check_every=None, current_bandwidth=None, continuous_control=None, check_signals=true, model=None, command_delay=None, record="full", record_every=1, summary_window=None, motor_scheme=None, mechanical_substeps=None),
+    text_signature = "(platform, trajectory, controller, duration, control_rate=1000.0, substeps=None, disturbance=None, sensors=None, initial_pose=None, initial_twist=None, kappa_max=1000.0, kappa_check_every=1, current_bandwidth=None, continuous_control=False, check_signals=True, model=None, command_delay=0, record='full', record_every=1, summary_window=None, motor_scheme='multirate', mechanical_substeps=None)"
 )]
 #[allow(clippy::too_many_arguments, clippy::type_complexity)]
 pub fn simulate<'py>(
@@ -624,7 +652,10 @@ pub fn simulate<'py>(
     record: &str,
     record_every: usize,
     summary_window: Option<(f64, f64)>,
+    motor_scheme: Option<&Bound<'py, PyAny>>,
+    mechanical_substeps: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<(Bound<'py, PyDict>, RunOutcome<'py>, Bound<'py, PyDict>)> {
+    let scheme = scheme_options(py, motor_scheme, mechanical_substeps)?;
     let continuous_control = opt_flag(continuous_control, "continuous_control", false)?;
     let substeps = opt_count(substeps, "substeps", 1)?.map(|n| n as usize);
     let duration = real(duration, "duration")?;
@@ -647,6 +678,7 @@ pub fn simulate<'py>(
         kappa_check_every,
         current_bandwidth,
         command_delay,
+        (&scheme.0, scheme.1),
     )?;
     let options = SimOptions {
         plant,
