@@ -196,9 +196,10 @@ def test_a_bad_case_names_its_index_and_argument():
         stewart.simulate_batch([cases[0], cases[1].replace(control_rate=0.0)], progress=False)
     with pytest.raises(stewart.InputError, match=r"cases\[1\]"):
         stewart.simulate_batch([cases[0], "case"], progress=False)  # type: ignore[list-item]
-    with pytest.raises(stewart.InputError, match=r"cases\[0\].*model"):
-        other = stewart.Platform.default()
-        stewart.simulate_batch([cases[0].replace(model=other)], progress=False)
+    with pytest.raises(stewart.InputError, match=r"cases\[0\]\.model"):
+        stewart.simulate_batch([cases[0].replace(model="nominal")], progress=False)
+    with pytest.raises(stewart.InputError, match=r"cases\[1\].*motor_scheme"):
+        stewart.simulate_batch([cases[0], cases[1].replace(motor_scheme="euler")], progress=False)
     with pytest.raises(stewart.InputError, match="threads"):
         stewart.simulate_batch(cases, threads=0)
 
@@ -347,3 +348,18 @@ def test_scenarios_take_the_recording_options():
     assert len(full) == 21 and len(summary) == 0
     assert same_summary(full.summary, summary.summary)
     assert stewart.Case.from_scenario(s).run().summary == summary.summary
+
+
+def test_a_case_with_its_own_model_runs_as_simulate_with_that_model():
+    # The plant carries an unknown payload and a one-tick command delay; the model does not.
+    base = varied_cases(1)[0]
+    plant = base.platform.with_payload(0.5, [0.02, 0.0, 0.0])
+    case = base.replace(platform=plant, model=base.platform, command_delay=1, record="full")
+    (batched,) = stewart.simulate_batch([case], progress=False)
+    alone = case.run()
+    blind = case.replace(model=None).run()
+    assert batched.status == alone.status == "completed"
+    for name in ("q", "force", "pose"):
+        np.testing.assert_array_equal(batched.arrays[name], alone.arrays[name])
+    # The model matters: a controller that knows the payload commands other forces.
+    assert not np.array_equal(blind.arrays["force"], alone.arrays["force"])

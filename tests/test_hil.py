@@ -152,8 +152,14 @@ def test_lockstep_session_is_bit_identical_to_simulate() -> None:
     r = session.result
     assert isinstance(r, stewart.SimulationResult)
     assert r.status == "completed" and len(r) == len(ref) == len(got) == 301
-    # The session does not record simulate's pose_desired and pose_measured (yet).
-    assert set(ref.arrays) - set(r.arrays) == {"pose_desired", "pose_measured"}
+    # A session does not record simulate's desired pose, the controller's pose and the
+    # task-space errors: the plant side does not see the client's law or reference.
+    assert set(ref.arrays) - set(r.arrays) == {
+        "pose_desired",
+        "pose_measured",
+        "position_error",
+        "orientation_error",
+    }
     for name, arr in ref.arrays.items():
         if name == "lyapunov":
             assert np.isnan(r.arrays[name]).all()  # the plant does not know the law

@@ -24,7 +24,7 @@ class Case:
     """One closed-loop run: the arguments of :func:`stewart.simulate`, as data.
 
     ``model`` is the platform the controller believes in; ``None`` (the default) is the
-    plant's own platform, the only kind the loop supports so far. ``record`` defaults to
+    plant's own platform. ``record`` defaults to
     ``"summary"``: a batch usually wants the metrics, not the rows. ``params`` carries
     whatever describes the case (a sweep puts its varied values there); it is copied into
     the result's ``metadata``. A case pickles when its parts do (every stewart object does).
@@ -45,6 +45,9 @@ class Case:
     kappa_check_every: int = 1
     current_bandwidth: float | None = None
     continuous_control: bool = False
+    command_delay: int = 0
+    motor_scheme: Literal["multirate", "reference"] = "multirate"
+    mechanical_substeps: int | None = None
     record: Literal["full", "summary"] = "summary"
     record_every: int = 1
     summary_window: tuple[float, float] | None = None
@@ -68,6 +71,9 @@ class Case:
             kappa_max=scenario.kappa_max,
             current_bandwidth=scenario.current_bandwidth,
             continuous_control=scenario.continuous_control,
+            model=scenario.model,
+            command_delay=scenario.command_delay,
+            motor_scheme=scenario.motor_scheme,
             params={"scenario": scenario.name},
         )
         return case.replace(**changes) if changes else case
@@ -96,6 +102,10 @@ class Case:
                 kappa_check_every=self.kappa_check_every,
                 current_bandwidth=self.current_bandwidth,
                 continuous_control=self.continuous_control,
+                model=self.model,
+                command_delay=self.command_delay,
+                motor_scheme=self.motor_scheme,
+                mechanical_substeps=self.mechanical_substeps,
                 on_event="return",
                 record=self.record,
                 record_every=self.record_every,
@@ -123,6 +133,9 @@ class Case:
             "kappa_check_every": self.kappa_check_every,
             "current_bandwidth": self.current_bandwidth,
             "continuous_control": self.continuous_control,
+            "command_delay": self.command_delay,
+            "motor_scheme": self.motor_scheme,
+            "mechanical_substeps": self.mechanical_substeps,
             "record": self.record,
             "record_every": self.record_every,
             "summary_window": None if window is None else (float(window[0]), float(window[1])),

@@ -366,7 +366,7 @@ def _sweep_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type
         description="Runs SCENARIO many times, varying KEY by SPEC: a,b,c or lo:hi:n (a grid) "
         "or uniform(lo,hi), normal(mean,sd), loguniform(lo,hi), choice(a,b) (drawn per "
         "sample; needs --samples). --perturb KEY=SPREAD draws platform parameters through "
-        "Platform.perturbed (SPREAD: 0.1 is +-10 %%, abs:0.5e-3 an absolute spread, "
+        "Platform.perturbed (SPREAD: 0.1 is +-10 %, abs:0.5e-3 an absolute spread, "
         "add :normal for a normal draw). Writes sweep.csv (and sweep.parquet with pyarrow), "
         "stats.csv and figures.",
     )
