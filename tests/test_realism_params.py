@@ -503,3 +503,21 @@ def test_a_built_platform_has_the_legs_and_bodies_it_was_asked_for(rb, ratio, ab
 def test_a_bad_design_is_refused_naming_the_argument(kwargs, name):
     with pytest.raises(stewart.InputError, match=f"`{name}`"):
         Platform.build(**kwargs)
+
+
+@pytest.mark.parametrize(
+    ("call", "name"),
+    [
+        (lambda p: p.with_payload("0.5"), "mass"),
+        (lambda p: p.with_payload(True), "mass"),
+        (lambda p: p.with_payload(float("nan")), "mass"),
+        (lambda p: p.check_substep("1e-3"), "h"),
+        (lambda p: stewart.Platform.build(platform_mass="50"), "platform_mass"),
+        (lambda p: stewart.Platform.build(home_height=float("nan")), "home_height"),
+        (lambda p: stewart.Platform.build(stroke=(0.18, "0.32")), "stroke"),
+        (lambda p: stewart.Platform.build(stroke=(0.18,)), "stroke"),
+    ],
+)
+def test_the_realism_calls_follow_the_input_rules(call, name):
+    with pytest.raises(stewart.InputError, match=rf"`{name}`"):
+        call(stewart.Platform.default())

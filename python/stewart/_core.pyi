@@ -71,6 +71,11 @@ __all__ = [
     "workspace_grid",
     "workspace_travel",
     "workspace_volume",
+    "_linearize",
+    "_law_jacobian",
+    "_zoh",
+    "simulate_batch",
+    "_restore",
 ]
 
 _Array = NDArray[np.float64]

@@ -491,7 +491,7 @@ def _sweep_run(args: argparse.Namespace) -> int:
                 "pip install 'stewart[distributed]'"
             ) from exc
         if args.local_cluster is not None:
-            cluster = LocalCluster(
+            cluster = LocalCluster(  # type: ignore[no-untyped-call]
                 n_workers=args.local_cluster,
                 threads_per_worker=1,
                 processes=True,
@@ -503,7 +503,7 @@ def _sweep_run(args: argparse.Namespace) -> int:
         else:
             cluster, address = None, args.scheduler
         try:
-            with Client(address, timeout="30s") as client:
+            with Client(address, timeout="30s") as client:  # type: ignore[no-untyped-call]
                 table = sweep(scenario, executor=client.get_executor(), **kwargs)
         finally:
             if cluster is not None:

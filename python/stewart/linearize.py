@@ -165,7 +165,8 @@ class LinearModel:
         """The DC gain: ``−C A⁻¹ B + D`` (``C (I − A)⁻¹ B + D`` when sampled)."""
         n = self.A.shape[0]
         a = self.A if self.dt is None else self.A - np.eye(n)
-        return -self.C @ np.linalg.solve(a, self.B) + self.D
+        gain: np.ndarray = -self.C @ np.linalg.solve(a, self.B) + self.D
+        return gain
 
     def modes(self) -> list[Mode]:
         """Natural frequencies, damping ratios and platform mode shapes, one per conjugate
@@ -213,7 +214,7 @@ class LinearModel:
         np.savez(
             path, A=self.A, B=self.B, C=self.C, D=self.D,
             states=np.array(self.states), inputs=np.array(self.inputs),
-            outputs=np.array(self.outputs), dt=np.nan if self.dt is None else self.dt, **op,
+            outputs=np.array(self.outputs), dt=np.nan if self.dt is None else self.dt, **op,  # type: ignore[arg-type]
         )  # fmt: skip
 
 

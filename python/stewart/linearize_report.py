@@ -45,12 +45,15 @@ def analyse(
     """Linearizes ``platform`` at rest at ``pose``, open loop (force command → pose) and on
     ``controller``'s legs (reference and wrench → legs and pose)."""
     pose = np.asarray(pose, dtype=float)
-    common = {"current_bandwidth": current_bandwidth}
+    common: dict[str, Any] = {"current_bandwidth": current_bandwidth}
     open_loop = linearize(
         platform, pose, inputs=("force", "wrench"), outputs=("q", "position", "rotation"),
         **common,
     )  # fmt: skip
-    signals = {"inputs": ("reference", "wrench"), "outputs": ("q", "position", "rotation")}
+    signals: dict[str, Any] = {
+        "inputs": ("reference", "wrench"),
+        "outputs": ("q", "position", "rotation"),
+    }
     closed = linearize(platform, pose, controller=controller, **signals, **common)
     discrete = linearize(
         platform, pose, controller=controller, control_rate=control_rate,

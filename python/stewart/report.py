@@ -726,13 +726,13 @@ def write_report(
         bar.total += 1
         bar.start("robustness study")
         rows = robustness.study()
-        section = ["## Robustness: a plant that is not the controller's model", ""]
-        section += robustness.introduction() + [""] + robustness.table(rows) + [""]
-        section += robustness.summary(rows) + [""]
+        robust = ["## Robustness: a plant that is not the controller's model", ""]
+        robust += robustness.introduction() + [""] + robustness.table(rows) + [""]
+        robust += robustness.summary(rows) + [""]
         if can_plot:
             path = robustness.figure(rows, out / "figures" / "robustness.png")
             written.append(path)
-            section += [
+            robust += [
                 f"![Robustness of the four laws on Case 2](figures/{path.name})",
                 "",
                 "*Robustness of the four laws on Case 2: max joint and position error per case "
@@ -742,7 +742,7 @@ def write_report(
         bar.advance()
         bar.start("report.md")
         text = render(runs, numbers, figure_index, notices=notices)
-        text = text.replace("## Reproduce", "\n".join(section) + "\n## Reproduce", 1)
+        text = text.replace("## Reproduce", "\n".join(robust) + "\n## Reproduce", 1)
         # Workspace of the default platform, with Case 1's set point in it.
         if "case1" in runs:
             from stewart.workspace import report_section

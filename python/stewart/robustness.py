@@ -124,7 +124,8 @@ def _controller(law: str, kp: float, kd: float, m_eff: float) -> _core.Controlle
         return _core.Controller.slotine_li(kp / kd, kd)
     if law == "computed_torque":
         return _core.Controller.computed_torque(kp / m_eff, kd / m_eff)
-    return getattr(_core.Controller, law)(kp, kd)
+    controller: _core.Controller = getattr(_core.Controller, law)(kp, kd)
+    return controller
 
 
 def task_errors(

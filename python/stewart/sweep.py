@@ -236,10 +236,10 @@ def build_cases(
                 "distribution (uniform, normal, loguniform, choice)"
             )
         else:
-            values = list(spec)
-            if not values:
+            choices = list(spec)
+            if not choices:
                 raise InputError(f"invalid `vary[{key!r}]`: no values")
-            grid[key] = values
+            grid[key] = choices
     if samples is not None and (
         isinstance(samples, bool) or not isinstance(samples, int) or samples < 1
     ):

@@ -217,11 +217,11 @@ Range = float | tuple[float, float, int]
 
 
 def _axis(name: str, r: Range) -> tuple[float, float, int]:
-    if np.isscalar(r):
-        v = float(r)  # type: ignore[arg-type]
+    if isinstance(r, (int, float, np.integer, np.floating)):
+        v = float(r)
         return (v, v, 1)
     try:
-        lo, hi, n = r  # type: ignore[misc]
+        lo, hi, n = r
     except (TypeError, ValueError):
         raise InputError(f"invalid `{name}`: expected a number or (lo, hi, n), got {r!r}") from None
     if int(n) != n or n < 1:

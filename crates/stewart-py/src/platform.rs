@@ -240,24 +240,57 @@ impl PyPlatform {
     /// default to the default legs' radii of gyration at the new masses. Everything else is the
     /// default platform's. The defaults give `Platform.default()` (to rounding).
     #[staticmethod]
-    #[pyo3(signature = (*, base_radius=0.10, platform_radius=0.08, base_pair_angle=None, platform_pair_angle=None, home_height=0.21, leg_length=None, platform_mass=1.5, lower_mass=0.3, upper_mass=0.15, lower_inertia=None, upper_inertia=None, stroke=None, actuator="dc_motor_ball_screw"))]
+    #[pyo3(
+        signature = (*, base_radius=None, platform_radius=None, base_pair_angle=None, platform_pair_angle=None, home_height=None, leg_length=None, platform_mass=None, lower_mass=None, upper_mass=None, lower_inertia=None, upper_inertia=None, stroke=None, actuator="dc_motor_ball_screw"),
+        text_signature = "(*, base_radius=0.1, platform_radius=0.08, base_pair_angle=None, platform_pair_angle=None, home_height=0.21, leg_length=None, platform_mass=1.5, lower_mass=0.3, upper_mass=0.15, lower_inertia=None, upper_inertia=None, stroke=None, actuator='dc_motor_ball_screw')"
+    )]
     #[allow(clippy::too_many_arguments)]
     fn build(
         py: Python<'_>,
-        base_radius: f64,
-        platform_radius: f64,
-        base_pair_angle: Option<f64>,
-        platform_pair_angle: Option<f64>,
-        home_height: f64,
-        leg_length: Option<f64>,
-        platform_mass: f64,
-        lower_mass: f64,
-        upper_mass: f64,
-        lower_inertia: Option<f64>,
-        upper_inertia: Option<f64>,
-        stroke: Option<(f64, f64)>,
+        base_radius: Option<&Bound<'_, PyAny>>,
+        platform_radius: Option<&Bound<'_, PyAny>>,
+        base_pair_angle: Option<&Bound<'_, PyAny>>,
+        platform_pair_angle: Option<&Bound<'_, PyAny>>,
+        home_height: Option<&Bound<'_, PyAny>>,
+        leg_length: Option<&Bound<'_, PyAny>>,
+        platform_mass: Option<&Bound<'_, PyAny>>,
+        lower_mass: Option<&Bound<'_, PyAny>>,
+        upper_mass: Option<&Bound<'_, PyAny>>,
+        lower_inertia: Option<&Bound<'_, PyAny>>,
+        upper_inertia: Option<&Bound<'_, PyAny>>,
+        stroke: Option<&Bound<'_, PyAny>>,
         actuator: &str,
     ) -> PyResult<Self> {
+        // Numbers follow the input rules (docs/conventions.md): no strings, booleans or NaN.
+        let or = |x: Option<&Bound<'_, PyAny>>, name: &str, default: f64| -> PyResult<f64> {
+            Ok(opt_real(x, name)?.unwrap_or(default))
+        };
+        let base_radius = or(base_radius, "base_radius", 0.10)?;
+        let platform_radius = or(platform_radius, "platform_radius", 0.08)?;
+        let base_pair_angle = opt_real(base_pair_angle, "base_pair_angle")?;
+        let platform_pair_angle = opt_real(platform_pair_angle, "platform_pair_angle")?;
+        let home_height = or(home_height, "home_height", 0.21)?;
+        let leg_length = opt_real(leg_length, "leg_length")?;
+        let platform_mass = or(platform_mass, "platform_mass", 1.5)?;
+        let lower_mass = or(lower_mass, "lower_mass", 0.3)?;
+        let upper_mass = or(upper_mass, "upper_mass", 0.15)?;
+        let lower_inertia = opt_real(lower_inertia, "lower_inertia")?;
+        let upper_inertia = opt_real(upper_inertia, "upper_inertia")?;
+        let stroke = match stroke {
+            None => None,
+            Some(s) if s.is_none() => None,
+            Some(s) => {
+                let pair: Vec<Bound<'_, PyAny>> = s.try_iter()?.collect::<PyResult<_>>()?;
+                if pair.len() != 2 {
+                    return Err(input_error(
+                        py,
+                        "stroke",
+                        format!("expected (L_min, L_max), got {} values", pair.len()),
+                    ));
+                }
+                Some((real(&pair[0], "stroke")?, real(&pair[1], "stroke")?))
+            }
+        };
         let d = Design::default();
         let actuator = match actuator {
             "ideal" => stewart_core::Actuator::Ideal,
@@ -299,10 +332,11 @@ impl PyPlatform {
     fn with_payload(
         &self,
         py: Python<'_>,
-        mass: f64,
+        mass: &Bound<'_, PyAny>,
         com: Option<&Bound<'_, PyAny>>,
         inertia: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
+        let mass = real(mass, "mass")?;
         let c = match com {
             None => Vector3::zeros(),
             Some(c) => vec3(c, "com")?,
@@ -435,7 +469,8 @@ impl PyPlatform {
 
     /// Refuses an integration substep `h` (s) longer than `friction_substep_limit()` or
     /// `end_stop_substep_limit()`: a `ParameterError` naming the keys and the bound.
-    fn check_substep(&self, py: Python<'_>, h: f64) -> PyResult<()> {
+    fn check_substep(&self, py: Python<'_>, h: &Bound<'_, PyAny>) -> PyResult<()> {
+        let h = real(h, "h")?;
         self.inner.check_substep(h).py_err(py)
     }
 
