@@ -381,8 +381,8 @@ def sweep(
     is given, and for the sensors' noise when the base case has sensors. The same arguments
     give the same table on any machine, executor or chunking. Platform changes apply in the
     order: ``platform.*`` keys, ``perturb``, payload. ``model="nominal"`` gives every run
-    the base platform as the controller's model (needs a core that supports a model other
-    than the plant); ``"plant"`` (default) lets the controller know the drawn plant.
+    the base platform as the controller's model; ``"plant"`` (default) lets the controller
+    know the drawn plant.
 
     Without ``executor`` all runs form one core batch on ``threads`` threads (default: all
     cores). With one, the cases are pickled in chunks of ``chunk_size`` (default: about 32
