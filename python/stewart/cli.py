@@ -281,7 +281,10 @@ def _report(args: argparse.Namespace) -> int:
 
 
 def _workspace(args: argparse.Namespace) -> int:
-    import tomllib
+    if sys.version_info >= (3, 11):
+        import tomllib
+    else:  # Python 3.10: the tomli backport, a dependency there
+        import tomli as tomllib
 
     from stewart import Platform
     from stewart.scenarios import load_scenario
