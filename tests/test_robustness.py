@@ -13,6 +13,9 @@ P = stewart.Platform.default()
 IDEAL = P.with_ideal_actuators()
 HOME = P.home_pose
 HUGE = [1e200] * 6
+# Rates whose Christoffel matrix itself overflows: its entries at home are up to 14.5 kg/m
+# per unit rate, so 1e308 m/s gives ~1.5e309.
+HUGER = [1e308] * 6
 
 
 def refused(match, cls=stewart.InputError):
@@ -31,8 +34,9 @@ def refused(match, cls=stewart.InputError):
         ("bias_wrench", lambda: P.bias_wrench(HOME, HUGE)),
         ("inverse_dynamics", lambda: P.inverse_dynamics(HOME, HUGE, np.zeros(6))),
         ("forward_dynamics", lambda: P.forward_dynamics(HOME, HUGE, np.zeros(6))),
-        ("christoffel_matrix", lambda: P.christoffel_matrix(HOME, HUGE)),
-        ("christoffel_product", lambda: P.christoffel_product(HOME, HUGE, np.ones(6))),
+        ("christoffel_matrix", lambda: P.christoffel_matrix(HOME, HUGER)),
+        # C_q(q, a) b is bilinear: finite for a huge `a` and a unit `b`, ~1e400 with both huge.
+        ("christoffel_product", lambda: P.christoffel_product(HOME, HUGE, HUGE)),
         ("inverse_kinematics", lambda: P.inverse_kinematics([0, 0, 1e300, 0, 0, 0])),
         ("leg_accelerations", lambda: P.leg_accelerations(HOME, HUGE, np.zeros(6))),
         ("energy", lambda: P.energy(HOME, HUGE)),
@@ -52,8 +56,12 @@ def test_batched_overflow_names_the_row():
 
 
 def test_a_controller_that_overflows_is_refused_naming_the_law():
-    m = stewart.Measurement(P, P.inverse_kinematics(HOME), HUGE, pose=HOME)
-    ref = stewart.Trajectory.hold(HOME).joint_reference(P, 0.0)
+    q = P.inverse_kinematics(HOME)
+    m = stewart.Measurement(P, q, HUGE, pose=HOME)
+    # The reference rate as huge as the measured one: C_q(q, q̇) q̇_d ~ 1e400 (PD+, and
+    # Slotine–Li through q̇_r = q̇_d at zero error) and c_q(q, q̇) overflow. With q̇_d = 0 the
+    # bilinear C_q(q, q̇) q̇_d is exactly zero and PD+ would give the finite −K_d q̇.
+    ref = stewart.JointReference(q, HUGE, np.zeros(6))
     for law in ("pd_plus", "slotine_li", "computed_torque"):
         c = getattr(stewart.Controller, law)(4000.0, 150.0)
         with refused(rf"`controller`: `{law}` gave a non-finite command"):

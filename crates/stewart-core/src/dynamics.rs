@@ -76,6 +76,51 @@ impl PoseDynamics {
         join(&f, &tau)
     }
 
+    /// The symmetric bilinear forms of `h_x` and `J̇t` at the twists `a`, `b`: `B(a, b)` with
+    /// `B(t, t)` = [`PoseDynamics::bias`] and [`PoseDynamics::jdot_t`] at `t`, in one pass
+    /// (what polarisation gives with four quadratic evaluations).
+    pub fn bias_bilinear(
+        &self,
+        platform: &Platform,
+        a: &Vector6<f64>,
+        b: &Vector6<f64>,
+    ) -> (Vector6<f64>, Vector6<f64>) {
+        let (va, wa) = split(a);
+        let (vb, wb) = split(b);
+        let m = platform.mass;
+        let lp = &platform.legs;
+        let rho = self.rho;
+        // ½[w_a × (w_b × x) + w_b × (w_a × x)]
+        let sym2 = |x: &Vector3<f64>| (wa.cross(&wb.cross(x)) + wb.cross(&wa.cross(x))) * 0.5;
+        let wwr = sym2(&rho);
+        let mut f = wwr * m;
+        let iwa = self.inertia_world * wa;
+        let iwb = self.inertia_world * wb;
+        let mut tau = (wa.cross(&iwb) + wb.cross(&iwa)) * 0.5 + rho.cross(&wwr) * m;
+        let mut jd = Vector6::zeros();
+        for i in 0..6 {
+            let n = self.legs.n[i];
+            let r = self.legs.r[i];
+            let len = self.legs.length[i];
+            let sa = va + wa.cross(&r);
+            let sb = vb + wb.cross(&r);
+            let la = n.dot(&sa);
+            let lb = n.dot(&sb);
+            let pa = sa - n * la;
+            let pb = sb - n * lb;
+            let pp = pa.dot(&pb);
+            let omega2 = pp / (len * len);
+            let c = (self.kp[i] * len - 2.0 * self.k[i]) / (len * len * len);
+            let q_l = n * (lp.upper_mass * lp.upper_com * omega2) + (pa * lb + pb * la) * (0.5 * c);
+            let centripetal = sym2(&r);
+            let fi = leg_mass_apply(lp.upper_mass, self.k[i] / (len * len), &n, &centripetal) + q_l;
+            f += fi;
+            tau += r.cross(&fi);
+            jd[i] = n.dot(&centripetal) + pp / len;
+        }
+        (join(&f, &tau), jd)
+    }
+
     /// `(J̇ t)`: the velocity-product part of the leg accelerations (m/s²).
     pub fn jdot_t(&self, twist: &Vector6<f64>) -> Vector6<f64> {
         self.legs.jdot_t(twist)
@@ -167,7 +212,8 @@ impl JointDynamics {
         self.leg_forces_of(&(h - self.task.mass_matrix * a))
     }
 
-    /// `C_q(q, q̇) y` by exact polarisation of the quadratic `c_q` (docs/equations.md §2.4).
+    /// `C_q(q, q̇) y`, the symmetric bilinear form of the quadratic `c_q` (docs/equations.md §2.4;
+    /// the same as its exact polarisation, evaluated in one pass).
     pub fn christoffel_product(
         &self,
         platform: &Platform,
@@ -186,12 +232,11 @@ impl JointDynamics {
         t: &Vector6<f64>,
         ty: &Vector6<f64>,
     ) -> Vector6<f64> {
-        let tp = t + ty;
-        let tm = t - ty;
-        let dh = self.task.bias(platform, &tp) - self.task.bias(platform, &tm);
-        let dj = self.task.jdot_t(&tp) - self.task.jdot_t(&tm);
-        let wrench = dh - self.task.mass_matrix * self.twist_of(&dj);
-        self.leg_forces_of(&wrench) * 0.25
+        // The bilinear form of c_q, B(t, t_y), in one pass: equal to the polarisation
+        // ¼[c_q(t + t_y) − c_q(t − t_y)] (docs/equations.md §2.4) up to rounding.
+        let (h, j) = self.task.bias_bilinear(platform, t, ty);
+        let wrench = h - self.task.mass_matrix * self.twist_of(&j);
+        self.leg_forces_of(&wrench)
     }
 
     /// The full Christoffel matrix `C_q(q, q̇)`, column by column (for tests and analysis).
@@ -478,6 +523,12 @@ mod tests {
             let a = jd.christoffel_product(&p, &qd, &y);
             let b = jd.christoffel_product(&p, &y, &qd);
             assert!((a - b).amax() < 1e-12 * (1.0 + a.amax()));
+            // The one-pass bilinear form is the exact polarisation of the quadratic c_q.
+            let polar = (jd.coriolis(&p, &(qd + y)) - jd.coriolis(&p, &(qd - y))) * 0.25;
+            assert!(
+                (a - polar).amax() < 1e-12 * (1.0 + polar.amax()),
+                "{a} {polar}"
+            );
             // Ṁ_q − 2 C_q is skew, with Ṁ_q by central differences along the motion.
             let eps = 1e-6;
             let mp = p

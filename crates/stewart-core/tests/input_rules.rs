@@ -48,9 +48,11 @@ fn a_non_finite_command_names_the_controller() {
         current: Vector6::zeros(),
         fk_iterations: 0,
     };
+    // The reference rate as large as the measured one: C_q(q, q̇) q̇_d ~ 1e400 overflows (with
+    // q̇_d = 0 the law's value, −K_d q̇, would be finite).
     let r = JointReference {
         q: legs.length,
-        qd: Vector6::zeros(),
+        qd: Vector6::repeat(1e200),
         qdd: Vector6::zeros(),
     };
     let mut law = PdPlus::new(Vector6::repeat(4000.0), Vector6::repeat(150.0), None).unwrap();
