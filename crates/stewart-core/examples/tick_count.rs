@@ -98,5 +98,11 @@ fn main() -> ExitCode {
         plant.substeps(),
         plant.scheme()
     );
+    // The last state in full, to see whether a change of the code moved the results (and by
+    // how much: round-off, or more).
+    println!(
+        "final legs {:?}",
+        plant.true_joint_state().unwrap().0.as_slice()
+    );
     ExitCode::SUCCESS
 }

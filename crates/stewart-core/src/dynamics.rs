@@ -49,6 +49,24 @@ fn leg_mass_apply(m2: f64, k_over_l2: f64, n: &Vector3<f64>, a: &Vector3<f64>) -
 }
 
 impl PoseDynamics {
+    /// All terms zero: a workspace for [`Platform::pose_dynamics_into`], filled in place.
+    pub fn zeroed() -> Self {
+        PoseDynamics {
+            legs: Legs {
+                r: [Vector3::zeros(); 6],
+                n: [Vector3::zeros(); 6],
+                length: Vector6::zeros(),
+                jacobian: Matrix6::zeros(),
+            },
+            mass_matrix: Matrix6::zeros(),
+            gravity: Vector6::zeros(),
+            k: [0.0; 6],
+            kp: [0.0; 6],
+            rho: Vector3::zeros(),
+            inertia_world: Matrix3::zeros(),
+        }
+    }
+
     /// The velocity-product wrench `h_x(x, t)` (N, N·m): quadratic in the twist, no gravity.
     pub fn bias(&self, platform: &Platform, twist: &Vector6<f64>) -> Vector6<f64> {
         let (_, w) = split(twist);
@@ -163,6 +181,23 @@ pub struct JointDynamics {
 }
 
 impl JointDynamics {
+    /// All terms zero: a workspace for [`Platform::joint_dynamics_into`], filled in place.
+    pub fn zeroed() -> Self {
+        JointDynamics {
+            task: PoseDynamics::zeroed(),
+            gravity: Vector6::zeros(),
+            lu: Lu6::identity(),
+        }
+    }
+
+    /// Recomputes the joint-space terms (the factorisation of `J`, `G_q`) from `self.task`,
+    /// in place.
+    pub fn refresh_joint_terms(&mut self, platform: &Platform) -> Result<()> {
+        self.lu = self.task.jacobian_lu(platform)?;
+        self.gravity = self.lu.solve_transpose(&self.task.gravity);
+        Ok(())
+    }
+
     /// `J⁻¹ y`: the twist whose leg rates are `y`.
     pub fn twist_of(&self, y: &Vector6<f64>) -> Vector6<f64> {
         self.lu.solve(y)
@@ -254,13 +289,33 @@ impl Platform {
     /// The pose-dependent dynamics terms `M_x`, `g_x` and the leg scalars.
     #[inline]
     pub fn pose_dynamics(&self, pose: &Pose) -> Result<PoseDynamics> {
-        let legs = self.inverse_kinematics(pose)?;
-        Ok(self.pose_dynamics_of(pose, legs))
+        let mut d = PoseDynamics::zeroed();
+        self.pose_dynamics_into(pose, &mut d)?;
+        Ok(d)
     }
 
     /// As [`Platform::pose_dynamics`], with the legs already computed.
     #[inline]
     pub fn pose_dynamics_of(&self, pose: &Pose, legs: Legs) -> PoseDynamics {
+        let mut d = PoseDynamics::zeroed();
+        d.legs = legs;
+        self.pose_terms_into(pose, &mut d);
+        d
+    }
+
+    /// [`Platform::pose_dynamics`] into a workspace, in place (no terms moved or copied).
+    /// On an error `d` is partly overwritten.
+    #[inline]
+    pub fn pose_dynamics_into(&self, pose: &Pose, d: &mut PoseDynamics) -> Result<()> {
+        self.inverse_kinematics_into(pose, &mut d.legs)?;
+        self.pose_terms_into(pose, d);
+        Ok(())
+    }
+
+    /// The pose terms of `d` (`M_x`, `g_x`, leg scalars) from its legs `d.legs` at `pose`.
+    #[inline]
+    pub fn pose_terms_into(&self, pose: &Pose, d: &mut PoseDynamics) {
+        let legs = &d.legs;
         let m = self.mass;
         let lp = &self.legs;
         let g = self.gravity;
@@ -315,15 +370,12 @@ impl Platform {
                 mm[(3 + i, 3 + j)] += rot[(i, j)];
             }
         }
-        PoseDynamics {
-            legs,
-            mass_matrix: mm,
-            gravity: join(&fg, &tg),
-            k,
-            kp,
-            rho,
-            inertia_world: iw,
-        }
+        d.mass_matrix = mm;
+        d.gravity = join(&fg, &tg);
+        d.k = k;
+        d.kp = kp;
+        d.rho = rho;
+        d.inertia_world = iw;
     }
 
     /// Platform acceleration `[v̇; ẇ]` (base frame) under axial leg forces `u` (N) delivered
@@ -381,6 +433,13 @@ impl Platform {
     pub fn joint_dynamics(&self, pose: &Pose) -> Result<JointDynamics> {
         let task = self.pose_dynamics(pose)?;
         self.joint_dynamics_of(task)
+    }
+
+    /// [`Platform::joint_dynamics`] into a workspace, in place. On an error `jd` is partly
+    /// overwritten.
+    pub fn joint_dynamics_into(&self, pose: &Pose, jd: &mut JointDynamics) -> Result<()> {
+        self.pose_dynamics_into(pose, &mut jd.task)?;
+        jd.refresh_joint_terms(self)
     }
 
     /// The joint-space model from already computed pose terms.

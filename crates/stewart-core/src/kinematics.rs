@@ -166,13 +166,24 @@ impl Platform {
     /// Inverse kinematics (seed eq. 4): the legs at a pose. Fails only for a leg of zero length.
     #[inline]
     pub fn inverse_kinematics(&self, pose: &Pose) -> Result<Legs> {
-        let mut r = [Vector3::zeros(); 6];
-        let mut n = [Vector3::zeros(); 6];
-        let mut length = Vector6::zeros();
-        let mut jacobian = Matrix6::zeros();
+        let mut legs = Legs {
+            r: [Vector3::zeros(); 6],
+            n: [Vector3::zeros(); 6],
+            length: Vector6::zeros(),
+            jacobian: Matrix6::zeros(),
+        };
+        self.inverse_kinematics_into(pose, &mut legs)?;
+        Ok(legs)
+    }
+
+    /// [`Platform::inverse_kinematics`] into `legs`, in place (a workspace reused across
+    /// evaluations). On an error `legs` is partly overwritten.
+    #[inline]
+    pub fn inverse_kinematics_into(&self, pose: &Pose, legs: &mut Legs) -> Result<()> {
+        let rot = &pose.rotation;
         for i in 0..6 {
-            r[i] = pose.rotation * self.platform_joints[i];
-            let l = pose.position + r[i] - self.base_joints[i];
+            let r = rot * self.platform_joints[i];
+            let l = pose.position + r - self.base_joints[i];
             let len = l.norm();
             if len.is_nan() || len <= 1e-12 {
                 return Err(Error::input(
@@ -180,20 +191,17 @@ impl Platform {
                     format!("leg {} has zero or non-finite length ({len})", i + 1),
                 ));
             }
-            length[i] = len;
-            n[i] = l / len;
-            let m = r[i].cross(&n[i]);
+            let n = l / len;
+            let m = r.cross(&n);
+            legs.r[i] = r;
+            legs.n[i] = n;
+            legs.length[i] = len;
             for k in 0..3 {
-                jacobian[(i, k)] = n[i][k];
-                jacobian[(i, 3 + k)] = m[k];
+                legs.jacobian[(i, k)] = n[k];
+                legs.jacobian[(i, 3 + k)] = m[k];
             }
         }
-        Ok(Legs {
-            r,
-            n,
-            length,
-            jacobian,
-        })
+        Ok(())
     }
 
     /// Leg lengths at a pose, m.

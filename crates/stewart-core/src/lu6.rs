@@ -16,6 +16,18 @@ pub struct Lu6 {
 }
 
 impl Lu6 {
+    /// The factorisation of the identity (a placeholder for workspaces).
+    pub fn identity() -> Self {
+        let mut lu = [[0.0; 6]; 6];
+        for (i, row) in lu.iter_mut().enumerate() {
+            row[i] = 1.0;
+        }
+        Lu6 {
+            lu,
+            perm: [0, 1, 2, 3, 4, 5],
+        }
+    }
+
     /// Factorises `a`; `None` when a pivot is zero or not finite (singular to working
     /// precision).
     pub fn new(a: &Matrix6<f64>) -> Option<Self> {

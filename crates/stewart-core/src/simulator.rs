@@ -422,14 +422,13 @@ pub fn simulate_recorded(
         };
         // Without pose estimation the controller's model is at the true pose: it is built
         // once, and the recorded energy and the next RK4 stage take it too.
-        let model = match plant.model_for(&meas) {
-            Ok(m) => m,
+        let (u, lyap) = match plant.model_at(&meas) {
+            Ok(model) => control_with(control_platform, controller, &meas, &reference, model),
             Err(e) => {
                 status = stop(e);
                 break;
             }
         };
-        let (u, lyap) = control_with(control_platform, controller, &meas, &reference, &model);
         if let Err(cause) = check_command(controller, &u, &meas, &reference) {
             status = RunStatus::Stopped {
                 time: t,
@@ -460,7 +459,7 @@ pub fn simulate_recorded(
             let (energy, stored) = if estimating || own_model {
                 plant.energy()?
             } else {
-                plant.energy_from(&model.task)
+                plant.state_energy()
             };
             r.grow(rows)?;
             r.time.push(t);

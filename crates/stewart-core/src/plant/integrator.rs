@@ -59,22 +59,14 @@ impl Raw {
 }
 
 /// The state derivative at `s` under the external axial force `axial` and the held `voltage`,
-/// with the pose terms at `s` when already computed (`d`).
+/// with `d` the pose terms at `s`.
 fn derivative(
     platform: &Platform,
     s: &Raw,
-    d: Option<&PoseDynamics>,
+    d: &PoseDynamics,
     axial: &Vector6<f64>,
     voltage: &Vector6<f64>,
 ) -> Result<Raw> {
-    let fresh;
-    let d = match d {
-        Some(d) => d,
-        None => {
-            fresh = platform.pose_dynamics(&s.pose())?;
-            &fresh
-        }
-    };
     let w = Vector3::new(s.t[3], s.t[4], s.t[5]);
     // w is in B, so q̇ = ½ [0; w] ⊗ q (left product).
     let qdot = Quaternion::from_imag(w) * s.q * 0.5;
@@ -102,6 +94,19 @@ fn derivative(
     })
 }
 
+/// The derivative at a stage state `x`: its pose terms computed into the workspace `ws`
+/// (in place), then [`derivative`].
+fn stage_derivative(
+    platform: &Platform,
+    x: &Raw,
+    ws: &mut PoseDynamics,
+    axial: &Vector6<f64>,
+    voltage: &Vector6<f64>,
+) -> Result<Raw> {
+    platform.pose_dynamics_into(&x.pose(), ws)?;
+    derivative(platform, x, ws, axial, voltage)
+}
+
 /// The forces the legs themselves add to the actuators' (N): the end stops' push minus the
 /// dry friction, `e(q, q̇) − f(q̇)`.
 #[inline]
@@ -111,7 +116,9 @@ pub(crate) fn leg_forces(platform: &Platform, q: &Vector6<f64>, qd: &Vector6<f64
 
 /// One RK4 step of length `h` from time `t`; `forces(t, pose, twist)` gives the axial
 /// force added to the legs at each stage (the held command, or a continuous law).
-/// `first`, when given, holds the pose terms at `s` for the first stage.
+/// `first` holds the pose terms at `s` for the first stage; the other stages compute theirs
+/// into the workspace `ws`.
+#[allow(clippy::too_many_arguments)]
 fn rk4(
     platform: &Platform,
     s: &Raw,
@@ -120,10 +127,18 @@ fn rk4(
     forces: &mut ForceLaw<'_>,
     v: &Vector6<f64>,
     first: Option<&PoseDynamics>,
+    ws: &mut PoseDynamics,
 ) -> Result<Raw> {
     let mut stage = |tt: f64, x: &Raw, d: Option<&PoseDynamics>| -> Result<Raw> {
-        let axial = forces(tt, &x.pose(), &x.t)?;
-        derivative(platform, x, d, &axial, v)
+        let pose = x.pose();
+        let axial = forces(tt, &pose, &x.t)?;
+        match d {
+            Some(d) => derivative(platform, x, d, &axial, v),
+            None => {
+                platform.pose_dynamics_into(&pose, ws)?;
+                derivative(platform, x, ws, &axial, v)
+            }
+        }
     };
     let k1 = stage(t, s, first)?;
     let k2 = stage(t + 0.5 * h, &s.axpy(0.5 * h, &k1), None)?;
@@ -168,6 +183,7 @@ pub(crate) fn rk4_period(
     period: f64,
     substeps: usize,
     start: &PoseDynamics,
+    ws: &mut PoseDynamics,
 ) -> Result<Period> {
     let h = period / substeps as f64;
     let slack = crate::defaults::TIME_SLACK * period;
@@ -186,6 +202,7 @@ pub(crate) fn rk4_period(
                 &mut **forces,
                 &Vector6::zeros(),
                 first,
+                ws,
             ),
             Input::Held(command) => {
                 let command: &Vector6<f64> = command;
@@ -196,7 +213,7 @@ pub(crate) fn rk4_period(
                     vsum += v;
                     let held = drive.held_force(command, &d);
                     let mut held = |_: f64, _: &Pose, _: &Vector6<f64>| Ok(held);
-                    rk4(platform, &raw, ts, h, &mut held, &v, first)
+                    rk4(platform, &raw, ts, h, &mut held, &v, first, ws)
                 })
             }
         }
@@ -278,6 +295,7 @@ pub(crate) fn multirate_period(
     drive_steps: usize,
     mech_steps: usize,
     start: &PoseDynamics,
+    ws: &mut PoseDynamics,
 ) -> Result<Period> {
     let motor =
         match drive {
@@ -305,14 +323,13 @@ pub(crate) fn multirate_period(
             let d = disturbance.at(ts, slack);
             dsum += d * per_mech as f64;
             let held = drive.held_force(command, &d);
-            let fresh;
             let d0 = if m == 0 {
                 start
             } else {
-                fresh = platform.pose_dynamics(&raw.pose())?;
-                &fresh
+                platform.pose_dynamics_into(&raw.pose(), ws)?;
+                &*ws
             };
-            let k1 = derivative(platform, &raw, Some(d0), &held, &zero)?;
+            let k1 = derivative(platform, &raw, d0, &held, &zero)?;
             let rate0 = d0.legs.rates(&raw.t);
             let slope = d0.legs.accelerations(&raw.t, &k1.t);
             // The first stage at the fitted current (below) instead of the state's.
@@ -358,23 +375,23 @@ pub(crate) fn multirate_period(
                     mid_fit
                 }
             };
-            let stage = |x: Raw, tau: f64| -> Result<Raw> {
-                let x = Raw {
-                    i: current_at(tau),
-                    ..x
-                };
-                derivative(platform, &x, None, &held, &zero)
-            };
             let k1 = derivative(
                 platform,
                 &Raw {
                     i: start_fit,
                     ..raw
                 },
-                Some(d0),
+                d0,
                 &held,
                 &zero,
             )?;
+            let mut stage = |x: Raw, tau: f64| -> Result<Raw> {
+                let x = Raw {
+                    i: current_at(tau),
+                    ..x
+                };
+                stage_derivative(platform, &x, ws, &held, &zero)
+            };
             let k2 = stage(raw.axpy(0.5 * big_h, &k1), 0.5 * big_h)?;
             let k3 = stage(raw.axpy(0.5 * big_h, &k2), 0.5 * big_h)?;
             let k4 = stage(raw.axpy(big_h, &k3), big_h)?;

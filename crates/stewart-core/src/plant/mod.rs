@@ -156,9 +156,16 @@ pub struct Plant {
     sensors: SensorState,
     /// The legs at the current state (kept so that a tick computes them once).
     legs: Legs,
-    /// The pose terms of the dynamics at the current state, once asked for: the controller's
-    /// model and the first RK4 stage of the next step share them.
-    dynamics: Option<PoseDynamics>,
+    /// The model at the current state, filled in place once asked for (see [`Terms`]): the
+    /// controller's model and the first RK4 stage of the next step share its pose terms.
+    at_state: Box<JointDynamics>,
+    /// How much of `at_state` is valid for the current state.
+    at_state_terms: Terms,
+    /// A workspace for the controller's model at another pose (estimated poses, a model of
+    /// its own), filled in place.
+    elsewhere: Box<JointDynamics>,
+    /// The RK4 stages' workspace: each stage's pose terms are computed into it in place.
+    stage: Box<PoseDynamics>,
     /// Mean voltage over the last period (V).
     voltage: Vector6<f64>,
     /// Disturbance in the last period (N).
@@ -173,6 +180,17 @@ pub struct Plant {
     /// the index of its open contact.
     contacts: Vec<Contact>,
     open_contact: [Option<usize>; 6],
+}
+
+/// How much of the plant's model at its state is computed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+enum Terms {
+    /// Nothing: the state moved since.
+    None,
+    /// The pose terms (`M_x`, `g_x`, the legs).
+    Pose,
+    /// The pose terms and the joint-space ones (the factorisation of `J`, `G_q`).
+    Joint,
 }
 
 /// A leg's contact with an end stop: from its first tick outside the stroke until it is back.
@@ -288,7 +306,10 @@ impl Plant {
             drive,
             sensors,
             legs,
-            dynamics: None,
+            at_state: Box::new(JointDynamics::zeroed()),
+            at_state_terms: Terms::None,
+            elsewhere: Box::new(JointDynamics::zeroed()),
+            stage: Box::new(PoseDynamics::zeroed()),
             voltage: Vector6::zeros(),
             disturbance: Vector6::zeros(),
             model: None,
@@ -382,7 +403,7 @@ impl Plant {
             current,
         };
         self.legs = legs;
-        self.dynamics = None;
+        self.at_state_terms = Terms::None;
         self.tick = 0;
         self.sensors = SensorState::new(&self.options.sensors);
         self.voltage = Vector6::zeros();
@@ -457,23 +478,58 @@ impl Plant {
     /// The pose terms of the dynamics (`M_x`, `g_x`, ...) at the true state, computed once
     /// per tick and reused by the next step's first RK4 stage.
     pub fn state_dynamics(&mut self) -> &PoseDynamics {
-        let (platform, pose, legs) = (&self.platform, self.state.pose(), self.legs);
-        self.dynamics
-            .get_or_insert_with(|| platform.pose_dynamics_of(&pose, legs))
+        self.ensure_state_terms(Terms::Pose)
+            .expect("the pose terms at the state take no factorisation");
+        &self.at_state.task
+    }
+
+    /// Computes the model at the true state in place up to `terms` (the pose terms from the
+    /// legs the step already has; the factorisation of `J` on request).
+    fn ensure_state_terms(&mut self, terms: Terms) -> Result<()> {
+        if self.at_state_terms == Terms::None {
+            self.at_state.task.legs = self.legs;
+            self.platform
+                .pose_terms_into(&self.state.pose(), &mut self.at_state.task);
+            self.at_state_terms = Terms::Pose;
+        }
+        if terms == Terms::Joint && self.at_state_terms == Terms::Pose {
+            self.at_state.refresh_joint_terms(&self.platform)?;
+            self.at_state_terms = Terms::Joint;
+        }
+        Ok(())
     }
 
     /// The joint-space model at the pose `measurement` reports: the plant's own pose terms when
     /// that is the plant's true pose now (they also serve its next RK4 stage), computed afresh
     /// otherwise (estimated poses, older measurements).
     pub fn model_for(&mut self, measurement: &Measurement) -> Result<JointDynamics> {
-        if let Some(model) = &self.model {
-            return model.joint_dynamics(&measurement.pose);
-        }
-        if measurement.pose == self.state().pose() {
-            let task = self.state_dynamics().clone();
-            self.platform().joint_dynamics_of(task)
+        self.model_at(measurement).cloned()
+    }
+
+    /// [`Plant::model_for`] without a copy: the model is computed in place in the plant's
+    /// own workspaces (the one at its state is shared with the next RK4 stage).
+    pub fn model_at(&mut self, measurement: &Measurement) -> Result<&JointDynamics> {
+        Ok(if self.prepare_model(measurement)? {
+            &self.at_state
         } else {
-            self.platform().joint_dynamics(&measurement.pose)
+            &self.elsewhere
+        })
+    }
+
+    /// Computes the controller's model for `measurement`: `true` when it is the one at the
+    /// state (`at_state`), `false` when it went into `elsewhere`.
+    fn prepare_model(&mut self, measurement: &Measurement) -> Result<bool> {
+        if let Some(model) = &self.model {
+            model.joint_dynamics_into(&measurement.pose, &mut self.elsewhere)?;
+            return Ok(false);
+        }
+        if measurement.pose == self.state.pose() {
+            self.ensure_state_terms(Terms::Joint)?;
+            Ok(true)
+        } else {
+            self.platform
+                .joint_dynamics_into(&measurement.pose, &mut self.elsewhere)?;
+            Ok(false)
         }
     }
 
@@ -485,16 +541,27 @@ impl Plant {
         measurement: &Measurement,
         reference: &JointReference,
     ) -> Result<(Vector6<f64>, f64)> {
-        let model = self.model_for(measurement)?;
+        let model = if self.prepare_model(measurement)? {
+            &*self.at_state
+        } else {
+            &*self.elsewhere
+        };
         let (u, v) = crate::simulator::control_with(
-            self.model(),
+            self.model.as_deref().unwrap_or(&self.platform),
             controller,
             measurement,
             reference,
-            &model,
+            model,
         );
         crate::simulator::check_command(controller, &u, measurement, reference)?;
         Ok((u, v))
+    }
+
+    /// [`Plant::energy`] from the pose terms at the true state, computed once per tick and
+    /// shared with the controller's model and the next RK4 stage.
+    pub fn state_energy(&mut self) -> (f64, f64) {
+        self.state_dynamics();
+        self.energy_from(&self.at_state.task)
     }
 
     /// Mechanical energy of platform and legs, plus the rotor's kinetic energy
@@ -589,12 +656,9 @@ impl Plant {
             i: self.state.current,
         };
         let mut drive = self.drive.clone();
-        let start = match self.dynamics.take() {
-            Some(d) => d,
-            None => self
-                .platform
-                .pose_dynamics_of(&self.state.pose(), self.legs),
-        };
+        self.state_dynamics();
+        let start = &self.at_state.task;
+        let stage = &mut *self.stage;
         let period = match input {
             Input::Held(command) if self.mechanical_substeps > 0 => integrator::multirate_period(
                 &self.platform,
@@ -606,7 +670,8 @@ impl Plant {
                 tc,
                 self.substeps,
                 self.mechanical_substeps,
-                &start,
+                start,
+                stage,
             )?,
             input => integrator::rk4_period(
                 &self.platform,
@@ -617,7 +682,8 @@ impl Plant {
                 t0,
                 tc,
                 self.substeps,
-                &start,
+                start,
+                stage,
             )?,
         };
         let raw = period.state;
@@ -661,6 +727,7 @@ impl Plant {
         self.state = new_state;
         self.legs = legs;
         self.tick += 1;
+        let saved_terms = std::mem::replace(&mut self.at_state_terms, Terms::None);
         match self.measure() {
             Ok(m) => {
                 self.drive = drive;
@@ -675,6 +742,7 @@ impl Plant {
             }
             Err(e) => {
                 (self.state, self.tick, self.sensors, self.legs) = saved;
+                self.at_state_terms = saved_terms;
                 Err(e)
             }
         }
