@@ -47,6 +47,13 @@ pub trait ActuatorModel {
         legs: &Legs,
         twist: &Vector6<f64>,
     ) -> Vector6<f64>;
+    /// [`ActuatorModel::state_rate`] from the leg rates `q̇ = J t` already computed.
+    fn state_rate_at(
+        &self,
+        voltage: &Vector6<f64>,
+        current: &Vector6<f64>,
+        leg_rates: &Vector6<f64>,
+    ) -> Vector6<f64>;
     /// The energy it stores (J): rotor kinetic `½ J_r |q̇|²` and inductors `½ L_a |i|²`.
     fn stored_energy(&self, legs: &Legs, twist: &Vector6<f64>, current: &Vector6<f64>) -> f64;
     /// The states that hold the leg forces `force` at rest (the DC motor's `F / (N k_T)`).
@@ -92,6 +99,15 @@ impl ActuatorModel for IdealActuator {
         _current: &Vector6<f64>,
         _legs: &Legs,
         _twist: &Vector6<f64>,
+    ) -> Vector6<f64> {
+        Vector6::zeros()
+    }
+    #[inline]
+    fn state_rate_at(
+        &self,
+        _voltage: &Vector6<f64>,
+        _current: &Vector6<f64>,
+        _leg_rates: &Vector6<f64>,
     ) -> Vector6<f64> {
         Vector6::zeros()
     }
@@ -149,6 +165,15 @@ impl ActuatorModel for DcMotorParams {
     ) -> Vector6<f64> {
         let ldot = legs.rates(twist);
         self.current_rate(voltage, current, &ldot)
+    }
+    #[inline]
+    fn state_rate_at(
+        &self,
+        voltage: &Vector6<f64>,
+        current: &Vector6<f64>,
+        leg_rates: &Vector6<f64>,
+    ) -> Vector6<f64> {
+        self.current_rate(voltage, current, leg_rates)
     }
     #[inline]
     fn stored_energy(&self, legs: &Legs, twist: &Vector6<f64>, current: &Vector6<f64>) -> f64 {
@@ -239,6 +264,15 @@ impl ActuatorModel for Actuator {
         twist: &Vector6<f64>,
     ) -> Vector6<f64> {
         dispatch!(self, a => a.state_rate(voltage, current, legs, twist))
+    }
+    #[inline]
+    fn state_rate_at(
+        &self,
+        voltage: &Vector6<f64>,
+        current: &Vector6<f64>,
+        leg_rates: &Vector6<f64>,
+    ) -> Vector6<f64> {
+        dispatch!(self, a => a.state_rate_at(voltage, current, leg_rates))
     }
     #[inline]
     fn stored_energy(&self, legs: &Legs, twist: &Vector6<f64>, current: &Vector6<f64>) -> f64 {

@@ -4,13 +4,15 @@
 //! velocity-quadratic term and `g_x` gravity. Joint space (`q` = leg lengths):
 //! `M_q q̈ + c_q(q, q̇) + G_q(q) + c_v q̇ = u + d`, with `M_q = J⁻ᵀ M_x J⁻¹`.
 
-use nalgebra::{Cholesky, Matrix3, Matrix6, Vector3, Vector6};
+// Fixed-size numeric kernels: index loops read as the formulas do.
+#![allow(clippy::needless_range_loop)]
+
+use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 
 use crate::error::{Error, Result};
 use crate::kinematics::{Legs, Pose};
-use crate::lu6::Lu6;
+use crate::lu6::{Cholesky6, Lu6};
 use crate::platform::Platform;
-use crate::rotation::skew;
 
 fn split(t: &Vector6<f64>) -> (Vector3<f64>, Vector3<f64>) {
     (
@@ -36,16 +38,28 @@ pub struct PoseDynamics {
     k: [f64; 6],
     /// `k'_i = dk/dL` (kg·m).
     kp: [f64; 6],
+    /// `1/L_i` (1/m).
+    inv_len: [f64; 6],
+    /// `a_i = k_i/L_i²` (kg): the leg's transverse mass at its platform joint,
+    /// `M_l = a I + (m2 − a) n nᵀ`.
+    k_over_l2: [f64; 6],
+    /// `(k'_i L_i − 2 k_i)/L_i³` (kg/m): the coefficient of `L̇ s⊥` in `q_l`.
+    q_coef: [f64; 6],
     /// `ρ = R c_p`, the platform's centre of mass relative to T's origin, in B (m).
     rho: Vector3<f64>,
     /// Platform inertia about its centre of mass, in B (kg·m²).
     inertia_world: Matrix3<f64>,
 }
 
-/// Leg `M_l a = m2 n (n·a) + (k/L²)(a − n (n·a))`.
-fn leg_mass_apply(m2: f64, k_over_l2: f64, n: &Vector3<f64>, a: &Vector3<f64>) -> Vector3<f64> {
-    let na = n.dot(a);
-    n * (m2 * na) + (a - n * na) * k_over_l2
+/// The twist-dependent terms of one evaluation (see [`PoseDynamics::velocity_terms`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VelocityTerms {
+    /// Leg rates `q̇ = J t` (m/s).
+    pub rates: Vector6<f64>,
+    /// The velocity-product wrench `h_x(x, t)` (N, N·m).
+    pub bias: Vector6<f64>,
+    /// `(J̇ t)` (m/s²).
+    pub jdot_t: Vector6<f64>,
 }
 
 impl PoseDynamics {
@@ -62,6 +76,9 @@ impl PoseDynamics {
             gravity: Vector6::zeros(),
             k: [0.0; 6],
             kp: [0.0; 6],
+            inv_len: [0.0; 6],
+            k_over_l2: [0.0; 6],
+            q_coef: [0.0; 6],
             rho: Vector3::zeros(),
             inertia_world: Matrix3::zeros(),
         }
@@ -69,29 +86,52 @@ impl PoseDynamics {
 
     /// The velocity-product wrench `h_x(x, t)` (N, N·m): quadratic in the twist, no gravity.
     pub fn bias(&self, platform: &Platform, twist: &Vector6<f64>) -> Vector6<f64> {
-        let (_, w) = split(twist);
+        self.velocity_terms(platform, twist).bias
+    }
+
+    /// Everything of one evaluation that depends on the twist, in one pass over the legs:
+    /// the leg rates `J t`, the bias wrench `h_x(x, t)` and `(J̇ t)`.
+    ///
+    /// Per leg, with `c = w × (w × r) = w (w·r) − r |w|²` and `s⊥ = ṡ − n L̇`:
+    /// `f_i = M_l c + q_l = a c + n ((m2 − a)(n·c) + m2 e2 |s⊥|²/L²) + s⊥ q_coef L̇`,
+    /// `(J̇t)_i = n·c + |s⊥|²/L`.
+    #[inline]
+    pub fn velocity_terms(&self, platform: &Platform, twist: &Vector6<f64>) -> VelocityTerms {
+        let (v, w) = split(twist);
         let m = platform.mass;
-        let lp = &platform.legs;
+        let m2 = platform.legs.upper_mass;
+        let m2e2 = m2 * platform.legs.upper_com;
         let rho = self.rho;
-        let wwr = w.cross(&w.cross(&rho));
+        let ww = w.norm_squared();
+        let wwr = w * w.dot(&rho) - rho * ww;
         let mut f = wwr * m;
         let mut tau = w.cross(&(self.inertia_world * w)) + rho.cross(&wwr) * m;
-        let sd = self.legs.joint_velocities(twist);
-        for (i, sdi) in sd.iter().enumerate() {
+        let mut rates = Vector6::zeros();
+        let mut jdot_t = Vector6::zeros();
+        for i in 0..6 {
             let n = self.legs.n[i];
             let r = self.legs.r[i];
-            let len = self.legs.length[i];
-            let ldot = n.dot(sdi);
-            let s_perp = sdi - n * ldot;
-            let omega2 = s_perp.norm_squared() / (len * len);
-            let q_l = n * (lp.upper_mass * lp.upper_com * omega2)
-                + s_perp * ((self.kp[i] * len - 2.0 * self.k[i]) * ldot / (len * len * len));
-            let centripetal = w.cross(&w.cross(&r));
-            let fi = leg_mass_apply(lp.upper_mass, self.k[i] / (len * len), &n, &centripetal) + q_l;
+            let inv = self.inv_len[i];
+            let a = self.k_over_l2[i];
+            let sd = v + w.cross(&r);
+            let ldot = n.dot(&sd);
+            let s_perp = sd - n * ldot;
+            let sp2 = s_perp.norm_squared();
+            let c = w * w.dot(&r) - r * ww;
+            let nc = n.dot(&c);
+            let fi = c * a
+                + n * ((m2 - a) * nc + m2e2 * sp2 * (inv * inv))
+                + s_perp * (self.q_coef[i] * ldot);
             f += fi;
             tau += r.cross(&fi);
+            rates[i] = ldot;
+            jdot_t[i] = nc + sp2 * inv;
         }
-        join(&f, &tau)
+        VelocityTerms {
+            rates,
+            bias: join(&f, &tau),
+            jdot_t,
+        }
     }
 
     /// The symmetric bilinear forms of `h_x` and `J̇t` at the twists `a`, `b`: `B(a, b)` with
@@ -106,10 +146,12 @@ impl PoseDynamics {
         let (va, wa) = split(a);
         let (vb, wb) = split(b);
         let m = platform.mass;
-        let lp = &platform.legs;
+        let m2 = platform.legs.upper_mass;
+        let m2e2 = m2 * platform.legs.upper_com;
         let rho = self.rho;
-        // ½[w_a × (w_b × x) + w_b × (w_a × x)]
-        let sym2 = |x: &Vector3<f64>| (wa.cross(&wb.cross(x)) + wb.cross(&wa.cross(x))) * 0.5;
+        let wab = wa.dot(&wb);
+        // ½[w_a × (w_b × x) + w_b × (w_a × x)] = ½[w_a (w_b·x) + w_b (w_a·x)] − x (w_a·w_b)
+        let sym2 = |x: &Vector3<f64>| (wa * wb.dot(x) + wb * wa.dot(x)) * 0.5 - x * wab;
         let wwr = sym2(&rho);
         let mut f = wwr * m;
         let iwa = self.inertia_world * wa;
@@ -119,7 +161,8 @@ impl PoseDynamics {
         for i in 0..6 {
             let n = self.legs.n[i];
             let r = self.legs.r[i];
-            let len = self.legs.length[i];
+            let inv = self.inv_len[i];
+            let k_a = self.k_over_l2[i];
             let sa = va + wa.cross(&r);
             let sb = vb + wb.cross(&r);
             let la = n.dot(&sa);
@@ -127,14 +170,14 @@ impl PoseDynamics {
             let pa = sa - n * la;
             let pb = sb - n * lb;
             let pp = pa.dot(&pb);
-            let omega2 = pp / (len * len);
-            let c = (self.kp[i] * len - 2.0 * self.k[i]) / (len * len * len);
-            let q_l = n * (lp.upper_mass * lp.upper_com * omega2) + (pa * lb + pb * la) * (0.5 * c);
-            let centripetal = sym2(&r);
-            let fi = leg_mass_apply(lp.upper_mass, self.k[i] / (len * len), &n, &centripetal) + q_l;
+            let c = sym2(&r);
+            let nc = n.dot(&c);
+            let fi = c * k_a
+                + n * ((m2 - k_a) * nc + m2e2 * pp * (inv * inv))
+                + (pa * lb + pb * la) * (0.5 * self.q_coef[i]);
             f += fi;
             tau += r.cross(&fi);
-            jd[i] = n.dot(&centripetal) + pp / len;
+            jd[i] = nc + pp * inv;
         }
         (join(&f, &tau), jd)
     }
@@ -313,67 +356,128 @@ impl Platform {
     }
 
     /// The pose terms of `d` (`M_x`, `g_x`, leg scalars) from its legs `d.legs` at `pose`.
+    ///
+    /// Legs: `M_l = a I + b n nᵀ` with `a = k/L²`, `b = m2 − a`, so that
+    /// `Σ Sᵀ M_l S = Jᵀ diag(b) J + Σ a SᵀS` (`J_i = [n; r × n]` is the Jacobian row) with
+    /// `SᵀS = [[I, −[r]×], [[r]×, |r|² I − r rᵀ]]`. `M_x` is symmetric: its upper triangle is
+    /// computed (each entry a dot product of two Jacobian columns over the six legs) and
+    /// mirrored.
     #[inline]
     pub fn pose_terms_into(&self, pose: &Pose, d: &mut PoseDynamics) {
-        let legs = &d.legs;
         let m = self.mass;
         let lp = &self.legs;
         let g = self.gravity;
-        let rho = pose.rotation * self.com;
-        let iw = pose.rotation * self.inertia * pose.rotation.transpose();
-        let rx = skew(&rho);
+        let rot = &pose.rotation;
+        let rho = rot * self.com;
+        // I_w = R I_p Rᵀ, symmetric.
+        let ri = rot * self.inertia;
+        let mut iw = Matrix3::zeros();
+        for a in 0..3 {
+            for b in a..3 {
+                let x =
+                    ri[(a, 0)] * rot[(b, 0)] + ri[(a, 1)] * rot[(b, 1)] + ri[(a, 2)] * rot[(b, 2)];
+                iw[(a, b)] = x;
+                iw[(b, a)] = x;
+            }
+        }
         let mut fg = -g * m;
         let mut tg = -rho.cross(&g) * m;
         let (m1, e1, m2, e2) = (lp.lower_mass, lp.lower_com, lp.upper_mass, lp.upper_com);
         let base_k = m1 * e1 * e1 + lp.lower_inertia + lp.upper_inertia;
-        let mut k = [0.0; 6];
-        let mut kp = [0.0; 6];
-        // Legs: M_l = a I + b n nᵀ with a = k/L², b = m2 − a, so that
-        // Σ Sᵀ M_l S = Jᵀ diag(b) J + Σ a SᵀS (J_i = [n; r × n] is the Jacobian row) with
-        // SᵀS = [[I, −[r]×], [[r]×, |r|² I − r rᵀ]]: one 6×6 product, no 3×3 products per leg.
-        let mut jb = legs.jacobian;
+        let m1e1 = m1 * e1;
+        let mut b = [0.0; 6];
         let mut sum_a = 0.0;
         let mut sum_ar2 = 0.0;
         let mut sum_ar = Vector3::zeros();
-        let mut sum_arr = Matrix3::zeros();
+        // Σ a r rᵀ: xx, xy, xz, yy, yz, zz.
+        let mut sum_arr = [0.0; 6];
         for i in 0..6 {
-            let len = legs.length[i];
-            let n = legs.n[i];
-            let r = legs.r[i];
+            let len = d.legs.length[i];
+            let n = d.legs.n[i];
+            let r = d.legs.r[i];
+            let inv = 1.0 / len;
             let arm = len - e2;
-            k[i] = base_k + m2 * arm * arm;
-            kp[i] = 2.0 * m2 * arm;
-            let a = k[i] / (len * len);
-            jb.row_mut(i).scale_mut(m2 - a);
+            let k = base_k + m2 * arm * arm;
+            let kp = 2.0 * m2 * arm;
+            let a = k * (inv * inv);
+            b[i] = m2 - a;
             sum_a += a;
-            sum_ar2 += a * r.norm_squared();
             let ar = r * a;
+            sum_ar2 += ar.dot(&r);
             sum_ar += ar;
-            sum_arr.ger(1.0, &ar, &r, 1.0);
+            sum_arr[0] += ar[0] * r[0];
+            sum_arr[1] += ar[0] * r[1];
+            sum_arr[2] += ar[0] * r[2];
+            sum_arr[3] += ar[1] * r[1];
+            sum_arr[4] += ar[1] * r[2];
+            sum_arr[5] += ar[2] * r[2];
             // μ = m1 e1 + m2 (L − e2), the first moment of the leg about its base joint;
-            // g_l = −m2 (g·n) n − (μ/L) Π g.
-            let mu = m1 * e1 + m2 * arm;
-            let gn = g.dot(&n);
-            let gl = -n * (m2 * gn) - (g - n * gn) * (mu / len);
+            // g_l = −m2 (g·n) n − (μ/L) Π g = n ((μ/L − m2)(g·n)) − g μ/L.
+            let mu_l = (m1e1 + m2 * arm) * inv;
+            let gl = n * ((mu_l - m2) * g.dot(&n)) - g * mu_l;
             fg += gl;
             tg += r.cross(&gl);
+            d.k[i] = k;
+            d.kp[i] = kp;
+            d.inv_len[i] = inv;
+            d.k_over_l2[i] = a;
+            d.q_coef[i] = (kp * len - 2.0 * k) * (inv * inv * inv);
         }
-        let mut mm = legs.jacobian.tr_mul(&jb);
-        // Platform, M_p = [[m I, −m[ρ]×], [m[ρ]×, I_w − m[ρ]×[ρ]×]], and the legs' a SᵀS.
-        let coupling = skew(&(rho * m + sum_ar));
-        let rot = iw - rx * rx * m + Matrix3::identity() * sum_ar2 - sum_arr;
-        for i in 0..3 {
-            mm[(i, i)] += m + sum_a;
-            for j in 0..3 {
-                mm[(i, 3 + j)] -= coupling[(i, j)];
-                mm[(3 + j, i)] -= coupling[(i, j)];
-                mm[(3 + i, 3 + j)] += rot[(i, j)];
+        // Jᵀ diag(b) J, upper triangle. J is column-major: column c is js[6c..6c + 6].
+        let js = d.legs.jacobian.as_slice();
+        let mut bj = [[0.0; 6]; 6];
+        for c in 0..6 {
+            for i in 0..6 {
+                bj[c][i] = b[i] * js[6 * c + i];
             }
         }
-        d.mass_matrix = mm;
+        let mm = &mut d.mass_matrix;
+        for c in 0..6 {
+            for e in c..6 {
+                let col = &js[6 * e..6 * e + 6];
+                let mut x = 0.0;
+                for i in 0..6 {
+                    x += bj[c][i] * col[i];
+                }
+                mm[(c, e)] = x;
+            }
+        }
+        // Platform, M_p = [[m I, −m[ρ]×], [m[ρ]×, I_w − m[ρ]×[ρ]×]], and the legs' a SᵀS;
+        // [ρ]×[ρ]× = ρ ρᵀ − |ρ|² I.
+        let cpl = rho * m + sum_ar;
+        let diag_lin = m + sum_a;
+        for i in 0..3 {
+            mm[(i, i)] += diag_lin;
+        }
+        // −[c]× in the upper right block.
+        mm[(0, 4)] += cpl[2];
+        mm[(0, 5)] -= cpl[1];
+        mm[(1, 3)] -= cpl[2];
+        mm[(1, 5)] += cpl[0];
+        mm[(2, 3)] += cpl[1];
+        mm[(2, 4)] -= cpl[0];
+        let rr = m * rho.norm_squared() + sum_ar2;
+        let idx = [
+            (0, 0, 0),
+            (0, 1, 1),
+            (0, 2, 2),
+            (1, 1, 3),
+            (1, 2, 4),
+            (2, 2, 5),
+        ];
+        for (a, c, k) in idx {
+            let mut x = iw[(a, c)] - m * rho[a] * rho[c] - sum_arr[k];
+            if a == c {
+                x += rr;
+            }
+            mm[(3 + a, 3 + c)] += x;
+        }
+        for c in 0..6 {
+            for e in (c + 1)..6 {
+                mm[(e, c)] = mm[(c, e)];
+            }
+        }
         d.gravity = join(&fg, &tg);
-        d.k = k;
-        d.kp = kp;
         d.rho = rho;
         d.inertia_world = iw;
     }
@@ -401,18 +505,82 @@ impl Platform {
         j_r: f64,
         b_r: f64,
     ) -> Result<Vector6<f64>> {
-        let j = &d.legs.jacobian;
-        let qdot = j * twist;
-        let mut leg = axial - qdot * (self.legs.viscous_friction + b_r);
-        let mut m = d.mass_matrix;
-        if j_r != 0.0 {
-            leg -= d.jdot_t(twist) * j_r;
-            m += j.transpose() * j * j_r;
+        let vt = d.velocity_terms(self, twist);
+        let m = self.effective_mass(d, j_r)?;
+        Ok(self.accelerations_from(d, &vt, &m, axial, j_r, b_r))
+    }
+
+    /// The factorised `M_x + J_r JᵀJ` of [`Platform::accelerations`] (Cholesky), or an error
+    /// naming the pose when it is not positive definite.
+    pub fn effective_mass(&self, d: &PoseDynamics, j_r: f64) -> Result<Cholesky6> {
+        let mut m = Cholesky6::identity();
+        self.effective_mass_into(d, j_r, &mut m)?;
+        Ok(m)
+    }
+
+    /// [`Platform::effective_mass`] into `out`, in place.
+    #[inline(always)]
+    pub fn effective_mass_into(
+        &self,
+        d: &PoseDynamics,
+        j_r: f64,
+        out: &mut Cholesky6,
+    ) -> Result<()> {
+        let ok = if j_r != 0.0 {
+            let js = d.legs.jacobian.as_slice();
+            let mut m = d.mass_matrix;
+            for c in 0..6 {
+                for e in c..6 {
+                    let mut x = 0.0;
+                    for i in 0..6 {
+                        x += js[6 * c + i] * js[6 * e + i];
+                    }
+                    m[(c, e)] += j_r * x;
+                    if e != c {
+                        m[(e, c)] = m[(c, e)];
+                    }
+                }
+            }
+            out.factor(&m)
+        } else {
+            out.factor(&d.mass_matrix)
+        };
+        if ok {
+            Ok(())
+        } else {
+            Err(Error::input(
+                "pose",
+                "the mass matrix is not positive definite here",
+            ))
         }
-        let rhs = j.transpose() * leg - d.bias(self, twist) - d.gravity;
-        let chol = Cholesky::new(m)
-            .ok_or_else(|| Error::input("pose", "the mass matrix is not positive definite here"))?;
-        Ok(chol.solve(&rhs))
+    }
+
+    /// [`Platform::accelerations`] from the twist's terms `vt` and the factorised mass `m`
+    /// ([`Platform::effective_mass`] with the same `j_r`).
+    #[inline(always)]
+    pub fn accelerations_from(
+        &self,
+        d: &PoseDynamics,
+        vt: &VelocityTerms,
+        m: &Cholesky6,
+        axial: &Vector6<f64>,
+        j_r: f64,
+        b_r: f64,
+    ) -> Vector6<f64> {
+        let mut leg = axial - vt.rates * (self.legs.viscous_friction + b_r);
+        if j_r != 0.0 {
+            leg -= vt.jdot_t * j_r;
+        }
+        let js = d.legs.jacobian.as_slice();
+        let rhs = Vector6::from_fn(|c, _| {
+            let col = &js[6 * c..6 * c + 6];
+            let mut x = 0.0;
+            for i in 0..6 {
+                x += col[i] * leg[i];
+            }
+            x - vt.bias[c] - d.gravity[c]
+        });
+        m.solve(&rhs)
     }
 
     /// Leg forces `u` (N) that produce the acceleration `[v̇; ẇ]` at this pose and twist:

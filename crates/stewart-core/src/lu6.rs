@@ -5,6 +5,9 @@
 //! both halves the work of factorising `J` and `Jᵀ` separately, and a fixed-size loop is
 //! several times cheaper than the generic one.
 
+// Fixed-size numeric kernels: index loops read as the formulas do.
+#![allow(clippy::needless_range_loop)]
+
 use nalgebra::{Matrix6, Vector6};
 
 /// `P A = L U` of a 6×6 matrix: `L` unit lower and `U` upper triangular, stored together.
@@ -123,6 +126,90 @@ impl Lu6 {
     }
 }
 
+/// `A = L Lᵀ` of a symmetric positive definite 6×6 matrix (Cholesky), read from its lower
+/// triangle; fixed-size loops with the reciprocals of the diagonal kept, so that a solve
+/// takes no division.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Cholesky6 {
+    l: [[f64; 6]; 6],
+    inv_diag: [f64; 6],
+}
+
+impl Cholesky6 {
+    /// Factorises `a`; `None` unless every pivot is positive (`a` not positive definite to
+    /// working precision, or NaN).
+    #[inline]
+    pub fn new(a: &Matrix6<f64>) -> Option<Self> {
+        let mut c = Cholesky6 {
+            l: [[0.0; 6]; 6],
+            inv_diag: [0.0; 6],
+        };
+        c.factor(a).then_some(c)
+    }
+
+    /// Factorises `a` into `self`, in place; `false` unless every pivot is positive (then
+    /// `self` is partly overwritten).
+    #[inline(always)]
+    pub fn factor(&mut self, a: &Matrix6<f64>) -> bool {
+        let l = &mut self.l;
+        for j in 0..6 {
+            let mut d = a[(j, j)];
+            for k in 0..j {
+                d -= l[j][k] * l[j][k];
+            }
+            if d.is_nan() || d <= 0.0 {
+                return false;
+            }
+            let root = d.sqrt();
+            let inv = 1.0 / root;
+            l[j][j] = root;
+            self.inv_diag[j] = inv;
+            for i in (j + 1)..6 {
+                let mut s = a[(i, j)];
+                for k in 0..j {
+                    s -= l[i][k] * l[j][k];
+                }
+                l[i][j] = s * inv;
+            }
+        }
+        true
+    }
+
+    /// A workspace to [`Cholesky6::factor`] into (the identity's factor).
+    pub fn identity() -> Self {
+        let mut l = [[0.0; 6]; 6];
+        for (i, row) in l.iter_mut().enumerate() {
+            row[i] = 1.0;
+        }
+        Cholesky6 {
+            l,
+            inv_diag: [1.0; 6],
+        }
+    }
+
+    /// `x` with `A x = b`.
+    #[inline(always)]
+    pub fn solve(&self, b: &Vector6<f64>) -> Vector6<f64> {
+        let l = &self.l;
+        let mut y = [0.0; 6];
+        for i in 0..6 {
+            let mut s = b[i];
+            for k in 0..i {
+                s -= l[i][k] * y[k];
+            }
+            y[i] = s * self.inv_diag[i];
+        }
+        for i in (0..6).rev() {
+            let mut s = y[i];
+            for k in (i + 1)..6 {
+                s -= l[k][i] * y[k];
+            }
+            y[i] = s * self.inv_diag[i];
+        }
+        Vector6::from_column_slice(&y)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -153,6 +240,24 @@ mod tests {
             assert!((a.transpose() * xt - b).amax() < 1e-12 * (1.0 + xt.amax()));
             assert!((a * lu.inverse() - Matrix6::identity()).amax() < 1e-12);
         }
+    }
+
+    #[test]
+    fn cholesky_solves_spd_systems_and_refuses_others() {
+        for a in matrices() {
+            // AᵀA + I is symmetric positive definite.
+            let spd = a.transpose() * a + Matrix6::identity();
+            let ch = Cholesky6::new(&spd).unwrap();
+            let b = Vector6::new(1.0, -2.0, 0.5, 3.0, -0.25, 0.75);
+            let x = ch.solve(&b);
+            assert!((spd * x - b).amax() < 1e-12 * (1.0 + x.amax()));
+            let reference = spd.cholesky().unwrap().solve(&b);
+            assert!((x - reference).amax() < 1e-12 * (1.0 + x.amax()));
+        }
+        let mut indefinite = Matrix6::identity();
+        indefinite[(4, 4)] = -1.0;
+        assert!(Cholesky6::new(&indefinite).is_none());
+        assert!(Cholesky6::new(&Matrix6::from_element(f64::NAN)).is_none());
     }
 
     #[test]

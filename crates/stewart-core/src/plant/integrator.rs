@@ -10,9 +10,10 @@ use nalgebra::{Quaternion, UnitQuaternion, Vector3, Vector6};
 use super::disturbance::Disturbance;
 use super::events::Event;
 use crate::actuator::{ActuatorModel, Drive};
-use crate::dynamics::PoseDynamics;
+use crate::dynamics::{PoseDynamics, VelocityTerms};
 use crate::error::{Error, Result};
 use crate::kinematics::Pose;
+use crate::lu6::Cholesky6;
 use crate::platform::Platform;
 use crate::rotation::quaternion_to_matrix;
 
@@ -67,6 +68,24 @@ fn derivative(
     axial: &Vector6<f64>,
     voltage: &Vector6<f64>,
 ) -> Result<Raw> {
+    let vt = d.velocity_terms(platform, &s.t);
+    let mut m = Cholesky6::identity();
+    platform.effective_mass_into(d, platform.actuator.reflected_inertia(), &mut m)?;
+    Ok(derivative_with(platform, s, d, &vt, &m, axial, voltage))
+}
+
+/// [`derivative`] from the twist's terms `vt` and the factorised mass `m` at `s` (one
+/// evaluation of the model serves several forces at the same state).
+#[inline(always)]
+fn derivative_with(
+    platform: &Platform,
+    s: &Raw,
+    d: &PoseDynamics,
+    vt: &VelocityTerms,
+    m: &Cholesky6,
+    axial: &Vector6<f64>,
+    voltage: &Vector6<f64>,
+) -> Raw {
     let w = Vector3::new(s.t[3], s.t[4], s.t[5]);
     // w is in B, so q̇ = ½ [0; w] ⊗ q (left product).
     let qdot = Quaternion::from_imag(w) * s.q * 0.5;
@@ -76,22 +95,23 @@ fn derivative(
     // The legs' own forces (realism: dry friction resists the leg rates, end stops push the
     // legs back into the stroke); skipped entirely when the platform has neither.
     if platform.legs.end_stop.is_some() || platform.dry_friction().is_active() {
-        f += leg_forces(platform, &d.legs.length, &d.legs.rates(&s.t));
+        f += leg_forces(platform, &d.legs.length, &vt.rates);
     }
-    let accel = platform.accelerations(
+    let accel = platform.accelerations_from(
         d,
-        &s.t,
+        vt,
+        m,
         &f,
         actuator.reflected_inertia(),
         actuator.reflected_damping(),
-    )?;
-    let di = actuator.state_rate(voltage, &s.i, &d.legs, &s.t);
-    Ok(Raw {
+    );
+    let di = actuator.state_rate_at(voltage, &s.i, &vt.rates);
+    Raw {
         p: Vector3::new(s.t[0], s.t[1], s.t[2]),
         q: qdot,
         t: accel,
         i: di,
-    })
+    }
 }
 
 /// The derivative at a stage state `x`: its pose terms computed into the workspace `ws`
@@ -329,9 +349,13 @@ pub(crate) fn multirate_period(
                 platform.pose_dynamics_into(&raw.pose(), ws)?;
                 &*ws
             };
-            let k1 = derivative(platform, &raw, d0, &held, &zero)?;
-            let rate0 = d0.legs.rates(&raw.t);
-            let slope = d0.legs.accelerations(&raw.t, &k1.t);
+            // One evaluation at the step's start serves both first-stage derivatives (at the
+            // state's current, then at the fitted one).
+            let vt0 = d0.velocity_terms(platform, &raw.t);
+            let m0 = platform.effective_mass(d0, platform.actuator.reflected_inertia())?;
+            let k1 = derivative_with(platform, &raw, d0, &vt0, &m0, &held, &zero);
+            let rate0 = vt0.rates;
+            let slope = d0.legs.jacobian * k1.t + vt0.jdot_t;
             // The first stage at the fitted current (below) instead of the state's.
             // The electrics over the step, drive period by drive period.
             segments.clear();
@@ -375,16 +399,18 @@ pub(crate) fn multirate_period(
                     mid_fit
                 }
             };
-            let k1 = derivative(
+            let k1 = derivative_with(
                 platform,
                 &Raw {
                     i: start_fit,
                     ..raw
                 },
                 d0,
+                &vt0,
+                &m0,
                 &held,
                 &zero,
-            )?;
+            );
             let mut stage = |x: Raw, tau: f64| -> Result<Raw> {
                 let x = Raw {
                     i: current_at(tau),
