@@ -234,15 +234,11 @@ impl Platform {
     /// `Some(κ)` when the scaled condition number exceeds `limit`, `None` otherwise.
     ///
     /// The SVD behind κ is the costliest part of a control tick, so it is skipped when the
-    /// Frobenius bound `κ₂ ≤ κ_F = ‖JD‖_F ‖(JD)⁻¹‖_F` (one LU) already shows `κ ≤ limit`;
-    /// the answer is the same as comparing the exact κ.
+    /// Gram matrix `G = (JD)ᵀ(JD)` already shows `κ ≤ limit` (see
+    /// [`Platform::kappa_clearly_within`]); the answer is the same as comparing the exact κ.
     pub fn kappa_exceeds(&self, legs: &Legs, limit: f64) -> Option<f64> {
-        let jd = self.scaled_jacobian(legs);
-        if let Some(lu) = crate::lu6::Lu6::new(&jd) {
-            let kappa_f = jd.norm() * lu.inverse().norm();
-            if kappa_f <= limit {
-                return None;
-            }
+        if self.kappa_clearly_within(legs, limit) {
+            return None;
         }
         let kappa = self.condition_number_of(legs);
         if kappa.is_nan() || kappa > limit {
@@ -250,6 +246,34 @@ impl Platform {
         } else {
             None
         }
+    }
+
+    /// Whether `κ = cond₂(JD) < limit/2` is certain from one Cholesky factorisation:
+    /// `σ_max² ≤ tr G = ‖JD‖_F²`, so `G − μ I` positive definite with `μ = 4 tr G/limit²`
+    /// gives `σ_min > 2 σ_max/limit`. `μ` also carries `64 ε tr G`, more than the rounding of
+    /// forming and factorising `G`, so that a pass is never a rounding artefact. `false`
+    /// decides nothing (the caller computes κ).
+    pub fn kappa_clearly_within(&self, legs: &Legs, limit: f64) -> bool {
+        let js = legs.jacobian.as_slice();
+        let inv_l = 1.0 / self.platform_radius();
+        let scale = [1.0, 1.0, 1.0, inv_l, inv_l, inv_l];
+        let mut g = Matrix6::zeros();
+        for c in 0..6 {
+            for e in c..6 {
+                let x = crate::lu6::dot6(&js[6 * c..], &js[6 * e..]) * (scale[c] * scale[e]);
+                g[(c, e)] = x;
+                g[(e, c)] = x;
+            }
+        }
+        let trace = g.trace();
+        if !trace.is_finite() {
+            return false;
+        }
+        let mu = 4.0 * trace / (limit * limit) + 64.0 * f64::EPSILON * trace;
+        for i in 0..6 {
+            g[(i, i)] -= mu;
+        }
+        crate::lu6::Cholesky6::identity().factor(&g)
     }
 
     /// The scaled condition number at a pose.
@@ -408,6 +432,35 @@ mod tests {
         let sol = p.forward_kinematics(&q, &p.home(), &FkOptions::default());
         assert!(matches!(sol.status, FkStatus::Failed(_)));
         assert!(sol.into_result().is_err());
+    }
+
+    #[test]
+    fn the_gram_test_of_kappa_agrees_with_the_svd() {
+        let p = Platform::default();
+        let mut poses: Vec<Pose> = poses().iter().map(Pose::from_vector).collect();
+        // Towards a singularity: the platform turned about z until κ grows past 1e3.
+        for k in 0..40 {
+            let yaw = 0.9 + 0.02 * k as f64;
+            poses.push(Pose::from_vector(&Vector6::new(
+                0.0, 0.0, 0.2, 0.0, 0.0, yaw,
+            )));
+        }
+        let mut fast = 0;
+        for pose in poses {
+            let Ok(legs) = p.inverse_kinematics(&pose) else {
+                continue;
+            };
+            let kappa = p.condition_number_of(&legs);
+            for limit in [5.0, 10.0, 1e2, 1e3, 1e6] {
+                if p.kappa_clearly_within(&legs, limit) {
+                    fast += 1;
+                    assert!(kappa < limit / 2.0, "{kappa} {limit}");
+                }
+                let exceeds = p.kappa_exceeds(&legs, limit);
+                assert_eq!(exceeds.is_some(), kappa > limit, "{kappa} {limit}");
+            }
+        }
+        assert!(fast > 0);
     }
 
     #[test]

@@ -126,6 +126,17 @@ impl Lu6 {
     }
 }
 
+/// `a·b` of two six-vectors (e.g. two columns of a column-major 6×6 matrix) as two partial
+/// sums, of the even and of the odd entries, added at the end: the compiler packs the two
+/// into one two-wide vector operation per step on any x86-64 (SSE2) or aarch64 target.
+#[inline(always)]
+pub fn dot6(a: &[f64], b: &[f64]) -> f64 {
+    let (a, b) = (&a[..6], &b[..6]);
+    let even = a[0] * b[0] + a[2] * b[2] + a[4] * b[4];
+    let odd = a[1] * b[1] + a[3] * b[3] + a[5] * b[5];
+    even + odd
+}
+
 /// `A = L Lᵀ` of a symmetric positive definite 6×6 matrix (Cholesky), read from its lower
 /// triangle; fixed-size loops with the reciprocals of the diagonal kept, so that a solve
 /// takes no division.
