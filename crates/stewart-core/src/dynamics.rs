@@ -11,7 +11,7 @@ use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 
 use crate::error::{Error, Result};
 use crate::kinematics::{Legs, Pose};
-use crate::lu6::{Cholesky6, Lu6};
+use crate::lu6::{dot6, Cholesky6, Lu6};
 use crate::platform::Platform;
 
 fn split(t: &Vector6<f64>) -> (Vector3<f64>, Vector3<f64>) {
@@ -45,10 +45,23 @@ pub struct PoseDynamics {
     k_over_l2: [f64; 6],
     /// `(k'_i L_i − 2 k_i)/L_i³` (kg/m): the coefficient of `L̇ s⊥` in `q_l`.
     q_coef: [f64; 6],
+    /// `m2 − a_i` (kg).
+    axial_mass: [f64; 6],
+    /// The legs' `n` and `r` by component, leg by leg (`[n_x, n_y, n_z, r_x, r_y, r_z]`), so
+    /// that the loops over the legs run on six-wide arrays the compiler packs into vector
+    /// operations.
+    soa: [[f64; 6]; 6],
     /// `ρ = R c_p`, the platform's centre of mass relative to T's origin, in B (m).
     rho: Vector3<f64>,
     /// Platform inertia about its centre of mass, in B (kg·m²).
     inertia_world: Matrix3<f64>,
+}
+
+/// `Σ a_i` as two partial sums (even and odd legs) that the compiler packs into one two-wide
+/// vector operation.
+#[inline(always)]
+fn sum6(a: &[f64; 6]) -> f64 {
+    (a[0] + a[2] + a[4]) + (a[1] + a[3] + a[5])
 }
 
 /// The twist-dependent terms of one evaluation (see [`PoseDynamics::velocity_terms`]).
@@ -79,6 +92,8 @@ impl PoseDynamics {
             inv_len: [0.0; 6],
             k_over_l2: [0.0; 6],
             q_coef: [0.0; 6],
+            axial_mass: [0.0; 6],
+            soa: [[0.0; 6]; 6],
             rho: Vector3::zeros(),
             inertia_world: Matrix3::zeros(),
         }
@@ -99,38 +114,54 @@ impl PoseDynamics {
     pub fn velocity_terms(&self, platform: &Platform, twist: &Vector6<f64>) -> VelocityTerms {
         let (v, w) = split(twist);
         let m = platform.mass;
-        let m2 = platform.legs.upper_mass;
-        let m2e2 = m2 * platform.legs.upper_com;
+        let m2e2 = platform.legs.upper_mass * platform.legs.upper_com;
         let rho = self.rho;
         let ww = w.norm_squared();
-        let wwr = w * w.dot(&rho) - rho * ww;
-        let mut f = wwr * m;
-        let mut tau = w.cross(&(self.inertia_world * w)) + rho.cross(&wwr) * m;
-        let mut rates = Vector6::zeros();
-        let mut jdot_t = Vector6::zeros();
+        let [nx, ny, nz, rx, ry, rz] = &self.soa;
+        // Leg by leg, six-wide: each lane is one leg, no lane depends on another.
+        let mut rates = [0.0; 6];
+        let mut jdot = [0.0; 6];
+        let mut f = [[0.0; 6]; 6];
         for i in 0..6 {
-            let n = self.legs.n[i];
-            let r = self.legs.r[i];
+            // ṡ = v + w × r
+            let sx = v[0] + (w[1] * rz[i] - w[2] * ry[i]);
+            let sy = v[1] + (w[2] * rx[i] - w[0] * rz[i]);
+            let sz = v[2] + (w[0] * ry[i] - w[1] * rx[i]);
+            let ld = nx[i] * sx + ny[i] * sy + nz[i] * sz;
+            let (px, py, pz) = (sx - nx[i] * ld, sy - ny[i] * ld, sz - nz[i] * ld);
+            let sp2 = px * px + py * py + pz * pz;
+            // c = w × (w × r) = w (w·r) − r |w|²
+            let wr = w[0] * rx[i] + w[1] * ry[i] + w[2] * rz[i];
+            let (cx, cy, cz) = (
+                w[0] * wr - rx[i] * ww,
+                w[1] * wr - ry[i] * ww,
+                w[2] * wr - rz[i] * ww,
+            );
+            let nc = nx[i] * cx + ny[i] * cy + nz[i] * cz;
             let inv = self.inv_len[i];
             let a = self.k_over_l2[i];
-            let sd = v + w.cross(&r);
-            let ldot = n.dot(&sd);
-            let s_perp = sd - n * ldot;
-            let sp2 = s_perp.norm_squared();
-            let c = w * w.dot(&r) - r * ww;
-            let nc = n.dot(&c);
-            let fi = c * a
-                + n * ((m2 - a) * nc + m2e2 * sp2 * (inv * inv))
-                + s_perp * (self.q_coef[i] * ldot);
-            f += fi;
-            tau += r.cross(&fi);
-            rates[i] = ldot;
-            jdot_t[i] = nc + sp2 * inv;
+            let along = self.axial_mass[i] * nc + m2e2 * sp2 * (inv * inv);
+            let across = self.q_coef[i] * ld;
+            let fx = cx * a + nx[i] * along + px * across;
+            let fy = cy * a + ny[i] * along + py * across;
+            let fz = cz * a + nz[i] * along + pz * across;
+            f[0][i] = fx;
+            f[1][i] = fy;
+            f[2][i] = fz;
+            f[3][i] = ry[i] * fz - rz[i] * fy;
+            f[4][i] = rz[i] * fx - rx[i] * fz;
+            f[5][i] = rx[i] * fy - ry[i] * fx;
+            rates[i] = ld;
+            jdot[i] = nc + sp2 * inv;
         }
+        let wwr = w * w.dot(&rho) - rho * ww;
+        let fp = wwr * m;
+        let tp = w.cross(&(self.inertia_world * w)) + rho.cross(&wwr) * m;
+        let platform_part = [fp[0], fp[1], fp[2], tp[0], tp[1], tp[2]];
         VelocityTerms {
-            rates,
-            bias: join(&f, &tau),
-            jdot_t,
+            rates: Vector6::from(rates),
+            bias: Vector6::from_fn(|k, _| platform_part[k] + sum6(&f[k])),
+            jdot_t: Vector6::from(jdot),
         }
     }
 
@@ -380,49 +411,68 @@ impl Platform {
                 iw[(b, a)] = x;
             }
         }
-        let mut fg = -g * m;
-        let mut tg = -rho.cross(&g) * m;
         let (m1, e1, m2, e2) = (lp.lower_mass, lp.lower_com, lp.upper_mass, lp.upper_com);
         let base_k = m1 * e1 * e1 + lp.lower_inertia + lp.upper_inertia;
         let m1e1 = m1 * e1;
-        let mut b = [0.0; 6];
-        let mut sum_a = 0.0;
-        let mut sum_ar2 = 0.0;
-        let mut sum_ar = Vector3::zeros();
-        // Σ a r rᵀ: xx, xy, xz, yy, yz, zz.
-        let mut sum_arr = [0.0; 6];
+        for i in 0..6 {
+            let (n, r) = (d.legs.n[i], d.legs.r[i]);
+            for k in 0..3 {
+                d.soa[k][i] = n[k];
+                d.soa[3 + k][i] = r[k];
+            }
+        }
+        // Leg by leg, six-wide (one lane per leg): the scalars, the lanes of the sums of
+        // a, a|r|², a r, a r rᵀ (xx, xy, xz, yy, yz, zz), of g_l and of r × g_l, where
+        // g_l = −m2 (g·n) n − (μ/L) Π g = n ((μ/L − m2)(g·n)) − g μ/L,
+        // μ = m1 e1 + m2 (L − e2) the first moment of the leg about its base joint.
+        let [nx, ny, nz, rx, ry, rz] = d.soa;
+        let mut lanes = [[0.0; 6]; 17];
         for i in 0..6 {
             let len = d.legs.length[i];
-            let n = d.legs.n[i];
-            let r = d.legs.r[i];
             let inv = 1.0 / len;
             let arm = len - e2;
             let k = base_k + m2 * arm * arm;
             let kp = 2.0 * m2 * arm;
             let a = k * (inv * inv);
-            b[i] = m2 - a;
-            sum_a += a;
-            let ar = r * a;
-            sum_ar2 += ar.dot(&r);
-            sum_ar += ar;
-            sum_arr[0] += ar[0] * r[0];
-            sum_arr[1] += ar[0] * r[1];
-            sum_arr[2] += ar[0] * r[2];
-            sum_arr[3] += ar[1] * r[1];
-            sum_arr[4] += ar[1] * r[2];
-            sum_arr[5] += ar[2] * r[2];
-            // μ = m1 e1 + m2 (L − e2), the first moment of the leg about its base joint;
-            // g_l = −m2 (g·n) n − (μ/L) Π g = n ((μ/L − m2)(g·n)) − g μ/L.
-            let mu_l = (m1e1 + m2 * arm) * inv;
-            let gl = n * ((mu_l - m2) * g.dot(&n)) - g * mu_l;
-            fg += gl;
-            tg += r.cross(&gl);
             d.k[i] = k;
             d.kp[i] = kp;
             d.inv_len[i] = inv;
             d.k_over_l2[i] = a;
+            d.axial_mass[i] = m2 - a;
             d.q_coef[i] = (kp * len - 2.0 * k) * (inv * inv * inv);
+            let (arx, ary, arz) = (a * rx[i], a * ry[i], a * rz[i]);
+            lanes[0][i] = a;
+            lanes[1][i] = arx * rx[i] + ary * ry[i] + arz * rz[i];
+            lanes[2][i] = arx;
+            lanes[3][i] = ary;
+            lanes[4][i] = arz;
+            lanes[5][i] = arx * rx[i];
+            lanes[6][i] = arx * ry[i];
+            lanes[7][i] = arx * rz[i];
+            lanes[8][i] = ary * ry[i];
+            lanes[9][i] = ary * rz[i];
+            lanes[10][i] = arz * rz[i];
+            let mu_l = (m1e1 + m2 * arm) * inv;
+            let gn = (mu_l - m2) * (g[0] * nx[i] + g[1] * ny[i] + g[2] * nz[i]);
+            let (gx, gy, gz) = (
+                nx[i] * gn - g[0] * mu_l,
+                ny[i] * gn - g[1] * mu_l,
+                nz[i] * gn - g[2] * mu_l,
+            );
+            lanes[11][i] = gx;
+            lanes[12][i] = gy;
+            lanes[13][i] = gz;
+            lanes[14][i] = ry[i] * gz - rz[i] * gy;
+            lanes[15][i] = rz[i] * gx - rx[i] * gz;
+            lanes[16][i] = rx[i] * gy - ry[i] * gx;
         }
+        let sum: [f64; 17] = std::array::from_fn(|k| sum6(&lanes[k]));
+        let (sum_a, sum_ar2) = (sum[0], sum[1]);
+        let sum_ar = Vector3::new(sum[2], sum[3], sum[4]);
+        let sum_arr = [sum[5], sum[6], sum[7], sum[8], sum[9], sum[10]];
+        let fg = Vector3::new(sum[11], sum[12], sum[13]) - g * m;
+        let tg = Vector3::new(sum[14], sum[15], sum[16]) - rho.cross(&g) * m;
+        let b = d.axial_mass;
         // Jᵀ diag(b) J, upper triangle. J is column-major: column c is js[6c..6c + 6].
         let js = d.legs.jacobian.as_slice();
         let mut bj = [[0.0; 6]; 6];
@@ -434,12 +484,7 @@ impl Platform {
         let mm = &mut d.mass_matrix;
         for c in 0..6 {
             for e in c..6 {
-                let col = &js[6 * e..6 * e + 6];
-                let mut x = 0.0;
-                for i in 0..6 {
-                    x += bj[c][i] * col[i];
-                }
-                mm[(c, e)] = x;
+                mm[(c, e)] = dot6(&bj[c], &js[6 * e..]);
             }
         }
         // Platform, M_p = [[m I, −m[ρ]×], [m[ρ]×, I_w − m[ρ]×[ρ]×]], and the legs' a SᵀS;
@@ -531,11 +576,7 @@ impl Platform {
             let mut m = d.mass_matrix;
             for c in 0..6 {
                 for e in c..6 {
-                    let mut x = 0.0;
-                    for i in 0..6 {
-                        x += js[6 * c + i] * js[6 * e + i];
-                    }
-                    m[(c, e)] += j_r * x;
+                    m[(c, e)] += j_r * dot6(&js[6 * c..], &js[6 * e..]);
                     if e != c {
                         m[(e, c)] = m[(c, e)];
                     }
@@ -572,14 +613,8 @@ impl Platform {
             leg -= vt.jdot_t * j_r;
         }
         let js = d.legs.jacobian.as_slice();
-        let rhs = Vector6::from_fn(|c, _| {
-            let col = &js[6 * c..6 * c + 6];
-            let mut x = 0.0;
-            for i in 0..6 {
-                x += col[i] * leg[i];
-            }
-            x - vt.bias[c] - d.gravity[c]
-        });
+        let rhs =
+            Vector6::from_fn(|c, _| dot6(&js[6 * c..], leg.as_slice()) - vt.bias[c] - d.gravity[c]);
         m.solve(&rhs)
     }
 
