@@ -154,11 +154,14 @@ pub struct Plant {
     drive: Drive,
     /// The sensors' noise and last estimate.
     sensors: SensorState,
-    /// The legs at the current state (kept so that a tick computes them once).
-    legs: Legs,
     /// The model at the current state, filled in place once asked for (see [`Terms`]): the
     /// controller's model and the first RK4 stage of the next step share its pose terms.
+    /// Its legs (`at_state.task.legs`) are always those of the state: a tick computes them
+    /// once.
     at_state: Box<JointDynamics>,
+    /// Where a step computes the legs of its new state; swapped with `at_state` when the step
+    /// is committed (two pointers, nothing copied).
+    at_next: Box<JointDynamics>,
     /// How much of `at_state` is valid for the current state.
     at_state_terms: Terms,
     /// A workspace for the controller's model at another pose (estimated poses, a model of
@@ -290,7 +293,6 @@ impl Plant {
             .drive(options.command, options.current_bandwidth)?;
         let sensors = SensorState::new(s);
         let home = platform.home();
-        let legs = platform.inverse_kinematics(&home)?;
         let mut plant = Plant {
             platform,
             options,
@@ -305,8 +307,8 @@ impl Plant {
             tick: 0,
             drive,
             sensors,
-            legs,
             at_state: Box::new(JointDynamics::zeroed()),
+            at_next: Box::new(JointDynamics::zeroed()),
             at_state_terms: Terms::None,
             elsewhere: Box::new(JointDynamics::zeroed()),
             stage: Box::new(PoseDynamics::zeroed()),
@@ -402,7 +404,7 @@ impl Plant {
             twist: *twist,
             current,
         };
-        self.legs = legs;
+        self.at_state.task.legs = legs;
         self.at_state_terms = Terms::None;
         self.tick = 0;
         self.sensors = SensorState::new(&self.options.sensors);
@@ -467,12 +469,13 @@ impl Plant {
 
     /// True leg lengths and rates.
     pub fn true_joint_state(&self) -> Result<(Vector6<f64>, Vector6<f64>)> {
-        Ok((self.legs.length, self.legs.rates(&self.state.twist)))
+        let legs = &self.at_state.task.legs;
+        Ok((legs.length, legs.rates(&self.state.twist)))
     }
 
     /// The legs at the true state.
     pub fn legs(&self) -> &Legs {
-        &self.legs
+        &self.at_state.task.legs
     }
 
     /// The pose terms of the dynamics (`M_x`, `g_x`, ...) at the true state, computed once
@@ -487,7 +490,6 @@ impl Plant {
     /// legs the step already has; the factorisation of `J` on request).
     fn ensure_state_terms(&mut self, terms: Terms) -> Result<()> {
         if self.at_state_terms == Terms::None {
-            self.at_state.task.legs = self.legs;
             self.platform
                 .pose_terms_into(&self.state.pose(), &mut self.at_state.task);
             self.at_state_terms = Terms::Pose;
@@ -568,7 +570,7 @@ impl Plant {
     /// `½ J_r |q̇|²` and the inductors' `½ L_a |i|²` with DC motors (J).
     pub fn energy(&self) -> Result<(f64, f64)> {
         let pose = self.state.pose();
-        let d = self.platform.pose_dynamics_of(&pose, self.legs);
+        let d = self.platform.pose_dynamics_of(&pose, *self.legs());
         Ok(self.energy_from(&d))
     }
 
@@ -595,7 +597,7 @@ impl Plant {
             &self.options.sensors,
             geometry,
             &self.state,
-            &self.legs,
+            &self.at_state.task.legs,
             time,
             self.options.control_period,
             self.options.kappa_max,
@@ -699,11 +701,14 @@ impl Plant {
             current: raw.i,
         };
         let pose = new_state.pose();
-        let legs = self.platform.inverse_kinematics(&pose).map_err(|e| {
-            stop(Event::NonFinite {
-                cause: Some(Box::new(e)),
-            })
-        })?;
+        self.platform
+            .inverse_kinematics_into(&pose, &mut self.at_next.task.legs)
+            .map_err(|e| {
+                stop(Event::NonFinite {
+                    cause: Some(Box::new(e)),
+                })
+            })?;
+        let legs = &self.at_next.task.legs;
         let violations = self.platform.stroke_violations(&legs.length);
         if let (Some(v), None) = (violations.first(), &self.platform.legs.end_stop) {
             return Err(stop(Event::StrokeExceeded {
@@ -714,7 +719,7 @@ impl Plant {
             }));
         }
         if (self.tick + 1) % self.options.kappa_check_every as u64 == 0 {
-            if let Some(kappa) = self.platform.kappa_exceeds(&legs, self.options.kappa_max) {
+            if let Some(kappa) = self.platform.kappa_exceeds(legs, self.options.kappa_max) {
                 return Err(stop(Event::Singular {
                     kappa,
                     limit: self.options.kappa_max,
@@ -723,9 +728,9 @@ impl Plant {
         }
         // Commit the step only if the sensors can read the new state (forward kinematics of
         // the measured legs may fail); otherwise the plant keeps its last valid state.
-        let saved = (self.state, self.tick, self.sensors.clone(), self.legs);
+        let saved = (self.state, self.tick, self.sensors.clone());
         self.state = new_state;
-        self.legs = legs;
+        std::mem::swap(&mut self.at_state, &mut self.at_next);
         self.tick += 1;
         let saved_terms = std::mem::replace(&mut self.at_state_terms, Terms::None);
         match self.measure() {
@@ -741,7 +746,8 @@ impl Plant {
                 Ok(m)
             }
             Err(e) => {
-                (self.state, self.tick, self.sensors, self.legs) = saved;
+                (self.state, self.tick, self.sensors) = saved;
+                std::mem::swap(&mut self.at_state, &mut self.at_next);
                 self.at_state_terms = saved_terms;
                 Err(e)
             }
