@@ -267,7 +267,9 @@ impl JointDynamics {
     /// Recomputes the joint-space terms (the factorisation of `J`, `G_q`) from `self.task`,
     /// in place.
     pub fn refresh_joint_terms(&mut self, platform: &Platform) -> Result<()> {
-        self.lu = self.task.jacobian_lu(platform)?;
+        if !self.lu.factor(&self.task.legs.jacobian) {
+            return Err(platform.numerically_singular(&self.task.legs));
+        }
         self.gravity = self.lu.solve_transpose(&self.task.gravity);
         Ok(())
     }
@@ -613,8 +615,10 @@ impl Platform {
             leg -= vt.jdot_t * j_r;
         }
         let js = d.legs.jacobian.as_slice();
-        let rhs =
-            Vector6::from_fn(|c, _| dot6(&js[6 * c..], leg.as_slice()) - vt.bias[c] - d.gravity[c]);
+        let mut rhs = Vector6::zeros();
+        for c in 0..6 {
+            rhs[c] = dot6(&js[6 * c..], leg.as_slice()) - vt.bias[c] - d.gravity[c];
+        }
         m.solve(&rhs)
     }
 

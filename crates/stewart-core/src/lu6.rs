@@ -33,41 +33,31 @@ impl Lu6 {
 
     /// Factorises `a`; `None` when a pivot is zero or not finite (singular to working
     /// precision).
+    #[inline]
     pub fn new(a: &Matrix6<f64>) -> Option<Self> {
-        let mut lu = [[0.0; 6]; 6];
+        let mut f = Lu6::identity();
+        f.factor(a).then_some(f)
+    }
+
+    /// Factorises `a` into `self`, in place; `false` when a pivot is zero or not finite (then
+    /// `self` is partly overwritten). Row `k` is the pivot row of step `k`; the arithmetic is
+    /// that of textbook partial pivoting (the multipliers `row[k]/pivot` as `row[k]·(1/pivot)`).
+    #[inline]
+    pub fn factor(&mut self, a: &Matrix6<f64>) -> bool {
+        let lu = &mut self.lu;
         for (i, row) in lu.iter_mut().enumerate() {
             for (j, x) in row.iter_mut().enumerate() {
                 *x = a[(i, j)];
             }
         }
-        let mut perm = [0, 1, 2, 3, 4, 5];
-        for k in 0..6 {
-            let mut p = k;
-            let mut best = lu[k][k].abs();
-            for (i, row) in lu.iter().enumerate().skip(k + 1) {
-                if row[k].abs() > best {
-                    best = row[k].abs();
-                    p = i;
-                }
-            }
-            if best == 0.0 || !best.is_finite() {
-                return None;
-            }
-            lu.swap(k, p);
-            perm.swap(k, p);
-            let pivot = lu[k][k];
-            let (top, bottom) = lu.split_at_mut(k + 1);
-            let prow = &top[k];
-            let inv = 1.0 / pivot;
-            for row in bottom.iter_mut() {
-                let f = row[k] * inv;
-                row[k] = f;
-                for (x, p) in row[k + 1..].iter_mut().zip(&prow[k + 1..]) {
-                    *x -= f * p;
-                }
-            }
-        }
-        Some(Lu6 { lu, perm })
+        self.perm = [0, 1, 2, 3, 4, 5];
+        // One elimination step per column, each with constant bounds (fully unrolled).
+        step::<0>(lu, &mut self.perm)
+            && step::<1>(lu, &mut self.perm)
+            && step::<2>(lu, &mut self.perm)
+            && step::<3>(lu, &mut self.perm)
+            && step::<4>(lu, &mut self.perm)
+            && step::<5>(lu, &mut self.perm)
     }
 
     /// `x` with `A x = b`.
@@ -124,6 +114,38 @@ impl Lu6 {
         }
         inv
     }
+}
+
+/// Step `K` of LU with partial pivoting: the pivot row, the multipliers `row[K]·(1/pivot)`
+/// and the update of the rows below; `false` for a zero or non-finite pivot.
+#[inline(always)]
+fn step<const K: usize>(lu: &mut [[f64; 6]; 6], perm: &mut [usize; 6]) -> bool {
+    let mut p = K;
+    let mut best = lu[K][K].abs();
+    for i in (K + 1)..6 {
+        let x = lu[i][K].abs();
+        if x > best {
+            best = x;
+            p = i;
+        }
+    }
+    if best == 0.0 || !best.is_finite() {
+        return false;
+    }
+    if p != K {
+        lu.swap(K, p);
+        perm.swap(K, p);
+    }
+    let prow = lu[K];
+    let inv = 1.0 / prow[K];
+    for row in lu.iter_mut().skip(K + 1) {
+        let f = row[K] * inv;
+        row[K] = f;
+        for j in (K + 1)..6 {
+            row[j] -= f * prow[j];
+        }
+    }
+    true
 }
 
 /// `a·b` of two six-vectors (e.g. two columns of a column-major 6×6 matrix) as two partial
