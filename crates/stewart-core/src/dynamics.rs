@@ -112,6 +112,29 @@ impl PoseDynamics {
     /// `(J̇t)_i = n·c + |s⊥|²/L`.
     #[inline]
     pub fn velocity_terms(&self, platform: &Platform, twist: &Vector6<f64>) -> VelocityTerms {
+        #[cfg(target_arch = "x86_64")]
+        if crate::lu6::has_avx() {
+            // SAFETY: the CPU has AVX (checked at run time); the same arithmetic either way.
+            return unsafe { self.velocity_terms_avx(platform, twist) };
+        }
+        self.velocity_terms_portable(platform, twist)
+    }
+
+    /// The body of [`Self::velocity_terms`] compiled for AVX (three-operand vector instructions; no
+    /// FMA, so every result is bit for bit the portable one).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    unsafe fn velocity_terms_avx(
+        &self,
+        platform: &Platform,
+        twist: &Vector6<f64>,
+    ) -> VelocityTerms {
+        self.velocity_terms_portable(platform, twist)
+    }
+
+    /// The body of [`Self::velocity_terms`], inlined into both variants.
+    #[inline(always)]
+    fn velocity_terms_portable(&self, platform: &Platform, twist: &Vector6<f64>) -> VelocityTerms {
         let (v, w) = split(twist);
         let m = platform.mass;
         let m2e2 = platform.legs.upper_mass * platform.legs.upper_com;
@@ -168,7 +191,37 @@ impl PoseDynamics {
     /// The symmetric bilinear forms of `h_x` and `J̇t` at the twists `a`, `b`: `B(a, b)` with
     /// `B(t, t)` = [`PoseDynamics::bias`] and [`PoseDynamics::jdot_t`] at `t`, in one pass
     /// (what polarisation gives with four quadratic evaluations).
+    #[inline]
     pub fn bias_bilinear(
+        &self,
+        platform: &Platform,
+        a: &Vector6<f64>,
+        b: &Vector6<f64>,
+    ) -> (Vector6<f64>, Vector6<f64>) {
+        #[cfg(target_arch = "x86_64")]
+        if crate::lu6::has_avx() {
+            // SAFETY: the CPU has AVX (checked at run time); the same arithmetic either way.
+            return unsafe { self.bias_bilinear_avx(platform, a, b) };
+        }
+        self.bias_bilinear_portable(platform, a, b)
+    }
+
+    /// The body of [`Self::bias_bilinear`] compiled for AVX (no FMA: the same bits as the portable
+    /// one).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    unsafe fn bias_bilinear_avx(
+        &self,
+        platform: &Platform,
+        a: &Vector6<f64>,
+        b: &Vector6<f64>,
+    ) -> (Vector6<f64>, Vector6<f64>) {
+        self.bias_bilinear_portable(platform, a, b)
+    }
+
+    /// The body of [`Self::bias_bilinear`], inlined into both variants.
+    #[inline(always)]
+    fn bias_bilinear_portable(
         &self,
         platform: &Platform,
         a: &Vector6<f64>,
@@ -397,6 +450,25 @@ impl Platform {
     /// mirrored.
     #[inline]
     pub fn pose_terms_into(&self, pose: &Pose, d: &mut PoseDynamics) {
+        #[cfg(target_arch = "x86_64")]
+        if crate::lu6::has_avx() {
+            // SAFETY: the CPU has AVX (checked at run time); the same arithmetic either way.
+            return unsafe { self.pose_terms_into_avx(pose, d) };
+        }
+        self.pose_terms_into_portable(pose, d)
+    }
+
+    /// The body of [`Self::pose_terms_into`] compiled for AVX (three-operand vector instructions; no
+    /// FMA, so every result is bit for bit the portable one).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    unsafe fn pose_terms_into_avx(&self, pose: &Pose, d: &mut PoseDynamics) {
+        self.pose_terms_into_portable(pose, d)
+    }
+
+    /// The body of [`Self::pose_terms_into`], inlined into both variants.
+    #[inline(always)]
+    fn pose_terms_into_portable(&self, pose: &Pose, d: &mut PoseDynamics) {
         let m = self.mass;
         let lp = &self.legs;
         let g = self.gravity;
@@ -704,6 +776,37 @@ mod tests {
         p.legs.upper_mass = 0.4;
         p.legs.viscous_friction = 3.0;
         p
+    }
+
+    /// The kernels compiled for AVX round every operation as the portable ones do: the same
+    /// bits (so a run gives the same numbers on every x86-64 machine).
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn the_avx_kernels_give_the_portable_bits() {
+        if !crate::lu6::has_avx() {
+            return;
+        }
+        let p = heavy();
+        for (pose, t) in states() {
+            let legs = p.inverse_kinematics(&pose).unwrap();
+            let (mut a, mut b) = (PoseDynamics::zeroed(), PoseDynamics::zeroed());
+            a.legs = legs;
+            b.legs = legs;
+            p.pose_terms_into_portable(&pose, &mut a);
+            // SAFETY: AVX is present (checked above).
+            unsafe { p.pose_terms_into_avx(&pose, &mut b) };
+            assert_eq!(a.mass_matrix, b.mass_matrix);
+            assert_eq!(a.gravity, b.gravity);
+            let va = a.velocity_terms_portable(&p, &t);
+            // SAFETY: as above.
+            let vb = unsafe { a.velocity_terms_avx(&p, &t) };
+            assert_eq!(va, vb);
+            let y = Vector6::from_fn(|i, _| 0.1 * i as f64 - 0.2);
+            let ba = a.bias_bilinear_portable(&p, &t, &y);
+            // SAFETY: as above.
+            let bb = unsafe { a.bias_bilinear_avx(&p, &t, &y) };
+            assert_eq!(ba, bb);
+        }
     }
 
     #[test]

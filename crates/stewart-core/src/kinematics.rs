@@ -180,6 +180,25 @@ impl Platform {
     /// evaluations). On an error `legs` is partly overwritten.
     #[inline]
     pub fn inverse_kinematics_into(&self, pose: &Pose, legs: &mut Legs) -> Result<()> {
+        #[cfg(target_arch = "x86_64")]
+        if crate::lu6::has_avx() {
+            // SAFETY: the CPU has AVX (checked at run time); the same arithmetic either way.
+            return unsafe { self.inverse_kinematics_into_avx(pose, legs) };
+        }
+        self.inverse_kinematics_into_portable(pose, legs)
+    }
+
+    /// The body of [`Self::inverse_kinematics_into`] compiled for AVX (three-operand vector instructions; no
+    /// FMA, so every result is bit for bit the portable one).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    unsafe fn inverse_kinematics_into_avx(&self, pose: &Pose, legs: &mut Legs) -> Result<()> {
+        self.inverse_kinematics_into_portable(pose, legs)
+    }
+
+    /// The body of [`Self::inverse_kinematics_into`], inlined into both variants.
+    #[inline(always)]
+    fn inverse_kinematics_into_portable(&self, pose: &Pose, legs: &mut Legs) -> Result<()> {
         let rot = &pose.rotation;
         for i in 0..6 {
             let r = rot * self.platform_joints[i];
@@ -253,7 +272,27 @@ impl Platform {
     /// gives `σ_min > 2 σ_max/limit`. `μ` also carries `64 ε tr G`, more than the rounding of
     /// forming and factorising `G`, so that a pass is never a rounding artefact. `false`
     /// decides nothing (the caller computes κ).
+    #[inline]
     pub fn kappa_clearly_within(&self, legs: &Legs, limit: f64) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        if crate::lu6::has_avx() {
+            // SAFETY: the CPU has AVX (checked at run time); the same arithmetic either way.
+            return unsafe { self.kappa_clearly_within_avx(legs, limit) };
+        }
+        self.kappa_clearly_within_portable(legs, limit)
+    }
+
+    /// The body of [`Self::kappa_clearly_within`] compiled for AVX (three-operand vector instructions; no
+    /// FMA, so every result is bit for bit the portable one).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    unsafe fn kappa_clearly_within_avx(&self, legs: &Legs, limit: f64) -> bool {
+        self.kappa_clearly_within_portable(legs, limit)
+    }
+
+    /// The body of [`Self::kappa_clearly_within`], inlined into both variants.
+    #[inline(always)]
+    fn kappa_clearly_within_portable(&self, legs: &Legs, limit: f64) -> bool {
         let js = legs.jacobian.as_slice();
         let inv_l = 1.0 / self.platform_radius();
         let scale = [1.0, 1.0, 1.0, inv_l, inv_l, inv_l];

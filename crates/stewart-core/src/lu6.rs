@@ -44,6 +44,25 @@ impl Lu6 {
     /// that of textbook partial pivoting (the multipliers `row[k]/pivot` as `row[k]·(1/pivot)`).
     #[inline]
     pub fn factor(&mut self, a: &Matrix6<f64>) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        if crate::lu6::has_avx() {
+            // SAFETY: the CPU has AVX (checked at run time); the same arithmetic either way.
+            return unsafe { self.factor_avx(a) };
+        }
+        self.factor_portable(a)
+    }
+
+    /// The body of [`Self::factor`] compiled for AVX (no FMA: the same bits as the portable
+    /// one).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    unsafe fn factor_avx(&mut self, a: &Matrix6<f64>) -> bool {
+        self.factor_portable(a)
+    }
+
+    /// The body of [`Self::factor`], inlined into both variants.
+    #[inline(always)]
+    fn factor_portable(&mut self, a: &Matrix6<f64>) -> bool {
         let lu = &mut self.lu;
         for (i, row) in lu.iter_mut().enumerate() {
             for (j, x) in row.iter_mut().enumerate() {
@@ -61,7 +80,27 @@ impl Lu6 {
     }
 
     /// `x` with `A x = b`.
+    #[inline]
     pub fn solve(&self, b: &Vector6<f64>) -> Vector6<f64> {
+        #[cfg(target_arch = "x86_64")]
+        if crate::lu6::has_avx() {
+            // SAFETY: the CPU has AVX (checked at run time); the same arithmetic either way.
+            return unsafe { self.solve_avx(b) };
+        }
+        self.solve_portable(b)
+    }
+
+    /// The body of [`Self::solve`] compiled for AVX (no FMA: the same bits as the portable
+    /// one).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    unsafe fn solve_avx(&self, b: &Vector6<f64>) -> Vector6<f64> {
+        self.solve_portable(b)
+    }
+
+    /// The body of [`Self::solve`], inlined into both variants.
+    #[inline(always)]
+    fn solve_portable(&self, b: &Vector6<f64>) -> Vector6<f64> {
         let lu = &self.lu;
         let mut y = [0.0; 6];
         for i in 0..6 {
@@ -82,7 +121,27 @@ impl Lu6 {
     }
 
     /// `x` with `Aᵀ x = b`: `Aᵀ = Uᵀ Lᵀ P`, so solve `Uᵀ z = b`, `Lᵀ w = z`, `x = Pᵀ w`.
+    #[inline]
     pub fn solve_transpose(&self, b: &Vector6<f64>) -> Vector6<f64> {
+        #[cfg(target_arch = "x86_64")]
+        if crate::lu6::has_avx() {
+            // SAFETY: the CPU has AVX (checked at run time); the same arithmetic either way.
+            return unsafe { self.solve_transpose_avx(b) };
+        }
+        self.solve_transpose_portable(b)
+    }
+
+    /// The body of [`Self::solve_transpose`] compiled for AVX (no FMA: the same bits as the portable
+    /// one).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    unsafe fn solve_transpose_avx(&self, b: &Vector6<f64>) -> Vector6<f64> {
+        self.solve_transpose_portable(b)
+    }
+
+    /// The body of [`Self::solve_transpose`], inlined into both variants.
+    #[inline(always)]
+    fn solve_transpose_portable(&self, b: &Vector6<f64>) -> Vector6<f64> {
         let lu = &self.lu;
         let mut z = [0.0; 6];
         for i in 0..6 {
@@ -114,6 +173,17 @@ impl Lu6 {
         }
         inv
     }
+}
+
+/// Whether the CPU runs AVX instructions (x86-64; detected once by the standard library and
+/// cached). The hot kernels (pose and twist terms of the dynamics, inverse kinematics, the
+/// condition check) are compiled twice, for the x86-64 baseline (SSE2) and for AVX, and pick
+/// one at run time: AVX's three-operand forms drop most register copies. No FMA is enabled,
+/// so both variants round every operation alike and give the same bits.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+pub(crate) fn has_avx() -> bool {
+    std::arch::is_x86_feature_detected!("avx")
 }
 
 /// Step `K` of LU with partial pivoting: the pivot row, the multipliers `row[K]·(1/pivot)`

@@ -68,6 +68,36 @@ fn derivative(
     axial: &Vector6<f64>,
     voltage: &Vector6<f64>,
 ) -> Result<Raw> {
+    #[cfg(target_arch = "x86_64")]
+    if crate::lu6::has_avx() {
+        // SAFETY: the CPU has AVX (checked at run time); the same arithmetic either way.
+        return unsafe { derivative_avx(platform, s, d, axial, voltage) };
+    }
+    derivative_portable(platform, s, d, axial, voltage)
+}
+
+/// [`derivative`] compiled for AVX (no FMA: the same bits as the portable one).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+unsafe fn derivative_avx(
+    platform: &Platform,
+    s: &Raw,
+    d: &PoseDynamics,
+    axial: &Vector6<f64>,
+    voltage: &Vector6<f64>,
+) -> Result<Raw> {
+    derivative_portable(platform, s, d, axial, voltage)
+}
+
+/// The body of [`derivative`], inlined into both variants.
+#[inline(always)]
+fn derivative_portable(
+    platform: &Platform,
+    s: &Raw,
+    d: &PoseDynamics,
+    axial: &Vector6<f64>,
+    voltage: &Vector6<f64>,
+) -> Result<Raw> {
     let vt = d.velocity_terms(platform, &s.t);
     let mut m = Cholesky6::identity();
     platform.effective_mass_into(d, platform.actuator.reflected_inertia(), &mut m)?;
