@@ -23,22 +23,88 @@ pub fn rot_z(g: f64) -> Matrix3<f64> {
     Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
 }
 
+/// The sines and cosines of Z-Y-X angles `eta = [alpha, beta, gamma]`, computed once for the
+/// rotation and the Euler-rate maps of the same angles.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EulerTrig {
+    sa: f64,
+    ca: f64,
+    sb: f64,
+    cb: f64,
+    sg: f64,
+    cg: f64,
+}
+
+impl EulerTrig {
+    /// The sines and cosines of `eta` (rad).
+    #[inline]
+    pub fn new(eta: &Vector3<f64>) -> Self {
+        let (sa, ca) = eta[0].sin_cos();
+        let (sb, cb) = eta[1].sin_cos();
+        let (sg, cg) = eta[2].sin_cos();
+        EulerTrig {
+            sa,
+            ca,
+            sb,
+            cb,
+            sg,
+            cg,
+        }
+    }
+
+    /// `R = Rz(gamma) Ry(beta) Rx(alpha)`.
+    #[inline]
+    pub fn rotation(&self) -> Matrix3<f64> {
+        let EulerTrig {
+            sa,
+            ca,
+            sb,
+            cb,
+            sg,
+            cg,
+        } = *self;
+        Matrix3::new(
+            cb * cg,
+            cg * sa * sb - ca * sg,
+            sa * sg + ca * cg * sb,
+            cb * sg,
+            ca * cg + sa * sb * sg,
+            ca * sb * sg - cg * sa,
+            -sb,
+            cb * sa,
+            ca * cb,
+        )
+    }
+
+    /// `E(eta)` with `w = E(eta) eta_dot`.
+    #[inline]
+    pub fn rate_matrix(&self) -> Matrix3<f64> {
+        let EulerTrig { sb, cb, sg, cg, .. } = *self;
+        Matrix3::new(cb * cg, -sg, 0.0, cb * sg, cg, 0.0, -sb, 0.0, 1.0)
+    }
+
+    /// `dE/dt` along `eta_dot`.
+    #[inline]
+    pub fn rate_matrix_dot(&self, eta_dot: &Vector3<f64>) -> Matrix3<f64> {
+        let EulerTrig { sb, cb, sg, cg, .. } = *self;
+        let (db, dg) = (eta_dot[1], eta_dot[2]);
+        Matrix3::new(
+            -sb * cg * db - cb * sg * dg,
+            -cg * dg,
+            0.0,
+            -sb * sg * db + cb * cg * dg,
+            -sg * dg,
+            0.0,
+            -cb * db,
+            0.0,
+            0.0,
+        )
+    }
+}
+
 /// `R = Rz(gamma) Ry(beta) Rx(alpha)` from `eta = [alpha, beta, gamma]` (rad).
 pub fn rotation_zyx(eta: &Vector3<f64>) -> Matrix3<f64> {
-    let (sa, ca) = eta[0].sin_cos();
-    let (sb, cb) = eta[1].sin_cos();
-    let (sg, cg) = eta[2].sin_cos();
-    Matrix3::new(
-        cb * cg,
-        cg * sa * sb - ca * sg,
-        sa * sg + ca * cg * sb,
-        cb * sg,
-        ca * cg + sa * sb * sg,
-        ca * sb * sg - cg * sa,
-        -sb,
-        cb * sa,
-        ca * cb,
-    )
+    EulerTrig::new(eta).rotation()
 }
 
 /// Euler angles `[alpha, beta, gamma]` of a rotation matrix, with `beta` in [-pi/2, pi/2].
@@ -81,27 +147,12 @@ pub fn euler_zyx_checked(
 
 /// `E(eta)` with `w = E(eta) eta_dot` (w in the base frame). `det E = cos(beta)`.
 pub fn euler_rate_matrix(eta: &Vector3<f64>) -> Matrix3<f64> {
-    let (sb, cb) = eta[1].sin_cos();
-    let (sg, cg) = eta[2].sin_cos();
-    Matrix3::new(cb * cg, -sg, 0.0, cb * sg, cg, 0.0, -sb, 0.0, 1.0)
+    EulerTrig::new(eta).rate_matrix()
 }
 
 /// `dE/dt` along `eta_dot`, so that `w_dot = E eta_ddot + E_dot eta_dot`.
 pub fn euler_rate_matrix_dot(eta: &Vector3<f64>, eta_dot: &Vector3<f64>) -> Matrix3<f64> {
-    let (sb, cb) = eta[1].sin_cos();
-    let (sg, cg) = eta[2].sin_cos();
-    let (db, dg) = (eta_dot[1], eta_dot[2]);
-    Matrix3::new(
-        -sb * cg * db - cb * sg * dg,
-        -cg * dg,
-        0.0,
-        -sb * sg * db + cb * cg * dg,
-        -sg * dg,
-        0.0,
-        -cb * db,
-        0.0,
-        0.0,
-    )
+    EulerTrig::new(eta).rate_matrix_dot(eta_dot)
 }
 
 /// Angular velocity (base frame) from Euler-angle rates.

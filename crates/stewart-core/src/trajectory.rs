@@ -9,9 +9,8 @@ use std::f64::consts::PI;
 use nalgebra::{Vector3, Vector6};
 
 use crate::error::{Error, Result};
-use crate::kinematics::Pose;
+use crate::kinematics::{Legs, Pose};
 use crate::platform::Platform;
-use crate::rotation::{euler_accel_to_omega_dot, euler_rates_to_omega};
 
 /// A pose-space sample: pose, its rate and its second derivative (Euler angles, not `w`).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -614,10 +613,16 @@ impl PoseSample {
         let eta = Vector3::new(self.pose[3], self.pose[4], self.pose[5]);
         let eta_d = Vector3::new(self.rate[3], self.rate[4], self.rate[5]);
         let eta_dd = Vector3::new(self.accel[3], self.accel[4], self.accel[5]);
-        let w = euler_rates_to_omega(&eta, &eta_d);
-        let wd = euler_accel_to_omega_dot(&eta, &eta_d, &eta_dd);
+        // One set of sines and cosines for R, E and Ė (docs/equations.md §1.1).
+        let trig = crate::rotation::EulerTrig::new(&eta);
+        let e = trig.rate_matrix();
+        let w = e * eta_d;
+        let wd = e * eta_dd + trig.rate_matrix_dot(&eta_d) * eta_d;
         TaskReference {
-            pose: Pose::from_vector(&self.pose),
+            pose: Pose {
+                position: Vector3::new(self.pose[0], self.pose[1], self.pose[2]),
+                rotation: trig.rotation(),
+            },
             twist: Vector6::new(self.rate[0], self.rate[1], self.rate[2], w[0], w[1], w[2]),
             accel: Vector6::new(
                 self.accel[0],
@@ -635,7 +640,13 @@ impl Platform {
     /// Desired leg lengths, rates and accelerations for a pose-space sample (docs/equations.md §5).
     pub fn joint_reference(&self, sample: &PoseSample) -> Result<JointReference> {
         let task = sample.to_task();
-        let legs = self.inverse_kinematics(&task.pose)?;
+        let mut legs = Legs {
+            r: [Vector3::zeros(); 6],
+            n: [Vector3::zeros(); 6],
+            length: Vector6::zeros(),
+            jacobian: nalgebra::Matrix6::zeros(),
+        };
+        self.inverse_kinematics_into(&task.pose, &mut legs)?;
         Ok(JointReference {
             q: legs.length,
             qd: legs.rates(&task.twist),
