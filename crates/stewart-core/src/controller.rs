@@ -61,6 +61,13 @@ impl ControlInput<'_> {
         self.model.christoffel_product(self.platform, &self.qdot, y)
     }
 
+    /// `(M_q + J_r I) a + C_q(q, q̇) y` (N) in one pass (see
+    /// [`JointDynamics::inertial_forces`]): the same as `mass_times(a) + christoffel(y)` up to
+    /// rounding, with one solve with `Jᵀ` instead of two.
+    pub fn inertial_forces(&self, a: &Vector6<f64>, y: &Vector6<f64>) -> Vector6<f64> {
+        self.model.inertial_forces(self.platform, &self.qdot, a, y) + a * self.rotor().0
+    }
+
     /// Tracking error `e = q − q_d` and its rate `ė = q̇ − q̇_d`.
     pub fn errors(&self) -> (Vector6<f64>, Vector6<f64>) {
         (self.q - self.reference.q, self.qdot - self.reference.qd)
@@ -200,7 +207,7 @@ impl Controller for PdPlus {
     fn force(&mut self, input: &ControlInput) -> Vector6<f64> {
         let (e, ed) = input.errors();
         let r = &input.reference;
-        input.mass_times(&r.qdd) + input.christoffel(&r.qd) + input.model.gravity + input.friction()
+        input.inertial_forces(&r.qdd, &r.qd) + input.model.gravity + input.friction()
             - self.kp.component_mul(&e)
             - self.kd.component_mul(&ed)
     }
@@ -223,10 +230,7 @@ impl Controller for SlotineLi {
         let qr_dot = r.qd - self.lambda.component_mul(&e);
         let qr_ddot = r.qdd - self.lambda.component_mul(&ed);
         let s = ed + self.lambda.component_mul(&e);
-        input.mass_times(&qr_ddot)
-            + input.christoffel(&qr_dot)
-            + input.model.gravity
-            + input.friction()
+        input.inertial_forces(&qr_ddot, &qr_dot) + input.model.gravity + input.friction()
             - self.kd.component_mul(&s)
     }
     fn lyapunov(&self, input: &ControlInput) -> f64 {

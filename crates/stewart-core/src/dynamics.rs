@@ -403,6 +403,23 @@ impl JointDynamics {
         self.leg_forces_of(&wrench)
     }
 
+    /// `M_q a + C_q(q, q̇) y` (N) in one pass, the inertial part of the tracking laws:
+    /// `J⁻ᵀ [M_x J⁻¹ (a − J̇(t, t_y)) + h_x(t, t_y)]` with `t = J⁻¹ q̇`, `t_y = J⁻¹ y` and
+    /// `h_x(·, ·)`, `J̇(·, ·)` the bilinear forms (one solve with `Jᵀ` instead of two).
+    pub fn inertial_forces(
+        &self,
+        platform: &Platform,
+        qdot: &Vector6<f64>,
+        a: &Vector6<f64>,
+        y: &Vector6<f64>,
+    ) -> Vector6<f64> {
+        let t = self.twist_of(qdot);
+        let ty = self.twist_of(y);
+        let (h, j) = self.task.bias_bilinear(platform, &t, &ty);
+        let accel = self.twist_of(&(a - j));
+        self.leg_forces_of(&(self.task.mass_matrix * accel + h))
+    }
+
     /// The full Christoffel matrix `C_q(q, q̇)`, column by column (for tests and analysis).
     pub fn christoffel_matrix(&self, platform: &Platform, qdot: &Vector6<f64>) -> Matrix6<f64> {
         let mut c = Matrix6::zeros();
