@@ -256,7 +256,12 @@ impl Platform {
     /// Gram matrix `G = (JD)ᵀ(JD)` already shows `κ ≤ limit` (see
     /// [`Platform::kappa_clearly_within`]); the answer is the same as comparing the exact κ.
     pub fn kappa_exceeds(&self, legs: &Legs, limit: f64) -> Option<f64> {
-        if self.kappa_clearly_within(legs, limit) {
+        self.kappa_exceeds_scaled(legs, limit, 1.0 / self.platform_radius())
+    }
+
+    /// [`Platform::kappa_exceeds`] with `1/ℓ` (the inverse platform radius) given.
+    pub fn kappa_exceeds_scaled(&self, legs: &Legs, limit: f64, inv_radius: f64) -> Option<f64> {
+        if self.kappa_clearly_within_scaled(legs, limit, inv_radius) {
             return None;
         }
         let kappa = self.condition_number_of(legs);
@@ -274,27 +279,32 @@ impl Platform {
     /// decides nothing (the caller computes κ).
     #[inline]
     pub fn kappa_clearly_within(&self, legs: &Legs, limit: f64) -> bool {
+        self.kappa_clearly_within_scaled(legs, limit, 1.0 / self.platform_radius())
+    }
+
+    /// [`Platform::kappa_clearly_within`] with `1/ℓ` given.
+    #[inline]
+    pub fn kappa_clearly_within_scaled(&self, legs: &Legs, limit: f64, inv_l: f64) -> bool {
         #[cfg(target_arch = "x86_64")]
         if crate::lu6::has_avx() {
             // SAFETY: the CPU has AVX (checked at run time); the same arithmetic either way.
-            return unsafe { self.kappa_clearly_within_avx(legs, limit) };
+            return unsafe { self.kappa_clearly_within_avx(legs, limit, inv_l) };
         }
-        self.kappa_clearly_within_portable(legs, limit)
+        self.kappa_clearly_within_portable(legs, limit, inv_l)
     }
 
     /// The body of [`Self::kappa_clearly_within`] compiled for AVX (three-operand vector instructions; no
     /// FMA, so every result is bit for bit the portable one).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx")]
-    unsafe fn kappa_clearly_within_avx(&self, legs: &Legs, limit: f64) -> bool {
-        self.kappa_clearly_within_portable(legs, limit)
+    unsafe fn kappa_clearly_within_avx(&self, legs: &Legs, limit: f64, inv_l: f64) -> bool {
+        self.kappa_clearly_within_portable(legs, limit, inv_l)
     }
 
     /// The body of [`Self::kappa_clearly_within`], inlined into both variants.
     #[inline(always)]
-    fn kappa_clearly_within_portable(&self, legs: &Legs, limit: f64) -> bool {
+    fn kappa_clearly_within_portable(&self, legs: &Legs, limit: f64, inv_l: f64) -> bool {
         let js = legs.jacobian.as_slice();
-        let inv_l = 1.0 / self.platform_radius();
         let scale = [1.0, 1.0, 1.0, inv_l, inv_l, inv_l];
         let mut g = Matrix6::zeros();
         for c in 0..6 {

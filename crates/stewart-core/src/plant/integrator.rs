@@ -166,8 +166,8 @@ pub(crate) fn leg_forces(platform: &Platform, q: &Vector6<f64>, qd: &Vector6<f64
 
 /// One RK4 step of length `h` from time `t`; `forces(t, pose, twist)` gives the axial
 /// force added to the legs at each stage (the held command, or a continuous law).
-/// `first` holds the pose terms at `s` for the first stage; the other stages compute theirs
-/// into the workspace `ws`.
+/// `first` holds the pose and the pose terms at `s` for the first stage; the other stages
+/// compute theirs into the workspace `ws`.
 #[allow(clippy::too_many_arguments)]
 fn rk4(
     platform: &Platform,
@@ -176,15 +176,18 @@ fn rk4(
     h: f64,
     forces: &mut ForceLaw<'_>,
     v: &Vector6<f64>,
-    first: Option<&PoseDynamics>,
+    first: Option<(&Pose, &PoseDynamics)>,
     ws: &mut PoseDynamics,
 ) -> Result<Raw> {
-    let mut stage = |tt: f64, x: &Raw, d: Option<&PoseDynamics>| -> Result<Raw> {
-        let pose = x.pose();
-        let axial = forces(tt, &pose, &x.t)?;
+    let mut stage = |tt: f64, x: &Raw, d: Option<(&Pose, &PoseDynamics)>| -> Result<Raw> {
         match d {
-            Some(d) => derivative(platform, x, d, &axial, v),
+            Some((pose, d)) => {
+                let axial = forces(tt, pose, &x.t)?;
+                derivative(platform, x, d, &axial, v)
+            }
             None => {
+                let pose = x.pose();
+                let axial = forces(tt, &pose, &x.t)?;
                 platform.pose_dynamics_into(&pose, ws)?;
                 derivative(platform, x, ws, &axial, v)
             }
@@ -232,7 +235,7 @@ pub(crate) fn rk4_period(
     t0: f64,
     period: f64,
     substeps: usize,
-    start: &PoseDynamics,
+    start: (&Pose, &PoseDynamics),
     ws: &mut PoseDynamics,
 ) -> Result<Period> {
     let h = period / substeps as f64;

@@ -149,6 +149,10 @@ pub struct Plant {
     /// Mechanical RK4 steps per period when the multirate scheme runs (0: it does not).
     mechanical_substeps: usize,
     state: PlantState,
+    /// The pose of `state` (computed once per state).
+    pose: Pose,
+    /// `1/ℓ`, the platform radius's inverse, for the condition check.
+    inv_radius: f64,
     tick: u64,
     /// The drive between command and actuators, with its state (the current loop).
     drive: Drive,
@@ -293,6 +297,7 @@ impl Plant {
             .drive(options.command, options.current_bandwidth)?;
         let sensors = SensorState::new(s);
         let home = platform.home();
+        let inv_radius = 1.0 / platform.platform_radius();
         let mut plant = Plant {
             platform,
             options,
@@ -304,6 +309,8 @@ impl Plant {
                 twist: Vector6::zeros(),
                 current: Vector6::zeros(),
             },
+            pose: home,
+            inv_radius,
             tick: 0,
             drive,
             sensors,
@@ -405,6 +412,7 @@ impl Plant {
             current,
         };
         self.at_state.task.legs = legs;
+        self.pose = self.state.pose();
         self.at_state_terms = Terms::None;
         self.tick = 0;
         self.sensors = SensorState::new(&self.options.sensors);
@@ -491,7 +499,7 @@ impl Plant {
     fn ensure_state_terms(&mut self, terms: Terms) -> Result<()> {
         if self.at_state_terms == Terms::None {
             self.platform
-                .pose_terms_into(&self.state.pose(), &mut self.at_state.task);
+                .pose_terms_into(&self.pose, &mut self.at_state.task);
             self.at_state_terms = Terms::Pose;
         }
         if terms == Terms::Joint && self.at_state_terms == Terms::Pose {
@@ -525,7 +533,7 @@ impl Plant {
             model.joint_dynamics_into(&measurement.pose, &mut self.elsewhere)?;
             return Ok(false);
         }
-        if measurement.pose == self.state.pose() {
+        if measurement.pose == self.pose {
             self.ensure_state_terms(Terms::Joint)?;
             Ok(true)
         } else {
@@ -597,6 +605,7 @@ impl Plant {
             &self.options.sensors,
             geometry,
             &self.state,
+            &self.pose,
             &self.at_state.task.legs,
             time,
             self.options.control_period,
@@ -684,7 +693,7 @@ impl Plant {
                 t0,
                 tc,
                 self.substeps,
-                start,
+                (&self.pose, start),
                 stage,
             )?,
         };
@@ -719,7 +728,10 @@ impl Plant {
             }));
         }
         if (self.tick + 1) % self.options.kappa_check_every as u64 == 0 {
-            if let Some(kappa) = self.platform.kappa_exceeds(legs, self.options.kappa_max) {
+            if let Some(kappa) =
+                self.platform
+                    .kappa_exceeds_scaled(legs, self.options.kappa_max, self.inv_radius)
+            {
                 return Err(stop(Event::Singular {
                     kappa,
                     limit: self.options.kappa_max,
@@ -728,8 +740,9 @@ impl Plant {
         }
         // Commit the step only if the sensors can read the new state (forward kinematics of
         // the measured legs may fail); otherwise the plant keeps its last valid state.
-        let saved = (self.state, self.tick, self.sensors.clone());
+        let saved = (self.state, self.pose, self.tick, self.sensors.clone());
         self.state = new_state;
+        self.pose = pose;
         std::mem::swap(&mut self.at_state, &mut self.at_next);
         self.tick += 1;
         let saved_terms = std::mem::replace(&mut self.at_state_terms, Terms::None);
@@ -746,7 +759,7 @@ impl Plant {
                 Ok(m)
             }
             Err(e) => {
-                (self.state, self.tick, self.sensors) = saved;
+                (self.state, self.pose, self.tick, self.sensors) = saved;
                 std::mem::swap(&mut self.at_state, &mut self.at_next);
                 self.at_state_terms = saved_terms;
                 Err(e)

@@ -224,6 +224,7 @@ impl SensorState {
         options: &SensorOptions,
         geometry: &Platform,
         state: &PlantState,
+        pose_true: &Pose,
         legs: &Legs,
         time: f64,
         period: f64,
@@ -232,7 +233,7 @@ impl SensorState {
     ) -> Result<Measurement> {
         if !options.has_memory() {
             return self.sample(
-                options, geometry, state, legs, time, period, kappa_max, estimate,
+                options, geometry, state, pose_true, legs, time, period, kappa_max, estimate,
             );
         }
         let new_tick = !matches!(self.current, Some((t, _, _)) if t == time);
@@ -242,7 +243,7 @@ impl SensorState {
             }
         }
         let m = self.sample(
-            options, geometry, state, legs, time, period, kappa_max, estimate,
+            options, geometry, state, pose_true, legs, time, period, kappa_max, estimate,
         )?;
         self.current = Some((time, m.q, m.qdot));
         if !new_tick {
@@ -279,13 +280,14 @@ impl SensorState {
         options: &SensorOptions,
         platform: &Platform,
         state: &PlantState,
+        pose_true: &Pose,
         legs: &Legs,
         time: f64,
         period: f64,
         kappa_max: f64,
         estimate: bool,
     ) -> Result<Measurement> {
-        let pose_true = state.pose();
+        let pose_true = *pose_true;
         let mut q = legs.length;
         let mut qdot = legs.rates(&state.twist);
         let s = options;
