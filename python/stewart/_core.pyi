@@ -449,9 +449,15 @@ class Controller:
         kp: ArrayLike, kd: ArrayLike, force_limit: float | None = None
     ) -> Controller:
         """Computed torque: ``u = M (q̈_d − K_d ė − K_p e) + c_q + G_q``."""
+    @staticmethod
+    def open_loop(commands: ArrayLike) -> Controller:
+        """Open loop: row ``k`` of the (N, 6) table ``commands`` (N) held over tick ``k``."""
+    @property
+    def commands(self) -> _Array | None:
+        """The open-loop table (N, 6) (N), or None for a feedback law."""
     @property
     def kind(self) -> str:
-        """``pd_gravity``, ``pd_plus``, ``slotine_li`` or ``computed_torque``."""
+        """``pd_gravity``, ``pd_plus``, ``slotine_li``, ``computed_torque`` or ``open_loop``."""
     @property
     def gains(self) -> dict[str, _Array]:
         """The gains as a dict of ``(6,)`` arrays."""

@@ -40,7 +40,10 @@ impl Case {
             crate::plant::Plant::new(self.platform.clone(), self.options.plant.clone())?;
         // A controller model (`options.model`) the run would refuse is refused here.
         plant.set_model(self.options.model.clone())?;
-        check_run(&self.platform, &self.options, &self.record)
+        let ticks = check_run(&self.platform, &self.options, &self.record)?;
+        self.controller
+            .fits_run(ticks, self.options.continuous_control)?;
+        Ok(ticks)
     }
 
     /// Runs this case alone, as a batch of one would.

@@ -79,6 +79,12 @@ pub trait Controller: Send + std::fmt::Debug {
     fn force_limit(&self) -> Option<f64>;
     /// Clears any internal state.
     fn reset(&mut self) {}
+    /// Refuses, before it starts, a run of `ticks` control periods (the law evaluated at
+    /// every RK4 stage with `continuous_control`) that the law cannot serve, such as an
+    /// open-loop table too short. Every feedback law serves any run.
+    fn fits_run(&self, _ticks: usize, _continuous_control: bool) -> Result<()> {
+        Ok(())
+    }
 
     /// The command: the law's forces clamped to the force limit.
     fn command(&mut self, input: &ControlInput) -> Vector6<f64> {

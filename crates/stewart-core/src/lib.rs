@@ -17,6 +17,8 @@ pub mod kinematics;
 pub mod lu6;
 // Linearization (docs/linearization.md).
 pub mod linearize;
+// Open-loop forces from a table (docs/plant.md).
+pub mod open_loop;
 pub mod perturb;
 pub mod plant;
 pub mod platform;
@@ -52,4 +54,5 @@ pub use perturb::{Distribution, Perturbation, PerturbationSpec, Spread};
 pub use platform::{Design, ParameterWarning};
 pub use workspace::{Checker, Limit, Limits, PoseCheck, Summary};
 // The controller's own model, sensor timing and end-stop contacts.
+pub use open_loop::OpenLoop;
 pub use plant::{Contact, RateSource};

@@ -332,6 +332,7 @@ pub fn simulate_recorded(
     // The plant first: it refuses a bad control period before the duration is divided by it.
     let mut plant = Plant::new(platform.clone(), options.plant.clone())?;
     let ticks = check_run(platform, options, record)?;
+    controller.fits_run(ticks, options.continuous_control)?;
     plant.set_model(options.model.clone())?;
     let own_model = plant.has_own_model();
     let model_platform = plant.model().clone();

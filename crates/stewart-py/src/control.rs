@@ -8,6 +8,8 @@ use stewart_core::{
     ComputedTorque, ControlInput, Controller, FkOptions, Measurement, PdGravity, PdPlus, Pose,
     SlotineLi,
 };
+// The open-loop table law.
+use stewart_core::OpenLoop;
 
 use crate::convert::*;
 use crate::errors::IntoPy;
@@ -21,6 +23,7 @@ pub enum Law {
     PdPlus(PdPlus),
     SlotineLi(SlotineLi),
     ComputedTorque(ComputedTorque),
+    OpenLoop(OpenLoop),
 }
 
 impl Law {
@@ -31,6 +34,7 @@ impl Law {
             Law::PdPlus(c) => Box::new(c),
             Law::SlotineLi(c) => Box::new(c),
             Law::ComputedTorque(c) => Box::new(c),
+            Law::OpenLoop(c) => Box::new(c),
         }
     }
     pub fn as_dyn(&mut self) -> &mut dyn Controller {
@@ -39,6 +43,7 @@ impl Law {
             Law::PdPlus(c) => c,
             Law::SlotineLi(c) => c,
             Law::ComputedTorque(c) => c,
+            Law::OpenLoop(c) => c,
         }
     }
     fn as_ref(&self) -> &dyn Controller {
@@ -47,6 +52,7 @@ impl Law {
             Law::PdPlus(c) => c,
             Law::SlotineLi(c) => c,
             Law::ComputedTorque(c) => c,
+            Law::OpenLoop(c) => c,
         }
     }
     fn gains(&self) -> Vec<(&'static str, Vector6<f64>)> {
@@ -55,6 +61,14 @@ impl Law {
             Law::PdPlus(c) => vec![("kp", c.kp), ("kd", c.kd)],
             Law::SlotineLi(c) => vec![("lambda", c.lambda), ("kd", c.kd)],
             Law::ComputedTorque(c) => vec![("kp", c.kp), ("kd", c.kd)],
+            Law::OpenLoop(_) => vec![],
+        }
+    }
+    /// Refuses a command past the end of an open-loop table (naming the tick).
+    pub fn check_next(&self) -> stewart_core::Result<()> {
+        match self {
+            Law::OpenLoop(c) => c.check_next(),
+            _ => Ok(()),
         }
     }
 }
@@ -279,7 +293,43 @@ impl PyController {
         })
     }
 
-    /// The law's name: `pd_gravity`, `pd_plus`, `slotine_li` or `computed_torque`.
+    /// Open loop: the leg forces of the table `commands` (N, 6) (N), row `k` held over the
+    /// control tick `[t_k, t_{k+1})` whatever the measurement (docs/plant.md). Each command
+    /// (`update`, `Plant.control`, a tick of `simulate`) takes the next row; every run starts
+    /// at row 0. A run of `n` ticks needs `n` rows. No force limit, no gains; `lyapunov` is
+    /// NaN (an open-loop law has no Lyapunov function).
+    #[staticmethod]
+    fn open_loop(py: Python<'_>, commands: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let (v, shape) = floats(commands, "commands")?;
+        let rows = match shape.as_slice() {
+            [n, 6] if *n > 0 => v.chunks_exact(6).map(Vector6::from_column_slice).collect(),
+            _ => {
+                return Err(input_error(
+                    py,
+                    "commands",
+                    format!(
+                        "expected shape (N, 6) with N >= 1, one row of 6 leg forces (N) per \
+                         control tick; got {shape:?}"
+                    ),
+                ))
+            }
+        };
+        Ok(PyController {
+            law: Law::OpenLoop(OpenLoop::new(rows).py_err(py)?),
+        })
+    }
+
+    /// The open-loop table (N, 6) (N), or None for a feedback law.
+    #[getter]
+    fn commands<'py>(&self, py: Python<'py>) -> Option<Bound<'py, numpy::PyArray2<f64>>> {
+        match &self.law {
+            Law::OpenLoop(c) => Some(py_rows(py, c.commands())),
+            _ => None,
+        }
+    }
+
+    /// The law's name: `pd_gravity`, `pd_plus`, `slotine_li`, `computed_torque` or
+    /// `open_loop`.
     #[getter]
     fn kind(&self) -> &'static str {
         self.law.as_ref().name()
@@ -317,6 +367,7 @@ impl PyController {
             Some(m) => &m.inner,
             None => &measurement.platform.get().inner,
         };
+        self.law.check_next().py_err(py)?;
         let (u, _) =
             stewart_core::control_step(p, self.law.as_dyn(), &measurement.inner, &r).py_err(py)?;
         Ok(py6(py, &u))
@@ -369,6 +420,9 @@ impl PyController {
             .iter()
             .map(|(k, v)| format!("{k}={:?}", v.as_slice()))
             .collect();
+        if let Law::OpenLoop(c) = &self.law {
+            return format!("Controller.open_loop(<{} rows>)", c.commands().len());
+        }
         format!("Controller.{}({})", self.kind(), gains.join(", "))
     }
 }

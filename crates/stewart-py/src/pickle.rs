@@ -202,11 +202,17 @@ fn trajectory_from_state(py: Python<'_>, state: &Bound<'_, PyAny>) -> PyResult<T
 }
 
 pub fn controller_state<'py>(py: Python<'py>, law: &Law) -> PyResult<Bound<'py, PyAny>> {
+    if let Law::OpenLoop(c) = law {
+        return Ok(("open_loop", rows(c.commands()), c.tick())
+            .into_pyobject(py)?
+            .into_any());
+    }
     let (kind, a, b, limit) = match law {
         Law::PdGravity(c) => ("pd_gravity", c.kp, c.kd, c.force_limit),
         Law::PdPlus(c) => ("pd_plus", c.kp, c.kd, c.force_limit),
         Law::SlotineLi(c) => ("slotine_li", c.lambda, c.kd, c.force_limit),
         Law::ComputedTorque(c) => ("computed_torque", c.kp, c.kd, c.force_limit),
+        Law::OpenLoop(_) => unreachable!("handled above"),
     };
     Ok((kind, v6(&a), v6(&b), limit).into_pyobject(py)?.into_any())
 }
@@ -282,6 +288,23 @@ pub fn restore<'py>(
         "trajectory" => {
             let inner = trajectory_from_state(py, state)?;
             Ok(Bound::new(py, PyTrajectory { inner })?.into_any())
+        }
+        "controller" if state.get_item(0)?.extract::<String>()? == "open_loop" => {
+            let (_, table, tick): (String, Vec<Vec<f64>>, usize) = state.extract()?;
+            let table = table
+                .into_iter()
+                .map(|r| to_v6(py, r, "commands"))
+                .collect::<PyResult<Vec<_>>>()?;
+            let c = stewart_core::OpenLoop::new(table)
+                .and_then(|c| c.at_tick(tick))
+                .py_err(py)?;
+            Ok(Bound::new(
+                py,
+                PyController {
+                    law: Law::OpenLoop(c),
+                },
+            )?
+            .into_any())
         }
         "controller" => {
             let (law, a, b, limit): (String, Vec<f64>, Vec<f64>, Option<f64>) = state.extract()?;

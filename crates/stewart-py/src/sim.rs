@@ -556,6 +556,7 @@ impl PyPlant {
         reference: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let r = crate::trajectory::PyJointReference::from_any(reference)?;
+        controller.law.check_next().py_err(py)?;
         let (u, _) = self
             .inner
             .control(controller.law.as_dyn(), &measurement.inner, &r)
