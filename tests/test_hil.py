@@ -6,6 +6,7 @@ port 0 and report the port the system chose.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import re
 import struct
@@ -13,6 +14,7 @@ import subprocess
 import sys
 import threading
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -152,20 +154,13 @@ def test_lockstep_session_is_bit_identical_to_simulate() -> None:
     r = session.result
     assert isinstance(r, stewart.SimulationResult)
     assert r.status == "completed" and len(r) == len(ref) == len(got) == 301
-    # A session does not record simulate's desired pose, the controller's pose and the
-    # task-space errors: the plant side does not see the client's law or reference.
-    assert set(ref.arrays) - set(r.arrays) == {
-        "pose_desired",
-        "pose_measured",
-        "position_error",
-        "orientation_error",
-    }
+    # The session records every array simulate does (the task-space errors from the
+    # trajectory the server was given), and the HIL columns beside them.
+    assert set(ref.arrays) <= set(r.arrays)
     for name, arr in ref.arrays.items():
         if name == "lyapunov":
             assert np.isnan(r.arrays[name]).all()  # the plant does not know the law
             continue
-        if name in ("pose_desired", "pose_measured", "position_error", "orientation_error"):
-            continue  # the trajectory and the controller's pose: simulate's record only
         assert np.array_equal(r.arrays[name], arr), name
     assert np.array_equal(r.arrays["command"], ref.force)
     assert (r.arrays["command_seq"] == np.arange(301)).all()
@@ -391,41 +386,41 @@ def test_watchdog_applies_the_safe_action_when_the_client_goes_silent() -> None:
 # The command line
 
 
-def test_stewart_serve_runs_a_session_and_writes_it(tmp_path: Path) -> None:
-    out = tmp_path / "hil"
+@contextlib.contextmanager
+def stewart_serve(*args: str) -> Iterator[tuple[subprocess.Popen[str], int]]:
+    """`stewart serve ARGS` in a subprocess and the port it printed; killed if still running
+    when the block ends (the block ends it itself, by `communicate`, within its timeout)."""
     proc = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "stewart",
-            "serve",
-            "case2",
-            "--duration",
-            "0.1",
-            "--out",
-            str(out),
-            "--no-plot",
-        ],
+        [sys.executable, "-m", "stewart", "serve", *args, "--no-plot"],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
     )
     try:
         line: list[str] = []
-        reader = threading.Thread(target=lambda: line.append(proc.stdout.readline()))
+        assert proc.stdout is not None
+        stdout = proc.stdout
+        reader = threading.Thread(target=lambda: line.append(stdout.readline()))
         reader.start()
         reader.join(30.0)
         assert line, "no `listening on` line within 30 s"
-        port = int(re.search(r"listening on 127\.0\.0\.1:(\d+)", line[0]).group(1))
+        found = re.search(r"listening on 127\.0\.0\.1:(\d+)", line[0])
+        assert found is not None, line[0]
+        yield proc, int(found.group(1))
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+
+
+def test_stewart_serve_runs_a_session_and_writes_it(tmp_path: Path) -> None:
+    out = tmp_path / "hil"
+    with stewart_serve("case2", "--duration", "0.1", "--out", str(out)) as (proc, port):
         sc = load_scenario("case2")
         with hil.Client(("127.0.0.1", port), timeout=5.0) as c:
             got = c.run(sc.platform, sc.trajectory, sc.controller())
         assert len(got) == 101
         stdout, stderr = proc.communicate(timeout=30.0)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.communicate()
     assert proc.returncode == 0, stderr
     assert "lockstep session: 100 ticks" in stdout
     assert (out / "result.npz").is_file() and (out / "hil_stats.json").is_file()
@@ -459,32 +454,8 @@ def test_ctrl_c_ends_stewart_serve_cleanly_and_writes_the_record(tmp_path: Path)
     import signal
 
     out = tmp_path / "rt"
-    proc = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "stewart",
-            "serve",
-            "case2",
-            "--mode",
-            "realtime",
-            "--duration",
-            "0",
-            "--out",
-            str(out),
-            "--no-plot",
-        ],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-    try:
-        line: list[str] = []
-        reader = threading.Thread(target=lambda: line.append(proc.stdout.readline()))
-        reader.start()
-        reader.join(30.0)
-        assert line, "no `listening on` line within 30 s"
-        port = int(re.search(r"listening on 127\.0\.0\.1:(\d+)", line[0]).group(1))
+    args = ("case2", "--mode", "realtime", "--duration", "0", "--out", str(out))
+    with stewart_serve(*args) as (proc, port):
         p = stewart.Platform.default()
         with hil.Client(("127.0.0.1", port), timeout=2.0) as c:
             m = c.hello()
@@ -494,10 +465,6 @@ def test_ctrl_c_ends_stewart_serve_cleanly_and_writes_the_record(tmp_path: Path)
                 assert m is not None
         proc.send_signal(signal.SIGINT)
         stdout, stderr = proc.communicate(timeout=30.0)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.communicate()
     assert proc.returncode == 0, stderr
     assert "interrupted" in stderr and "realtime session" in stdout
     r = stewart.load(out / "result.npz")

@@ -4,8 +4,7 @@
 use std::sync::mpsc;
 use std::time::Duration;
 
-use numpy::ndarray::Array1;
-use numpy::IntoPyArray;
+use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
 use stewart_core::{
@@ -70,15 +69,12 @@ pub fn summary_dict<'py>(py: Python<'py>, s: &Summary) -> PyResult<Bound<'py, Py
     Ok(d)
 }
 
-/// `(arrays, status, summary)` of a run: the record's arrays (empty with `record="summary"`).
-pub fn result_to_py<'py>(
-    py: Python<'py>,
-    r: SimResult,
-    duration: f64,
-) -> PyResult<(Bound<'py, PyDict>, RunOutcome<'py>, Bound<'py, PyDict>)> {
-    let summary = summary_dict(py, &r.summary)?;
+/// The record's arrays as NumPy arrays: every per-tick column of `r` (empty with
+/// `record="summary"`), without the contacts. Shared by `simulate`, the batch and the HIL
+/// session, so that the three name and shape their arrays alike.
+pub fn record_dict<'py>(py: Python<'py>, r: &SimResult) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    d.set_item("time", Array1::from_vec(r.time).into_pyarray(py))?;
+    d.set_item("time", PyArray1::from_slice(py, &r.time))?;
     for (name, rows) in [
         ("pose", &r.pose),
         ("twist", &r.twist),
@@ -99,28 +95,51 @@ pub fn result_to_py<'py>(
         d.set_item(name, py_rows(py, rows))?;
     }
     for (name, v) in [
-        ("position_error", r.position_error),
-        ("orientation_error", r.orientation_error),
-        ("energy", r.energy),
-        ("actuator_energy", r.actuator_energy),
-        ("lyapunov", r.lyapunov),
+        ("position_error", &r.position_error),
+        ("orientation_error", &r.orientation_error),
+        ("energy", &r.energy),
+        ("actuator_energy", &r.actuator_energy),
+        ("lyapunov", &r.lyapunov),
     ] {
-        d.set_item(name, Array1::from_vec(v).into_pyarray(py))?;
+        d.set_item(name, PyArray1::from_slice(py, v))?;
     }
-    d.set_item("contacts", crate::sim::contact_events(py, &r.contacts)?)?;
-    let status = match r.status.unwrap_or(RunStatus::Completed) {
-        RunStatus::Completed => ("completed".to_string(), duration, None, String::new()),
+    Ok(d)
+}
+
+/// How a run ended, as `(kind, time, event, message)`: `t_end` is the time of a completed
+/// run and `interrupted` the message of an interrupted one.
+pub fn run_outcome<'py>(
+    py: Python<'py>,
+    status: Option<&RunStatus>,
+    t_end: f64,
+    interrupted: String,
+) -> PyResult<RunOutcome<'py>> {
+    Ok(match status.unwrap_or(&RunStatus::Completed) {
+        RunStatus::Completed => ("completed".to_string(), t_end, None, String::new()),
         RunStatus::Stopped { time, event } => {
             let message = stewart_core::Error::Simulation {
-                time,
+                time: *time,
                 event: event.clone(),
             }
             .to_string();
-            let object = crate::errors::event_object(py, time, &event)?;
-            ("stopped".to_string(), time, Some(object), message)
+            let object = crate::errors::event_object(py, *time, event)?;
+            ("stopped".to_string(), *time, Some(object), message)
         }
-        RunStatus::Interrupted { time } => ("interrupted".to_string(), time, None, String::new()),
-    };
+        RunStatus::Interrupted { time } => ("interrupted".to_string(), *time, None, interrupted),
+    })
+}
+
+/// `(arrays, status, summary)` of a run: the record's arrays (empty with `record="summary"`)
+/// and its contacts, how it ended, and the summary metrics.
+pub fn result_to_py<'py>(
+    py: Python<'py>,
+    r: SimResult,
+    duration: f64,
+) -> PyResult<(Bound<'py, PyDict>, RunOutcome<'py>, Bound<'py, PyDict>)> {
+    let summary = summary_dict(py, &r.summary)?;
+    let d = record_dict(py, &r)?;
+    d.set_item("contacts", crate::sim::contact_events(py, &r.contacts)?)?;
+    let status = run_outcome(py, r.status.as_ref(), duration, String::new())?;
     Ok((d, status, summary))
 }
 

@@ -6,13 +6,12 @@
 use std::time::Duration;
 
 use nalgebra::{Matrix3, Vector3, Vector6};
-use numpy::ndarray::Array1;
-use numpy::IntoPyArray;
+use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict, PyList};
 use stewart_core::hil::protocol::{self, Command, Hello, MeasurementPacket, Packet, Welcome};
 use stewart_core::hil::{HilError, Mode, SafeAction, Server, ServerConfig, ServerHandle};
-use stewart_core::{CommandKind, Measurement, Plant, PlantOptions, Pose, RunStatus};
+use stewart_core::{CommandKind, Measurement, Plant, PlantOptions, Pose};
 
 use crate::control::PyMeasurement;
 use crate::convert::*;
@@ -225,70 +224,19 @@ impl PyHilServer {
             return Ok(None);
         };
         let s = py.detach(move || handle.stop());
-        let r = &s.record;
-        let d = PyDict::new(py);
-        d.set_item("time", Array1::from_vec(r.time.clone()).into_pyarray(py))?;
-        for (name, rows) in [
-            ("pose", &r.pose),
-            ("twist", &r.twist),
-            ("q_desired", &r.q_desired),
-            ("qd_desired", &r.qd_desired),
-            ("qdd_desired", &r.qdd_desired),
-            ("q", &r.q),
-            ("qd", &r.qd),
-            ("q_measured", &r.q_measured),
-            ("qd_measured", &r.qd_measured),
-            ("force", &r.force),
-            ("current", &r.current),
-            ("voltage", &r.voltage),
-            ("disturbance", &r.disturbance),
-        ] {
-            d.set_item(name, py_rows(py, rows))?;
-        }
-        for (name, v) in [
-            ("energy", &r.energy),
-            ("actuator_energy", &r.actuator_energy),
-            ("lyapunov", &r.lyapunov),
-        ] {
-            d.set_item(name, Array1::from_vec(v.clone()).into_pyarray(py))?;
-        }
+        let d = crate::batch::record_dict(py, &s.record)?;
         let h = &s.hil;
         d.set_item("command", py_rows(py, &h.command))?;
-        d.set_item(
-            "command_seq",
-            Array1::from_vec(h.command_seq.clone()).into_pyarray(py),
+        d.set_item("command_seq", PyArray1::from_slice(py, &h.command_seq))?;
+        d.set_item("watchdog", PyArray1::from_slice(py, &h.watchdog))?;
+        d.set_item("wall_time", PyArray1::from_slice(py, &h.wall_time))?;
+        d.set_item("latency", PyArray1::from_slice(py, &h.latency))?;
+        let status = crate::batch::run_outcome(
+            py,
+            s.record.status.as_ref(),
+            s.stats.plant_time,
+            s.stats.end_reason.clone(),
         )?;
-        d.set_item(
-            "watchdog",
-            Array1::from_vec(h.watchdog.clone()).into_pyarray(py),
-        )?;
-        d.set_item(
-            "wall_time",
-            Array1::from_vec(h.wall_time.clone()).into_pyarray(py),
-        )?;
-        d.set_item(
-            "latency",
-            Array1::from_vec(h.latency.clone()).into_pyarray(py),
-        )?;
-        let t_end = s.stats.plant_time;
-        let status = match r.status.clone().unwrap_or(RunStatus::Completed) {
-            RunStatus::Completed => ("completed".to_string(), t_end, None, String::new()),
-            RunStatus::Stopped { time, event } => {
-                let message = stewart_core::Error::Simulation {
-                    time,
-                    event: event.clone(),
-                }
-                .to_string();
-                let object = crate::errors::event_object(py, time, &event)?;
-                ("stopped".to_string(), time, Some(object), message)
-            }
-            RunStatus::Interrupted { time } => (
-                "interrupted".to_string(),
-                time,
-                None,
-                s.stats.end_reason.clone(),
-            ),
-        };
         Ok(Some((d, status, s.stats.to_json())))
     }
 

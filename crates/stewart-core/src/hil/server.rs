@@ -691,15 +691,31 @@ impl Core {
         let d = self.plant.state_dynamics().clone();
         let (energy, stored) = self.plant.energy_from(&d);
         let nan = Vector6::repeat(f64::NAN);
-        let reference = self
-            .cfg
-            .reference
+        let desired = self.cfg.reference.as_ref().map(|tr| tr.sample(t));
+        let reference = desired
             .as_ref()
-            .and_then(|tr| self.plant.platform().joint_reference(&tr.sample(t)).ok());
+            .and_then(|d| self.plant.platform().joint_reference(d).ok());
+        let pose = state.pose();
+        // The task-space errors as a simulation records them (NaN without a trajectory).
+        let (pose_desired, position_error, orientation_error) = match &desired {
+            Some(d) => {
+                let task = d.to_task();
+                (
+                    d.pose,
+                    (pose.position - task.pose.position).norm(),
+                    crate::record::orientation_error(&task.pose.rotation, &pose.rotation),
+                )
+            }
+            None => (nan, f64::NAN, f64::NAN),
+        };
         let r = &mut self.record;
         r.time.push(t);
-        r.pose.push(state.pose().to_vector());
+        r.pose.push(pose.to_vector());
         r.twist.push(state.twist);
+        r.pose_desired.push(pose_desired);
+        r.pose_measured.push(meas.pose.to_vector());
+        r.position_error.push(position_error);
+        r.orientation_error.push(orientation_error);
         r.q_desired.push(reference.map_or(nan, |x| x.q));
         r.qd_desired.push(reference.map_or(nan, |x| x.qd));
         r.qdd_desired.push(reference.map_or(nan, |x| x.qdd));
