@@ -4,9 +4,8 @@
 use nalgebra::{Vector3, Vector6};
 use stewart_core::*;
 
-fn pdplus() -> PdPlus {
-    PdPlus::new(Vector6::repeat(4000.0), Vector6::repeat(150.0), None).unwrap()
-}
+mod common;
+use common::{max_leg_gap, motor_balance_gap, pdplus};
 
 fn no_interrupt() -> impl FnMut(f64) -> bool {
     |_| false
@@ -166,53 +165,16 @@ fn pd_plus_lyapunov_function_is_non_increasing_under_continuous_control() {
     assert!(*r.lyapunov.last().unwrap() < 1e-9 * v0);
 }
 
-/// Largest per-step gap, relative to the per-step supply, between the change of
-/// `E + ½J_r|q̇|² + ½L_a|i|²` and the trapezoidal integral of
-/// `Vᵀi − R_a|i|² − (c_v + b_r)|q̇|²` under constant voltages, at step `h`.
-fn motor_balance_gap(h: f64) -> f64 {
-    let mut p = Platform::default();
-    p.legs.viscous_friction = 2.0;
-    let Actuator::DcMotor(motor) = p.actuator else {
-        unreachable!()
-    };
-    let opts = PlantOptions {
-        command: CommandKind::Voltage,
-        control_period: h,
-        substeps: Some(1),
-        ..Default::default()
-    };
-    let mut plant = Plant::new(p.clone(), opts).unwrap();
-    plant.reset(&p.home(), &Vector6::zeros()).unwrap();
-    let volts = Vector6::new(0.3, 0.2, 0.25, 0.1, 0.35, 0.28);
-    let total = |plant: &Plant| {
-        let (e, s) = plant.energy().unwrap();
-        e + s
-    };
-    let rate = |plant: &Plant| {
-        let i = plant.state().current;
-        let (_, qd) = plant.true_joint_state().unwrap();
-        volts.dot(&i)
-            - motor.armature_resistance * i.norm_squared()
-            - (p.legs.viscous_friction + motor.reflected_damping()) * qd.norm_squared()
-    };
-    let mut worst: f64 = 0.0;
-    let mut scale: f64 = 0.0;
-    for _ in 0..(0.02 / h).round() as usize {
-        let (e0, r0) = (total(&plant), rate(&plant));
-        plant.step(&volts).unwrap();
-        let supplied = 0.5 * h * (r0 + rate(&plant));
-        worst = worst.max((total(&plant) - e0 - supplied).abs());
-        scale = scale.max(supplied.abs());
-    }
-    worst / scale
-}
-
 #[test]
 fn dc_motor_energy_balance_holds() {
     // With k_T = k_b the motor adds no energy of its own (docs/equations.md §3.2); the gap is the
     // quadrature's O(h²) error, so it must fall fourfold when h halves.
-    let coarse = motor_balance_gap(1e-5);
-    let fine = motor_balance_gap(5e-6);
+    let scheme = || PlantOptions {
+        substeps: Some(1),
+        ..Default::default()
+    };
+    let coarse = motor_balance_gap(1e-5, scheme());
+    let fine = motor_balance_gap(5e-6, scheme());
     assert!(coarse < 2e-4, "{coarse:e}");
     assert!(fine < coarse / 3.0, "{fine:e} vs {coarse:e}");
 }
@@ -223,10 +185,7 @@ fn substep_gap(p: &Platform, more: usize) -> f64 {
     let a = run_pd_plus(p, &traj, &case2_options(None));
     let b = run_pd_plus(p, &traj, &case2_options(Some(more)));
     assert_eq!(a.status, Some(RunStatus::Completed));
-    a.q.iter()
-        .zip(&b.q)
-        .map(|(x, y)| (x - y).amax())
-        .fold(0.0, f64::max)
+    max_leg_gap(&a, &b)
 }
 
 #[test]
