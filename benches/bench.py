@@ -40,6 +40,14 @@ two cases of the same group. What each group times:
    1001 states of a Case 2 run, against ``tests/numpy_reference.forward_dynamics`` (one state
    per call, parsed model).
 
+5. Work-precision (``benches/work_precision.py``, whose docstring says what is timed): Case 2's
+   PD+ forces replayed open loop (``Controller.open_loop``), our RK4 at 1, 2, 4 substeps and
+   MuJoCo's RK4, Euler and implicitfast at timesteps from 1 ms down to 10 µs / 1 µs through
+   ``mujoco.rollout``; errors against a converged reference (our RK4 at 64 substeps), cost
+   per simulated second, the cost ratios at equal accuracy (1e-5 m, 1e-9 m) and at the same
+   1 ms step. ``--only work-precision`` runs this group alone (about 4 min; ``--quick``
+   under 20 s) and writes ``benches/work_precision.json``.
+
 Figures go to a table on stdout and to JSON (default ``benches/results.json``).
 """
 
@@ -65,6 +73,8 @@ import stewart
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "tests"))  # the MuJoCo model and the NumPy reference live there
+
+import work_precision  # noqa: E402  (group 5, beside this file)
 
 import mujoco_model as mm  # noqa: E402
 import numpy_reference as nr  # noqa: E402
@@ -573,11 +583,19 @@ def print_report(info: dict, records: list, constraint: dict, dyn: dict, goals: 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="fewer repeats (under 20 s)")
+    parser.add_argument(
+        "--quick", action="store_true", help="fewer repeats and steps (under 1 min)"
+    )
     parser.add_argument(
         "--json", type=Path, default=ROOT / "benches" / "results.json", help="output path"
     )
+    # Group 5 alone: the work-precision comparison against MuJoCo (benches/work_precision.py).
+    parser.add_argument(
+        "--only", choices=["work-precision"], help="run only this group (the README's table)"
+    )
     args = parser.parse_args(argv)
+    if args.only == "work-precision":
+        return work_precision_main(args)
     b = Bench(repeats=5, min_time=0.05) if args.quick else Bench(repeats=15, min_time=0.5)
     t_start = time.perf_counter()
     info = machine_info()
@@ -614,10 +632,13 @@ def main(argv: list[str] | None = None) -> int:
         ],
     }
     goals = targets(ticks, sims, mj)
+    wp, wp_records = work_precision.run_group(Bench, Case, ratio, args.quick)
+    goals += work_precision_targets(wp)
     info["load_average_end"] = [round(x, 2) for x in os.getloadavg()]
     wall = time.perf_counter() - t_start
 
     print_report(info, b.records, constraint, dyn, goals)
+    print_work_precision(wp_records, wp)
     print(f"\nwall time {wall:.1f} s")
     out = {
         "machine": info,
@@ -636,10 +657,102 @@ def main(argv: list[str] | None = None) -> int:
         "forward_dynamics": dyn,
         "plant": tick_info,
         "targets": goals,
+        "work_precision": wp,
+        "work_precision_records": wp_records,
     }
     args.json.parent.mkdir(parents=True, exist_ok=True)
     args.json.write_text(json.dumps(out, indent=2) + "\n")
     print(f"figures written to {args.json}")
+    return 0
+
+
+# ------------------------------------------------------------------------------- group 5
+
+
+TARGET_WP_SAME_STEP_RK4 = 20.0  # MuJoCo RK4 at 1 ms / Case 2 PD+ simulate
+TARGET_WP_EQUAL = {"Euler": 100.0, "implicitfast": 100.0, "RK4": 20.0}  # at 1e-5 m
+
+
+def work_precision_targets(wp: dict) -> list[dict]:
+    out = []
+    r = wp["same_step_1ms"]["RK4"]["vs_case2_pd_plus_simulate"]
+    out.append(
+        {
+            "target": "MuJoCo RK4 1 ms / Case 2 PD+ simulate >= 20 (work-precision group)",
+            "measured": r,
+            "shown": f"{r:.1f}x",
+            "met": r >= TARGET_WP_SAME_STEP_RK4,
+        }
+    )
+    row = next(x for x in wp["equal_accuracy_path"] if x["target_m"] == 1e-5)
+    for fam, goal in TARGET_WP_EQUAL.items():
+        at = row["methods"].get(fam, {})
+        val = at.get("ratio_vs_stewart")
+        if val is not None:
+            shown, met, note = f"{val:.0f}x", val >= goal, at["ratio_kind"]
+        else:
+            # Not reached at the steps run: the ratio exceeds that of MuJoCo's dearest run.
+            above = at.get("ratio_above", float("nan"))
+            shown, met = f"> {above:.0f}x", above >= goal
+            note = "MuJoCo not at 1e-5 m at any step run: a lower bound"
+        out.append(
+            {
+                "target": f"MuJoCo {fam} / stewart at equal accuracy 1e-5 m >= {goal:g}",
+                "measured": val,
+                "shown": shown,
+                "met": met,
+                "note": note,
+            }
+        )
+    return out
+
+
+def print_work_precision(records: list[dict], wp: dict) -> None:
+    section = None
+    for rec in records:
+        if rec["section"] != section:
+            section = rec["section"]
+            print(f"\n{section}")
+        r = f"{rec['ratio']:7.2f} {rec['ratio_label']}" if "ratio" in rec else ""
+        print(
+            f"  {rec['name']:<55} {fmt_time(rec['median_s']):>10} /{rec['unit']:<4}"
+            f" IQR {fmt_time(rec['iqr_s']):>9}  n={rec['repeats']:<3}{r}"
+        )
+    print()
+    print(work_precision.table(wp))
+
+
+def work_precision_main(args: argparse.Namespace) -> int:
+    """``--only work-precision``: group 5 alone, its table and JSON."""
+    t_start = time.perf_counter()
+    info = machine_info()
+    wp, records = work_precision.run_group(Bench, Case, ratio, args.quick)
+    goals = work_precision_targets(wp)
+    info["load_average_end"] = [round(x, 2) for x in os.getloadavg()]
+    wall = time.perf_counter() - t_start
+    print(
+        f"stewart {info['stewart']} ({info['git_head']}) on {info['cpu']}, "
+        f"{info['cpu_count']} cpus; mujoco {info['mujoco']}"
+    )
+    print(f"load average at start {info['load_average_start']}, end {info['load_average_end']}")
+    print_work_precision(records, wp)
+    print("\ntargets")
+    for g in goals:
+        print(f"  {g['target']:<64} {g['shown']:>12}  {'met' if g['met'] else 'NOT met'}")
+    print(f"\nwall time {wall:.1f} s")
+    out = {
+        "machine": info,
+        "settings": {"quick": args.quick, "wall_time_s": wall},
+        "work_precision": wp,
+        "work_precision_records": records,
+        "targets": goals,
+    }
+    path = args.json
+    if path == ROOT / "benches" / "results.json":
+        path = ROOT / "benches" / "work_precision.json"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(out, indent=2) + "\n")
+    print(f"figures written to {path}")
     return 0
 
 

@@ -157,3 +157,16 @@ def test_batch_pickle_and_repr(ideal, case2):
     case = stewart.Case(ideal, case2, copy, DURATION, record="full")
     (batched,) = stewart.simulate_batch([case, case])[:1]
     np.testing.assert_array_equal(batched.arrays["pose"], alone.arrays["pose"])
+
+
+def test_linearized_law_is_the_held_row(ideal):
+    """The law ignores the state: its derivative at rest is zero and its force is the row
+    due next (reading it does not move the table on)."""
+    rows = np.arange(12.0).reshape(2, 6)
+    law = stewart.Controller.open_loop(rows)
+    jac = stewart._core._law_jacobian(ideal, law, ideal.home_pose)
+    np.testing.assert_array_equal(jac["force"], rows[0])
+    for key in ("d_q", "d_qd", "d_ref"):
+        np.testing.assert_array_equal(jac[key], 0.0)
+    m = stewart.Plant(ideal).measure()
+    np.testing.assert_array_equal(law.update(m, (m.q, m.qd, np.zeros(6))), rows[0])
