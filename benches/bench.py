@@ -593,6 +593,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--only", choices=["work-precision"], help="run only this group (the README's table)"
     )
+    parser.add_argument(
+        "--update-readme",
+        action="store_true",
+        help="with --only work-precision: write the table into README.md",
+    )
     args = parser.parse_args(argv)
     if args.only == "work-precision":
         return work_precision_main(args)
@@ -726,6 +731,7 @@ def work_precision_main(args: argparse.Namespace) -> int:
     """``--only work-precision``: group 5 alone, its table and JSON."""
     t_start = time.perf_counter()
     info = machine_info()
+    info["date_utc"] = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
     wp, records = work_precision.run_group(Bench, Case, ratio, args.quick)
     goals = work_precision_targets(wp)
     info["load_average_end"] = [round(x, 2) for x in os.getloadavg()]
@@ -753,6 +759,9 @@ def work_precision_main(args: argparse.Namespace) -> int:
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(out, indent=2) + "\n")
     print(f"figures written to {path}")
+    if args.update_readme:
+        work_precision.update_readme(ROOT / "README.md", info, wp, goals)
+        print(f"table written to {ROOT / 'README.md'}")
     return 0
 
 

@@ -419,14 +419,19 @@ def table(wp: dict[str, Any]) -> str:
     lines = []
     c = wp["reference"]
     lines.append(
-        f"reference: our RK4 at {c['levels_substeps'][-1]} substeps ({_step(c['finest_step_s'])});"
-        f" its two finest levels differ by {_sci(c['two_finest_path_difference_m'])} m (path max)"
+        f"- Reference: our RK4 at {c['levels_substeps'][-1]} substeps"
+        f" ({_step(c['finest_step_s'])});"
+        f" its two finest levels differ by {_sci(c['two_finest_path_difference_m'])} m (path max)."
     )
     o = wp["mujoco_own_reference"]
     own_diff = o["difference_of_two_finest"]["path_position_max_m"]
     lines.append(
-        f"MuJoCo's own reference: its RK4 at {_step(o['finest_step_s'])}; against RK4 at"
-        f" {_step(o['next_step_s'])}: {_sci(own_diff)} m"
+        f"- MuJoCo's own reference: its RK4 at {_step(o['finest_step_s'])}; against RK4 at"
+        f" {_step(o['next_step_s'])}: {_sci(own_diff)} m."
+    )
+    lines.append(
+        f"- Case 2 with PD+ (closed loop, full record) through `stewart.simulate`:"
+        f" {_cost(wp['closed_loop_case2_s'])} per simulated second."
     )
     lines.append("")
     lines.append(
@@ -447,14 +452,15 @@ def table(wp: dict[str, Any]) -> str:
             f" | {_own(m, wp)} |"
         )
     lines.append("")
-    lines.append("cost at equal accuracy (path max position error), MuJoCo / stewart:")
+    lines.append("Cost at equal accuracy (path max position error), MuJoCo / stewart:")
+    lines.append("")
     for label, rows in (
         ("against the reference", wp["equal_accuracy_path"]),
         ("MuJoCo against its own finest RK4", wp["mujoco_vs_own_equal_accuracy"]),
     ):
         for row in rows:
             ours = row["methods"]["stewart"]
-            head = f"  {label}, at {row['target_m']:g} m: stewart "
+            head = f"- {label}, at {row['target_m']:g} m: stewart "
             head += (
                 ("≤ " if ours["bound"] == "upper" else "") + _cost(ours["cost_s"])
                 if ours["reached"]
@@ -481,10 +487,34 @@ def table(wp: dict[str, Any]) -> str:
                     parts.append(f"{fam} {_cost(at['cost_s'])}")
             lines.append(head + "; " + "; ".join(parts))
     lines.append("")
-    lines.append("same step (1 ms), MuJoCo / stewart (median of per-round ratios):")
+    lines.append("Same step (1 ms), MuJoCo / stewart (median of per-round ratios):")
+    lines.append("")
     for integ, r in wp["same_step_1ms"].items():
         lines.append(
-            f"  {integ}: {r['vs_open_loop_1_substep']:.1f}x our open-loop run at 1 substep,"
+            f"- {integ}: {r['vs_open_loop_1_substep']:.1f}x our open-loop run at 1 substep,"
             f" {r['vs_case2_pd_plus_simulate']:.1f}x Case 2 PD+ simulate (full record)"
         )
     return "\n".join(lines)
+
+
+BEGIN = "<!-- work-precision:begin (benches/bench.py --only work-precision --update-readme) -->"
+END = "<!-- work-precision:end -->"
+
+
+def update_readme(path: Path, info: dict[str, Any], wp: dict[str, Any], goals: list) -> None:
+    """Replaces the README's block between ``BEGIN`` and ``END`` with this run's figures."""
+    text = path.read_text()
+    if BEGIN not in text or END not in text:
+        raise SystemExit(f"{path}: no work-precision block ({BEGIN!r} ... {END!r})")
+    head, rest = text.split(BEGIN, 1)
+    _, tail = rest.split(END, 1)
+    start, end = info["load_average_start"][0], info["load_average_end"][0]
+    load = f"{start:.1f} at the start, {end:.1f} at the end"
+    block = (
+        f"Measured {info['date_utc']} on {info['cpu']} ({info['cpu_count']} cpus), one-minute"
+        f" load average {load}; MuJoCo {info['mujoco']}, stewart {info['git_head']},"
+        f" release build.\n\n{table(wp)}\n\nTargets:\n\n"
+    )
+    for g in goals:
+        block += f"- {g['target']}: {g['shown']}, {'met' if g['met'] else 'not met'}\n"
+    path.write_text(f"{head}{BEGIN}\n{block}{END}{tail}")
