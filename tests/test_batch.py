@@ -363,3 +363,38 @@ def test_a_case_with_its_own_model_runs_as_simulate_with_that_model():
         np.testing.assert_array_equal(batched.arrays[name], alone.arrays[name])
     # The model matters: a controller that knows the payload commands other forces.
     assert not np.array_equal(blind.arrays["force"], alone.arrays["force"])
+
+
+def test_a_case_has_every_simulate_argument_with_the_same_default():
+    """A Case is simulate's argument list as data: the same names and defaults (a batch records
+    the summary by default), so a new simulate option cannot be forgotten by the batch."""
+    import dataclasses
+    import inspect
+
+    fields = {f.name: f for f in dataclasses.fields(stewart.Case) if f.name != "params"}
+    params = inspect.signature(stewart.simulate).parameters
+    # Not per case: how an event is reported (a batch always returns it) and the up-front
+    # reference check (Platform.check_trajectory does that before a batch).
+    assert set(params) - set(fields) == {"on_event", "check_reference"}
+    assert set(fields) <= set(params)
+    for name, f in fields.items():
+        default = params[name].default
+        if default is inspect.Parameter.empty:
+            assert f.default is dataclasses.MISSING, name
+        elif name == "record":
+            assert (f.default, default) == ("summary", "full")
+        else:
+            assert f.default == default, name
+
+
+def test_a_case_from_a_scenario_takes_every_field_the_scenario_has():
+    from stewart.scenarios import load_scenario
+
+    sc = load_scenario("case2")
+    case = stewart.Case.from_scenario(sc, duration=0.05)
+    for name in ("platform", "trajectory", "control_rate", "substeps", "kappa_max"):
+        assert getattr(case, name) is getattr(sc, name) or getattr(case, name) == getattr(sc, name)
+    assert case.duration == 0.05 and case.params == {"scenario": "case2"}
+    r = case.replace(record="full").run()
+    sc.duration = 0.05
+    np.testing.assert_array_equal(r.q, sc.run().q)

@@ -56,25 +56,13 @@ class Case:
     @classmethod
     def from_scenario(cls, scenario: Any, **changes: Any) -> Case:
         """The run of a :class:`~stewart.scenarios.Scenario` (a fresh controller from its
-        ``[controller]`` table), with ``changes`` to any field."""
+        ``[controller]`` table), with ``changes`` to any field. Every field the scenario has
+        under the same name is taken from it."""
+        shared = {f.name for f in dataclasses.fields(scenario)} & set(_run_fields())
         case = cls(
-            platform=scenario.platform,
-            trajectory=scenario.trajectory,
             controller=scenario.controller(),
-            duration=scenario.duration,
-            control_rate=scenario.control_rate,
-            substeps=scenario.substeps,
-            disturbance=scenario.disturbance,
-            sensors=scenario.sensors,
-            initial_pose=scenario.initial_pose,
-            initial_twist=scenario.initial_twist,
-            kappa_max=scenario.kappa_max,
-            current_bandwidth=scenario.current_bandwidth,
-            continuous_control=scenario.continuous_control,
-            model=scenario.model,
-            command_delay=scenario.command_delay,
-            motor_scheme=scenario.motor_scheme,
             params={"scenario": scenario.name},
+            **{name: getattr(scenario, name) for name in shared},
         )
         return case.replace(**changes) if changes else case
 
@@ -82,64 +70,32 @@ class Case:
         """A copy with some fields changed."""
         return dataclasses.replace(self, **changes)
 
+    def arguments(self) -> dict[str, Any]:
+        """The keyword arguments of :func:`stewart.simulate` this case stands for (every
+        field but ``params``)."""
+        return {name: getattr(self, name) for name in _run_fields()}
+
     def run(self) -> SimulationResult:
         """This case alone, through :func:`stewart.simulate` (events end the result)."""
         from stewart.simulation import simulate
 
-        return _with_params(
-            simulate(
-                self.platform,
-                self.trajectory,
-                self.controller,
-                self.duration,
-                control_rate=self.control_rate,
-                substeps=self.substeps,
-                disturbance=self.disturbance,
-                sensors=self.sensors,
-                initial_pose=self.initial_pose,
-                initial_twist=self.initial_twist,
-                kappa_max=self.kappa_max,
-                kappa_check_every=self.kappa_check_every,
-                current_bandwidth=self.current_bandwidth,
-                continuous_control=self.continuous_control,
-                model=self.model,
-                command_delay=self.command_delay,
-                motor_scheme=self.motor_scheme,
-                mechanical_substeps=self.mechanical_substeps,
-                on_event="return",
-                record=self.record,
-                record_every=self.record_every,
-                summary_window=self.summary_window,
-            ),
-            self,
-        )
+        return _with_params(simulate(**self.arguments(), on_event="return"), self)
 
     def core_arguments(self, index: int = 0) -> dict[str, Any]:
         """The dict :func:`stewart._core.simulate_batch` takes for this case."""
-        window = self.summary_window
-        return {
-            "platform": self.platform,
-            "model": self.model,
-            "trajectory": self.trajectory,
-            "controller": self.controller,
-            "duration": self.duration,
-            "control_rate": self.control_rate,
-            "substeps": self.substeps,
-            "disturbance": self.disturbance,
-            "sensors": self.sensors,
-            "initial_pose": None if self.initial_pose is None else np.asarray(self.initial_pose),
-            "initial_twist": None if self.initial_twist is None else np.asarray(self.initial_twist),
-            "kappa_max": self.kappa_max,
-            "kappa_check_every": self.kappa_check_every,
-            "current_bandwidth": self.current_bandwidth,
-            "continuous_control": self.continuous_control,
-            "command_delay": self.command_delay,
-            "motor_scheme": self.motor_scheme,
-            "mechanical_substeps": self.mechanical_substeps,
-            "record": self.record,
-            "record_every": self.record_every,
-            "summary_window": None if window is None else (float(window[0]), float(window[1])),
-        }
+        d = self.arguments()
+        for name in ("initial_pose", "initial_twist"):
+            if d[name] is not None:
+                d[name] = np.asarray(d[name])
+        window = d["summary_window"]
+        if window is not None:
+            d["summary_window"] = (float(window[0]), float(window[1]))
+        return d
+
+
+def _run_fields() -> tuple[str, ...]:
+    """The names of :class:`Case`'s fields that are arguments of :func:`stewart.simulate`."""
+    return tuple(f.name for f in dataclasses.fields(Case) if f.name != "params")
 
 
 def simulate_batch(
