@@ -27,64 +27,37 @@ pub enum CommandKind {
 pub trait ActuatorModel {
     /// Its name as parameter files and bindings give it (`ideal`, `dc_motor_ball_screw`).
     fn name(&self) -> &'static str;
-    /// Whether it has states of its own (the armature currents), integrated with the mechanics.
-    fn has_states(&self) -> bool;
     /// RK4 substeps per control period a plant takes by default (its states' stiffness).
     fn default_substeps(&self) -> usize;
-    /// Inertia reflected to each leg, `J_r` (kg); the laws and the mechanics add `J_r I` to `M_q`.
-    fn reflected_inertia(&self) -> f64;
-    /// Damping reflected to each leg, `b_r` (N·s/m).
-    fn reflected_damping(&self) -> f64;
     /// The axial force on each leg (N): its own (from its states `current`) plus `external`
     /// (the held command of a force actuator, disturbances).
     fn applied_force(&self, current: &Vector6<f64>, external: &Vector6<f64>) -> Vector6<f64>;
-    /// The derivative of its states under the held `voltage`, the legs at the state being
-    /// `legs` moving with `twist`.
-    fn state_rate(
-        &self,
-        voltage: &Vector6<f64>,
-        current: &Vector6<f64>,
-        legs: &Legs,
-        twist: &Vector6<f64>,
-    ) -> Vector6<f64>;
-    /// The energy it stores (J): rotor kinetic `½ J_r |q̇|²` and inductors `½ L_a |i|²`.
-    fn stored_energy(&self, legs: &Legs, twist: &Vector6<f64>, current: &Vector6<f64>) -> f64;
-    /// The states that hold the leg forces `force` at rest (the DC motor's `F / (N k_T)`).
-    fn holding_state(&self, force: &Vector6<f64>) -> Vector6<f64>;
     /// The drive that turns commands of `kind` into its inputs, with a current loop of
     /// bandwidth `bandwidth` (rad/s) where it has one; refuses a kind it cannot take.
     fn drive(&self, kind: CommandKind, bandwidth: f64) -> Result<Drive>;
     /// Checks its parameters (named by their file keys).
     fn validate(&self) -> Result<()>;
-}
 
-/// The ideal actuator: the commanded axial force acts directly; no states.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub struct IdealActuator;
+    // The rest describe an actuator's own dynamics; the defaults are those of an actuator
+    // without any (no states, no reflected inertia or damping, no stored energy).
 
-impl ActuatorModel for IdealActuator {
-    fn name(&self) -> &'static str {
-        "ideal"
-    }
+    /// Whether it has states of its own (the armature currents), integrated with the mechanics.
     #[inline]
     fn has_states(&self) -> bool {
         false
     }
-    fn default_substeps(&self) -> usize {
-        crate::defaults::SUBSTEPS_IDEAL
-    }
+    /// Inertia reflected to each leg, `J_r` (kg); the laws and the mechanics add `J_r I` to `M_q`.
     #[inline]
     fn reflected_inertia(&self) -> f64 {
         0.0
     }
+    /// Damping reflected to each leg, `b_r` (N·s/m).
     #[inline]
     fn reflected_damping(&self) -> f64 {
         0.0
     }
-    #[inline]
-    fn applied_force(&self, _current: &Vector6<f64>, external: &Vector6<f64>) -> Vector6<f64> {
-        *external
-    }
+    /// The derivative of its states under the held `voltage`, the legs at the state being
+    /// `legs` moving with `twist`.
     #[inline]
     fn state_rate(
         &self,
@@ -95,12 +68,31 @@ impl ActuatorModel for IdealActuator {
     ) -> Vector6<f64> {
         Vector6::zeros()
     }
+    /// The energy it stores (J): rotor kinetic `½ J_r |q̇|²` and inductors `½ L_a |i|²`.
     #[inline]
     fn stored_energy(&self, _legs: &Legs, _twist: &Vector6<f64>, _current: &Vector6<f64>) -> f64 {
         0.0
     }
+    /// The states that hold the leg forces `force` at rest (the DC motor's `F / (N k_T)`).
     fn holding_state(&self, _force: &Vector6<f64>) -> Vector6<f64> {
         Vector6::zeros()
+    }
+}
+
+/// The ideal actuator: the commanded axial force acts directly; no states.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct IdealActuator;
+
+impl ActuatorModel for IdealActuator {
+    fn name(&self) -> &'static str {
+        "ideal"
+    }
+    fn default_substeps(&self) -> usize {
+        crate::defaults::SUBSTEPS_IDEAL
+    }
+    #[inline]
+    fn applied_force(&self, _current: &Vector6<f64>, external: &Vector6<f64>) -> Vector6<f64> {
+        *external
     }
     fn drive(&self, kind: CommandKind, _bandwidth: f64) -> Result<Drive> {
         match kind {
