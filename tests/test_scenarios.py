@@ -273,6 +273,20 @@ def test_every_trajectory_kind_loads_with_offsets_from_home():
         "case2_kane": {},
         "ramp_sine": {"a": [0.01, 0, 0, 0, 0, 0], "b": [0.0] * 6},
         "sampled": {"times": [0.0, 1.0], "offsets": [[0] * 6, [0, 0, 0.01, 0, 0, 0]]},
+        "hermite": {
+            "times": [0.0, 1.0],
+            "offsets": [[0] * 6, [0, 0, 0.01, 0, 0, 0]],
+            "rates": [[0] * 6, [0] * 6],
+        },
+        "per_axis_sine": {"amplitude": [0.0, 0.0, 0.01, 0, 0, 0], "frequency": [1.0] * 6},
+        "sum": {"terms": [{"kind": "kane", "target_offset": [0.01, 0, 0, 0, 0, 0]}]},
+        "sequence": {
+            "segments": [
+                {"kind": "kane", "target_offset": [0.01, 0, 0, 0, 0, 0], "tf": 0.5},
+                {"kind": "hold", "offset": [0.01, 0, 0, 0, 0, 0]},
+            ],
+            "switch_times": [0.5],
+        },
     }
     for kind, keys in kinds.items():
         data = merged(MINIMAL, "")
@@ -292,3 +306,177 @@ def test_initial_offset_disturbance_series_and_sensors_reach_the_run():
     assert result.disturbance[50].max() == 0.0 and result.disturbance[150].min() == 2.0
     steps = np.diff(np.unique(np.round(result.q_measured[:, 0] / 1e-6, 6)))
     assert np.allclose(steps, np.round(steps))
+
+
+def scenario_trajectory(table: dict) -> stewart.Trajectory:
+    data = merged(MINIMAL, "")
+    data["trajectory"] = table
+    return parse_scenario(data).trajectory
+
+
+TIMES = np.linspace(0.0, 1.5, 31)
+
+
+def same_motion(a: stewart.Trajectory, b: stewart.Trajectory) -> None:
+    """Equal poses, rates and accelerations at every time of TIMES (to round-off)."""
+    for t in TIMES:
+        for x, y in zip(a.sample(t), b.sample(t), strict=True):
+            np.testing.assert_allclose(x, y, rtol=0, atol=1e-12, err_msg=f"t = {t}")
+
+
+def test_a_sum_is_its_base_plus_its_terms_read_as_offsets():
+    home = stewart.Platform.default().home_pose
+    surge = [0.01, 0, 0, 0, 0, 0]
+    amplitude, frequency = [0, 0, 0, 0.002, 0, 0], [0, 0, 0, 0.5, 0, 0]
+    got = scenario_trajectory(
+        {
+            "kind": "sum",
+            "base_offset": [0, 0, 0.001, 0, 0, 0],
+            "terms": [
+                {"kind": "kane", "target_offset": surge},
+                {"kind": "per_axis_sine", "amplitude": amplitude, "frequency": frequency},
+            ],
+        }
+    )
+    base = home + np.array([0, 0, 0.001, 0, 0, 0])
+    kane = stewart.Trajectory.kane(np.zeros(6), surge, 0.0, 1.0)
+    sine = stewart.Trajectory.per_axis_sine(amplitude, frequency, np.zeros(6), np.zeros(6))
+    # The expected motion, composed by hand: base + kane + sine, coordinate by coordinate.
+    for t in TIMES:
+        k, s_ = kane.sample(t), sine.sample(t)
+        pose, rate, accel = got.sample(t)
+        np.testing.assert_allclose(pose, base + k[0] + s_[0], rtol=0, atol=1e-15)
+        np.testing.assert_allclose(rate, k[1] + s_[1], rtol=0, atol=1e-15)
+        np.testing.assert_allclose(accel, k[2] + s_[2], rtol=0, atol=1e-13)
+
+
+def test_a_sequence_follows_each_segment_from_its_switch_time():
+    home = stewart.Platform.default().home_pose
+    up = [0, 0, 0.01, 0, 0, 0]
+    got = scenario_trajectory(
+        {
+            "kind": "sequence",
+            "segments": [
+                {"kind": "kane", "target_offset": up, "tf": 0.5},
+                {"kind": "kane", "start_offset": up, "target_offset": [0] * 6, "t0": 0.5},
+            ],
+            "switch_times": [0.5],
+        }
+    )
+    first = stewart.Trajectory.kane(home, home + up, 0.0, 0.5)
+    second = stewart.Trajectory.kane(home + up, home, 0.5, 1.0)
+    for t in TIMES:
+        want = first.sample(t) if t < 0.5 else second.sample(t)
+        for x, y in zip(got.sample(t), want, strict=True):
+            np.testing.assert_allclose(x, y, rtol=0, atol=1e-12, err_msg=f"t = {t}")
+
+
+def test_per_axis_sine_and_hermite_take_their_keys():
+    home = stewart.Platform.default().home_pose
+    amplitude, frequency, phase = [0.01, 0, 0, 0, 0, 0.02], [1.0, 0, 0, 0, 0, 2.0], [0.3] * 6
+    same_motion(
+        scenario_trajectory(
+            {
+                "kind": "per_axis_sine",
+                "amplitude": amplitude,
+                "frequency": frequency,
+                "phase": phase,
+            }
+        ),
+        stewart.Trajectory.per_axis_sine(amplitude, frequency, phase, home),
+    )
+    times = [0.0, 0.4, 1.0]
+    offsets = np.array([[0] * 6, [0, 0, 0.01, 0, 0, 0], [0.01, 0, 0.01, 0, 0, 0]])
+    rates = np.array([[0] * 6, [0.01, 0, 0, 0, 0, 0], [0] * 6])
+    got = scenario_trajectory(
+        {
+            "kind": "hermite",
+            "times": times,
+            "offsets": offsets.tolist(),
+            "rates": rates.tolist(),
+        }
+    )
+    # A Hermite spline meets the given poses and rates at its knots.
+    for t, o, r in zip(times, offsets, rates, strict=True):
+        pose, rate, _ = got.sample(t)
+        np.testing.assert_allclose(pose, home + o, rtol=0, atol=1e-15)
+        np.testing.assert_allclose(rate, r, rtol=0, atol=1e-12)
+
+
+NESTED_ERRORS = [
+    (
+        {"kind": "sum", "terms": [{"kind": "per_axis_sine", "amplitude": [0.0] * 6}]},
+        "`trajectory.terms[0].frequency`",
+    ),
+    (
+        {"kind": "sum", "terms": [{"kind": "hold", "offset": [0] * 6}, {"kind": "spline"}]},
+        "`trajectory.terms[1].kind`",
+    ),
+    ({"kind": "sum", "terms": {"kind": "hold"}}, "`trajectory.terms`"),
+    ({"kind": "sum"}, "`trajectory.terms`"),
+    (
+        {
+            "kind": "sequence",
+            "segments": [{"kind": "hold", "offset": [0] * 6}, {"kind": "hold", "offset": [0] * 6}],
+            "switch_times": [0.5, 1.0],
+        },
+        "`trajectory.switch_times`",
+    ),
+    (
+        {"kind": "sequence", "segments": [{"kind": "hold", "offset": [0] * 6}]},
+        "`trajectory.segments`",
+    ),
+    (
+        {
+            "kind": "hermite",
+            "times": [0.0, 1.0],
+            "offsets": [[0] * 6, [0] * 6],
+        },
+        "`trajectory.rates`",
+    ),
+    (
+        {
+            "kind": "sequence",
+            "segments": [
+                {"kind": "hold", "offset": [0] * 6},
+                {"kind": "hold", "offset": [0.01, 0, 0, 0, 0, 0], "speed": 1},
+            ],
+            "switch_times": [0.5],
+        },
+        "`trajectory.segments[1].speed`",
+    ),
+]
+
+
+@pytest.mark.parametrize(("table", "named"), NESTED_ERRORS, ids=[n for _, n in NESTED_ERRORS])
+def test_errors_inside_terms_and_segments_name_their_place(table, named):
+    with pytest.raises(ScenarioError) as err:
+        scenario_trajectory(table)
+    assert named in str(err.value)
+
+
+def test_a_sequence_with_a_jump_is_refused_by_the_core_with_the_place():
+    with pytest.raises(ScenarioError) as err:
+        scenario_trajectory(
+            {
+                "kind": "sequence",
+                "segments": [
+                    {"kind": "hold", "offset": [0] * 6},
+                    {"kind": "hold", "offset": [0.01, 0, 0, 0, 0, 0]},
+                ],
+                "switch_times": [0.5],
+            }
+        )
+    assert "[trajectory]" in str(err.value)
+
+
+def test_every_example_in_the_scenario_docs_parses():
+    import re
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "docs" / "scenarios.md").read_text()
+    blocks = re.findall(r"```toml\n(.*?)```", text, re.S)
+    assert len(blocks) >= 2
+    for block in blocks:
+        sc = parse_scenario(merged(MINIMAL, block))
+        assert np.isfinite(sc.trajectory.sample(0.5)[0]).all()

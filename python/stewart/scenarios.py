@@ -20,6 +20,13 @@ may be given absolutely or as offsets from the platform's home pose (m, rad)::
                       case2_printed, case2_kane: home (default the platform's home pose)
                       ramp_sine:     base | base_offset (default home), a, b, omega (pi)
                       sampled:       times, poses | offsets
+                      hermite:       times, poses | offsets, rates, accels (optional)
+                      per_axis_sine: amplitude, frequency (Hz), phase (0),
+                                     base | base_offset (default home)
+                      sum:           base | base_offset (default home), [[trajectory.terms]]:
+                                     trajectory tables read as offsets (their home is zero)
+                      sequence:      [[trajectory.segments]] (trajectory tables),
+                                     switch_times (one fewer than the segments)
     [controller]      kind (required: pd_gravity, pd_plus, slotine_li, computed_torque),
                       kp and kd (lambda and kd for slotine_li), force_limit; a gain is a number
                       for every leg or a list of six
@@ -109,6 +116,10 @@ _TRAJECTORY_KEYS = {
     "case2_kane": ("home",),
     "ramp_sine": ("base", "base_offset", "a", "b", "omega"),
     "sampled": ("times", "poses", "offsets"),
+    "hermite": ("times", "poses", "offsets", "rates", "accels"),
+    "per_axis_sine": ("amplitude", "frequency", "phase", "base", "base_offset"),
+    "sum": ("base", "base_offset", "terms"),
+    "sequence": ("segments", "switch_times"),
 }
 _CONTROLLER_GAINS = {
     "pd_gravity": ("kp", "kd"),
@@ -602,15 +613,17 @@ class _Parser:
         except ParameterError as exc:
             raise ScenarioError(f"{self.where}: [model] {_prefixed(exc, 'model')}") from exc
 
-    def trajectory(self, table: dict[str, Any], home: np.ndarray) -> _core.Trajectory:
+    def trajectory(
+        self, table: dict[str, Any], home: np.ndarray, s: str = "trajectory"
+    ) -> _core.Trajectory:
+        """The trajectory of table ``s`` (``trajectory``, or a term or segment of one)."""
         if not table:
-            raise self.fail("trajectory", "missing; a scenario needs a [trajectory] table")
+            raise self.fail(s, f"missing; a scenario needs a [{s}] table")
         kind = table.get("kind")
         if kind not in _TRAJECTORY_KEYS:
             kinds = ", ".join(f'"{k}"' for k in _TRAJECTORY_KEYS)
-            raise self.fail("trajectory.kind", f"{kind!r} is not one of {kinds}")
-        self.known(table, "trajectory", ("kind", *_TRAJECTORY_KEYS[kind]))
-        s = "trajectory"
+            raise self.fail(f"{s}.kind", f"{kind!r} is not one of {kinds}")
+        self.known(table, s, ("kind", *_TRAJECTORY_KEYS[kind]))
         try:
             if kind == "kane":
                 start = self.pose(table, s, "start", "start_offset", home)
@@ -643,9 +656,40 @@ class _Parser:
                 omega = self.number(table, s, "omega", math.pi)
                 origin = home if base_pose is None else base_pose
                 return _core.Trajectory.ramp_sine(origin, a, b, omega)
-            # sampled
+            if kind == "per_axis_sine":
+                base_pose = self.pose(table, s, "base", "base_offset", home)
+                for key in ("amplitude", "frequency"):
+                    if key not in table:
+                        raise self.fail(
+                            f"{s}.{key}", "missing; per_axis_sine needs `amplitude` and `frequency`"
+                        )
+                amplitude = self.array(table["amplitude"], f"{s}.amplitude", (6,))
+                frequency = self.array(table["frequency"], f"{s}.frequency", (6,))
+                phase = self.array(table.get("phase", [0.0] * 6), f"{s}.phase", (6,))
+                origin = home if base_pose is None else base_pose
+                return _core.Trajectory.per_axis_sine(amplitude, frequency, phase, origin)
+            if kind == "sum":
+                base_pose = self.pose(table, s, "base", "base_offset", home)
+                terms = self.tables(table, s, "terms", 1)
+                # The terms are offsets: each is read with a zero home and added to the base.
+                zero = np.zeros(6)
+                parts = [self.trajectory(t, zero, f"{s}.terms[{k}]") for k, t in enumerate(terms)]
+                origin = home if base_pose is None else base_pose
+                return _core.Trajectory.sum([_core.Trajectory.hold(origin), *parts])
+            if kind == "sequence":
+                segments = self.tables(table, s, "segments", 2)
+                if "switch_times" not in table:
+                    raise self.fail(f"{s}.switch_times", "missing; sequence needs `switch_times`")
+                switch = self.array(
+                    table["switch_times"], f"{s}.switch_times", (len(segments) - 1,)
+                )
+                laws = [
+                    self.trajectory(t, home, f"{s}.segments[{k}]") for k, t in enumerate(segments)
+                ]
+                return _core.Trajectory.sequence(laws, switch)
+            # sampled and hermite: poses at times
             if "times" not in table:
-                raise self.fail(f"{s}.times", "missing; sampled needs `times`")
+                raise self.fail(f"{s}.times", f"missing; {kind} needs `times`")
             times = self.array(table["times"], f"{s}.times", (None,))
             if "poses" in table and "offsets" in table:
                 raise self.fail(f"{s}.offsets", "give either `poses` or `offsets`, not both")
@@ -655,11 +699,33 @@ class _Parser:
                 poses = home + self.array(table["offsets"], f"{s}.offsets", (len(times), 6))
             else:
                 raise self.fail(f"{s}.poses", "missing: give `poses` or `offsets`")
-            return _core.Trajectory.sampled(times, poses)
+            if kind == "sampled":
+                return _core.Trajectory.sampled(times, poses)
+            if "rates" not in table:
+                raise self.fail(f"{s}.rates", "missing; hermite needs `rates`")
+            rates = self.array(table["rates"], f"{s}.rates", (len(times), 6))
+            accels = None
+            if "accels" in table:
+                accels = self.array(table["accels"], f"{s}.accels", (len(times), 6))
+            return _core.Trajectory.hermite(times, poses, rates, accels)
         except ScenarioError:
             raise
         except StewartError as exc:
-            raise ScenarioError(f"{self.where}: [trajectory] {exc}") from exc
+            raise ScenarioError(f"{self.where}: [{s}] {exc}") from exc
+
+    def tables(self, table: Mapping[str, Any], section: str, key: str, least: int) -> list[Any]:
+        """The array of tables ``section.key`` (``[[section.key]]`` in TOML), at least
+        ``least`` of them."""
+        value = table.get(key)
+        if value is None:
+            raise self.fail(f"{section}.{key}", "missing; give it as an array of tables")
+        if not isinstance(value, list) or not all(isinstance(v, Mapping) for v in value):
+            raise self.fail(
+                f"{section}.{key}", f"expected an array of tables, got {_describe(value)}"
+            )
+        if len(value) < least:
+            raise self.fail(f"{section}.{key}", f"needs at least {least}, got {len(value)}")
+        return [dict(v) for v in value]
 
     def controller(self, table: dict[str, Any]) -> tuple[str, dict[str, Any], float | None]:
         if not table:
