@@ -599,6 +599,8 @@ def main(argv: list[str] | None = None) -> int:
         help="with --only work-precision: write the table into README.md",
     )
     args = parser.parse_args(argv)
+    if args.update_readme and (args.only != "work-precision" or args.quick):
+        parser.error("--update-readme goes with --only work-precision, without --quick")
     if args.only == "work-precision":
         return work_precision_main(args)
     b = Bench(repeats=5, min_time=0.05) if args.quick else Bench(repeats=15, min_time=0.5)
