@@ -18,14 +18,15 @@ its 1 ms tick, from Case 2's initial state. Every method integrates the same for
 The reference is our RK4 at many substeps; its convergence is the difference between its two
 finest levels. Errors against it, at the 1 ms ticks: the platform position at 1 s, its
 orientation (angle of ``R_refᵀ R``) at 1 s, and the largest position error along the path.
-MuJoCo's loop closure is soft, so its error saturates at the constraint's regularisation; its
-second error line is against its own finest RK4 run, which isolates its integrator.
+MuJoCo's loop closure is soft, so its error could stop falling at the constraint's own error
+(on this motion it does not); its second error column is against its own finest RK4 run,
+which isolates its integrator.
 
-Cost is seconds of CPU per simulated second (here the run is 1 s), the median of round-robin
-repeats in one process. The equal-accuracy cost of a method is its (cost, path error) curve
-interpolated in log-log at the target error; the ratio at equal accuracy is MuJoCo's cost over
-ours there. When our cheapest run (1 substep) is already below the target, our cost there is
-an upper bound and the ratio a lower bound (shown ``≥``).
+Cost is wall-clock seconds (one thread each) per simulated second (here the run is 1 s), the
+median of round-robin repeats in one process. The equal-accuracy cost of a method is its
+(cost, path error) curve interpolated in log-log at the target error; the ratio at equal
+accuracy is MuJoCo's cost over ours there. When our cheapest run (1 substep) is already below
+the target, our cost there is an upper bound and the ratio a lower bound (shown ``≥``).
 """
 
 from __future__ import annotations
