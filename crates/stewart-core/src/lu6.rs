@@ -363,6 +363,26 @@ mod tests {
         assert!(Cholesky6::new(&Matrix6::from_element(f64::NAN)).is_none());
     }
 
+    /// The AVX variants round as the portable ones do: the same bits.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn the_avx_variants_give_the_portable_bits() {
+        if !has_avx() {
+            return;
+        }
+        for a in matrices() {
+            let (mut p, mut v) = (Lu6::identity(), Lu6::identity());
+            // SAFETY: AVX is present (checked above); so below.
+            assert_eq!(p.factor_portable(&a), unsafe { v.factor_avx(&a) });
+            assert_eq!(p, v);
+            let b = Vector6::new(1.0, -2.0, 0.5, 3.0, -0.25, 0.75);
+            assert_eq!(p.solve_portable(&b), unsafe { p.solve_avx(&b) });
+            assert_eq!(p.solve_transpose_portable(&b), unsafe {
+                p.solve_transpose_avx(&b)
+            });
+        }
+    }
+
     #[test]
     fn a_singular_matrix_has_no_factorisation() {
         let mut a = matrices()[0];

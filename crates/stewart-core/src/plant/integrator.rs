@@ -476,3 +476,37 @@ pub(crate) fn multirate_period(
         disturbance_sum: dsum,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The stage derivative compiled for AVX rounds as the portable one does: the same bits.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn the_avx_derivative_gives_the_portable_bits() {
+        if !crate::lu6::has_avx() {
+            return;
+        }
+        for platform in [
+            Platform::default(),
+            Platform::default().with_ideal_actuators(),
+        ] {
+            for (pose, t) in crate::test_states::states() {
+                let d = platform.pose_dynamics(&pose).unwrap();
+                let s = Raw {
+                    p: pose.position,
+                    q: *crate::rotation::matrix_to_quaternion(&pose.rotation).quaternion(),
+                    t,
+                    i: Vector6::from_fn(|k, _| 0.1 * k as f64),
+                };
+                let u = Vector6::from_fn(|k, _| 3.0 - k as f64);
+                let v = Vector6::repeat(2.0);
+                let a = derivative_portable(&platform, &s, &d, &u, &v).unwrap();
+                // SAFETY: AVX is present (checked above).
+                let b = unsafe { derivative_avx(&platform, &s, &d, &u, &v) }.unwrap();
+                assert_eq!((a.p, a.q, a.t, a.i), (b.p, b.q, b.t, b.i));
+            }
+        }
+    }
+}
