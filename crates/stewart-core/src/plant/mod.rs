@@ -740,7 +740,15 @@ impl Plant {
         }
         // Commit the step only if the sensors can read the new state (forward kinematics of
         // the measured legs may fail); otherwise the plant keeps its last valid state.
-        let saved = (self.state, self.pose, self.tick, self.sensors.clone());
+        // Only a pose estimate (forward kinematics of the measured legs) can make the reading
+        // fail: the sensors' state is saved for that case only.
+        let can_fail = self.options.sensors.estimate_pose || self.model_geometry_differs;
+        let saved = (
+            self.state,
+            self.pose,
+            self.tick,
+            can_fail.then(|| self.sensors.clone()),
+        );
         self.state = new_state;
         self.pose = pose;
         std::mem::swap(&mut self.at_state, &mut self.at_next);
@@ -759,7 +767,11 @@ impl Plant {
                 Ok(m)
             }
             Err(e) => {
-                (self.state, self.pose, self.tick, self.sensors) = saved;
+                let sensors;
+                (self.state, self.pose, self.tick, sensors) = saved;
+                if let Some(sensors) = sensors {
+                    self.sensors = sensors;
+                }
                 std::mem::swap(&mut self.at_state, &mut self.at_next);
                 self.at_state_terms = saved_terms;
                 Err(e)
