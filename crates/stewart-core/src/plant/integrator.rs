@@ -179,6 +179,44 @@ fn rk4(
     first: Option<(&Pose, &PoseDynamics)>,
     ws: &mut PoseDynamics,
 ) -> Result<Raw> {
+    #[cfg(target_arch = "x86_64")]
+    if crate::lu6::has_avx() {
+        // SAFETY: the CPU has AVX (checked at run time); the same arithmetic either way.
+        return unsafe { rk4_avx(platform, s, t, h, forces, v, first, ws) };
+    }
+    rk4_portable(platform, s, t, h, forces, v, first, ws)
+}
+
+/// [`rk4`] compiled for AVX (no FMA: the same bits as the portable one).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn rk4_avx(
+    platform: &Platform,
+    s: &Raw,
+    t: f64,
+    h: f64,
+    forces: &mut ForceLaw<'_>,
+    v: &Vector6<f64>,
+    first: Option<(&Pose, &PoseDynamics)>,
+    ws: &mut PoseDynamics,
+) -> Result<Raw> {
+    rk4_portable(platform, s, t, h, forces, v, first, ws)
+}
+
+/// The body of [`rk4`], inlined into both variants.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn rk4_portable(
+    platform: &Platform,
+    s: &Raw,
+    t: f64,
+    h: f64,
+    forces: &mut ForceLaw<'_>,
+    v: &Vector6<f64>,
+    first: Option<(&Pose, &PoseDynamics)>,
+    ws: &mut PoseDynamics,
+) -> Result<Raw> {
     let mut stage = |tt: f64, x: &Raw, d: Option<(&Pose, &PoseDynamics)>| -> Result<Raw> {
         match d {
             Some((pose, d)) => {
