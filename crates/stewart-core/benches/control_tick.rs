@@ -44,7 +44,7 @@ impl Loop {
             measurement: Measurement {
                 time: 0.0,
                 q: Default::default(),
-                qdot: Default::default(),
+                qd: Default::default(),
                 pose: platform.home(),
                 current: Default::default(),
                 fk_iterations: 0,

@@ -23,7 +23,7 @@ pub struct ControlInput<'a> {
     /// Measured leg lengths `q` (m).
     pub q: Vector6<f64>,
     /// Measured leg rates `q̇` (m/s).
-    pub qdot: Vector6<f64>,
+    pub qd: Vector6<f64>,
     /// The reference `q_d, q̇_d, q̈_d`.
     pub reference: JointReference,
 }
@@ -48,9 +48,9 @@ impl ControlInput<'_> {
     /// viscous and rotor damping and the model's own dry friction (none unless the model's
     /// file has it).
     pub fn friction(&self) -> Vector6<f64> {
-        let viscous = self.qdot * (self.platform.legs.viscous_friction + self.rotor().1);
+        let viscous = self.qd * (self.platform.legs.viscous_friction + self.rotor().1);
         if self.platform.dry_friction().is_active() {
-            viscous + self.platform.friction_forces(&self.qdot)
+            viscous + self.platform.friction_forces(&self.qd)
         } else {
             viscous
         }
@@ -58,19 +58,19 @@ impl ControlInput<'_> {
 
     /// `C_q(q, q̇) y` (N), the Christoffel product.
     pub fn christoffel(&self, y: &Vector6<f64>) -> Vector6<f64> {
-        self.model.christoffel_product(self.platform, &self.qdot, y)
+        self.model.christoffel_product(self.platform, &self.qd, y)
     }
 
     /// `(M_q + J_r I) a + C_q(q, q̇) y` (N) in one pass (see
     /// [`JointDynamics::inertial_forces`]): the same as `mass_times(a) + christoffel(y)` up to
     /// rounding, with one solve with `Jᵀ` instead of two.
     pub fn inertial_forces(&self, a: &Vector6<f64>, y: &Vector6<f64>) -> Vector6<f64> {
-        self.model.inertial_forces(self.platform, &self.qdot, a, y) + a * self.rotor().0
+        self.model.inertial_forces(self.platform, &self.qd, a, y) + a * self.rotor().0
     }
 
     /// Tracking error `e = q − q_d` and its rate `ė = q̇ − q̇_d`.
     pub fn errors(&self) -> (Vector6<f64>, Vector6<f64>) {
-        (self.q - self.reference.q, self.qdot - self.reference.qd)
+        (self.q - self.reference.q, self.qd - self.reference.qd)
     }
 }
 
@@ -195,11 +195,11 @@ impl Controller for PdGravity {
     }
     fn force(&mut self, input: &ControlInput) -> Vector6<f64> {
         let e = input.q - input.reference.q;
-        input.model.gravity - self.kp.component_mul(&e) - self.kd.component_mul(&input.qdot)
+        input.model.gravity - self.kp.component_mul(&e) - self.kd.component_mul(&input.qd)
     }
     fn lyapunov(&self, input: &ControlInput) -> f64 {
         let e = input.q - input.reference.q;
-        0.5 * input.mass_quadratic(&input.qdot) + 0.5 * e.dot(&self.kp.component_mul(&e))
+        0.5 * input.mass_quadratic(&input.qd) + 0.5 * e.dot(&self.kp.component_mul(&e))
     }
     fn force_limit(&self) -> Option<f64> {
         self.force_limit
@@ -258,7 +258,7 @@ impl Controller for ComputedTorque {
         let (e, ed) = input.errors();
         let a = input.reference.qdd - self.kd.component_mul(&ed) - self.kp.component_mul(&e);
         input.mass_times(&a)
-            + input.model.coriolis(input.platform, &input.qdot)
+            + input.model.coriolis(input.platform, &input.qd)
             + input.model.gravity
             + input.friction()
     }

@@ -735,7 +735,7 @@ impl Platform {
                 platform: self,
                 model: &model,
                 q: *q,
-                qdot: *qd,
+                qd: *qd,
                 reference: JointReference {
                     q: *r,
                     qd: zero,
@@ -1090,7 +1090,7 @@ mod tests {
                     platform: &p,
                     model: &model,
                     q,
-                    qdot: qd,
+                    qd,
                     reference: JointReference {
                         q: q0,
                         qd: Vector6::zeros(),

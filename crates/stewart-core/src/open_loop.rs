@@ -157,7 +157,7 @@ mod tests {
             platform: p,
             model,
             q: Vector6::repeat(0.5),
-            qdot: Vector6::zeros(),
+            qd: Vector6::zeros(),
             reference: JointReference {
                 q: Vector6::repeat(0.5),
                 qd: Vector6::zeros(),

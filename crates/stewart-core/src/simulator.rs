@@ -47,7 +47,7 @@ pub fn check_command(
                 u[i],
                 i + 1,
                 measurement.q.as_slice(),
-                measurement.qdot.as_slice(),
+                measurement.qd.as_slice(),
                 reference.q.as_slice(),
                 reference.qd.as_slice(),
                 reference.qdd.as_slice()
@@ -112,7 +112,7 @@ pub fn control_with(
         platform,
         model,
         q: measurement.q,
-        qdot: measurement.qdot,
+        qd: measurement.qd,
         reference: *reference,
     };
     let v = controller.lyapunov(&input);
@@ -476,7 +476,7 @@ pub fn simulate_recorded(
             r.q.push(q);
             r.qd.push(qd);
             r.q_measured.push(meas.q);
-            r.qd_measured.push(meas.qdot);
+            r.qd_measured.push(meas.qd);
             r.force.push(u);
             r.current.push(state.current);
             r.voltage.push(voltage);
@@ -503,7 +503,7 @@ pub fn simulate_recorded(
                 let m = Measurement {
                     time: tt,
                     q: legs.length,
-                    qdot: legs.rates(twist),
+                    qd: legs.rates(twist),
                     pose: *pose,
                     current: Vector6::zeros(),
                     fk_iterations: 0,

@@ -126,7 +126,7 @@ fn with_input<R>(
     let input = ControlInput {
         platform: p,
         q: legs.length,
-        qdot: legs.rates(twist),
+        qd: legs.rates(twist),
         model: &model,
         reference: reference(p, traj, t),
     };
@@ -169,7 +169,7 @@ fn errors(
 ) -> (Vector6<f64>, Vector6<f64>, Vector6<f64>) {
     with_input(p, traj, &s.pose, &s.twist, s.time, |i| {
         let (e, ed) = i.errors();
-        (e, ed, i.qdot)
+        (e, ed, i.qd)
     })
 }
 

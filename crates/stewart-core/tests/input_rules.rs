@@ -43,7 +43,7 @@ fn a_non_finite_command_names_the_controller() {
     let m = Measurement {
         time: 0.0,
         q: legs.length,
-        qdot: Vector6::repeat(1e200),
+        qd: Vector6::repeat(1e200),
         pose: home,
         current: Vector6::zeros(),
         fk_iterations: 0,

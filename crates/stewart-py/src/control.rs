@@ -124,7 +124,7 @@ impl PyMeasurement {
             inner: Measurement {
                 time,
                 q: qv,
-                qdot: qd,
+                qd,
                 pose,
                 current: Vector6::zeros(),
                 fk_iterations: iterations,
@@ -145,7 +145,7 @@ impl PyMeasurement {
     /// Measured leg rates (m/s).
     #[getter]
     fn qd<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        py6(py, &self.inner.qdot)
+        py6(py, &self.inner.qd)
     }
     /// The pose the controller uses (true, or estimated by forward kinematics).
     #[getter]
@@ -175,7 +175,7 @@ impl PyMeasurement {
     fn twist<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let p = &self.platform.get().inner;
         let legs = p.inverse_kinematics(&self.inner.pose).py_err(py)?;
-        match legs.jacobian.lu().solve(&self.inner.qdot) {
+        match legs.jacobian.lu().solve(&self.inner.qd) {
             Some(t) if t.iter().all(|v| v.is_finite()) => Ok(py6(py, &t)),
             _ => Err(crate::errors::raise(
                 py,
@@ -393,7 +393,7 @@ impl PyController {
             platform: p,
             model: &model,
             q: measurement.inner.q,
-            qdot: measurement.inner.qdot,
+            qd: measurement.inner.qd,
             reference: r,
         };
         Ok(self.law.as_ref().lyapunov(&input))

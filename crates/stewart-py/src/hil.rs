@@ -465,7 +465,7 @@ pub fn hil_measurement(
         inner: Measurement {
             time,
             q: vec6(q, "q")?,
-            qdot: vec6(qd, "qd")?,
+            qd: vec6(qd, "qd")?,
             pose: Pose {
                 position: Vector3::from_column_slice(&pos),
                 rotation: Matrix3::from_row_slice(&rot),

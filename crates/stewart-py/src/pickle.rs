@@ -266,7 +266,7 @@ pub fn measurement_state<'py>(py: Python<'py>, m: &PyMeasurement) -> PyResult<Bo
         m.platform.clone_ref(py),
         x.time,
         v6(&x.q),
-        v6(&x.qdot),
+        v6(&x.qd),
         x.pose.position.as_slice().to_vec(),
         rot,
         v6(&x.current),
@@ -405,7 +405,7 @@ pub fn restore<'py>(
             let inner = Measurement {
                 time,
                 q: to_v6(py, q, "q")?,
-                qdot: to_v6(py, qdot, "qdot")?,
+                qd: to_v6(py, qdot, "qdot")?,
                 pose: Pose {
                     position: Vector3::from_column_slice(&position),
                     rotation: Matrix3::from_column_slice(&rot),

@@ -237,7 +237,7 @@ impl MeasurementPacket {
             flags: 0,
             fk_iterations: m.fk_iterations.min(u16::MAX as usize) as u16,
             q: m.q,
-            qd: m.qdot,
+            qd: m.qd,
             current: m.current,
             position: m.pose.position,
             rotation: m.pose.rotation,
@@ -249,7 +249,7 @@ impl MeasurementPacket {
         Measurement {
             time: self.time,
             q: self.q,
-            qdot: self.qd,
+            qd: self.qd,
             pose: Pose {
                 position: self.position,
                 rotation: self.rotation,

@@ -722,7 +722,7 @@ impl Core {
         r.q.push(q);
         r.qd.push(qd);
         r.q_measured.push(meas.q);
-        r.qd_measured.push(meas.qdot);
+        r.qd_measured.push(meas.qd);
         r.force.push(if self.kind == CommandKind::Force {
             u
         } else {

@@ -132,7 +132,7 @@ pub struct Measurement {
     /// Measured leg lengths (m).
     pub q: Vector6<f64>,
     /// Measured leg rates (m/s).
-    pub qdot: Vector6<f64>,
+    pub qd: Vector6<f64>,
     /// The pose the controller uses: true, or estimated from `q` by forward kinematics.
     pub pose: Pose,
     /// Armature currents (A); zero with ideal actuators.
@@ -245,7 +245,7 @@ impl SensorState {
         let m = self.sample(
             options, geometry, state, pose_true, legs, time, period, kappa_max, estimate,
         )?;
-        self.current = Some((time, m.q, m.qdot));
+        self.current = Some((time, m.q, m.qd));
         if !new_tick {
             self.line.pop_back();
         }
@@ -289,7 +289,7 @@ impl SensorState {
     ) -> Result<Measurement> {
         let pose_true = *pose_true;
         let mut q = legs.length;
-        let mut qdot = legs.rates(&state.twist);
+        let mut qd = legs.rates(&state.twist);
         let s = options;
         if s.length_noise > 0.0 {
             for x in q.iter_mut() {
@@ -297,7 +297,7 @@ impl SensorState {
             }
         }
         if s.rate_noise > 0.0 {
-            for x in qdot.iter_mut() {
+            for x in qd.iter_mut() {
                 *x += s.rate_noise * self.noise.gaussian();
             }
         }
@@ -308,7 +308,7 @@ impl SensorState {
             q += s.bias;
         }
         if s.rate_source == RateSource::Difference {
-            qdot = match self.previous {
+            qd = match self.previous {
                 None => Vector6::zeros(),
                 Some((q_prev, r_prev)) => {
                     let raw = (q - q_prev) / period;
@@ -347,7 +347,7 @@ impl SensorState {
             }
             let est_legs = platform.inverse_kinematics(&sol.pose)?;
             let twist = crate::lu6::Lu6::new(&est_legs.jacobian)
-                .map(|lu| lu.solve(&qdot))
+                .map(|lu| lu.solve(&qd))
                 .unwrap_or_else(Vector6::zeros);
             self.estimate = Some((sol.pose, twist));
             (sol.pose, sol.iterations)
@@ -357,7 +357,7 @@ impl SensorState {
         Ok(Measurement {
             time,
             q,
-            qdot,
+            qd,
             pose,
             current: state.current,
             fk_iterations,
