@@ -302,6 +302,25 @@ pub struct Summary {
 pub const CHECK_COLUMNS: usize = 46;
 /// Columns of one row of [`Checker::summary_into`]'s output.
 pub const SUMMARY_COLUMNS: usize = 5;
+/// Columns of one row of [`CheckColumns::values`].
+pub const CHECK_FLOAT_COLUMNS: usize = 40;
+
+/// The outputs of [`Checker::check_columns_into`] for N poses, each row-major: the numbers
+/// the Python API returns, written where they end up (no table to convert afterwards).
+#[derive(Debug)]
+pub struct CheckColumns<'a> {
+    /// N × [`CHECK_FLOAT_COLUMNS`]: lengths, stroke margins, base angles, base margins,
+    /// platform angles, platform margins (six each), clearance, κ, κ margin, relative margin.
+    pub values: &'a mut [f64],
+    /// N × 2: the legs (1 to 6) of the smallest clearance.
+    pub pair: &'a mut [i64],
+    /// N: the binding limit's code.
+    pub binding: &'a mut [i64],
+    /// N × 2: the binding leg and the second leg of an interfering pair.
+    pub binding_legs: &'a mut [i64],
+    /// N: every limit holds.
+    pub reachable: &'a mut [bool],
+}
 
 /// The limits of a platform resolved for fast checking (default axes computed once).
 #[derive(Debug, Clone)]
@@ -335,6 +354,11 @@ const PAIRS: [(usize, usize); 15] = [
     (3, 5),
     (4, 5),
 ];
+
+/// The indices into [`PAIRS`] in the order [`Checker::min_clearance`] visits them: first the
+/// pairs of neighbouring legs (which share a corner of the base or of the platform on a
+/// hexapod, and so hold the smallest clearance), then the rest, which a bound mostly settles.
+const PAIR_ORDER: [usize; 15] = [0, 5, 9, 12, 14, 4, 1, 2, 3, 6, 7, 8, 10, 11, 13];
 
 /// Leg vectors `l_i`, unit vectors `n_i`, lengths `L_i` and the pose.
 pub(crate) type LegState = ([Vector3<f64>; 6], [Vector3<f64>; 6], [f64; 6], Pose);
@@ -553,6 +577,55 @@ impl<'a> Checker<'a> {
         jd
     }
 
+    /// The smallest leg–leg clearance `d − 2r` over the 15 pairs and its pair of legs (1 to
+    /// 6): the first pair in [`PAIRS`] order on a tie, as a plain scan of the pairs finds.
+    ///
+    /// Only the minimum must be exact. A pair whose legs' bounding boxes are further apart
+    /// than the smallest distance found so far cannot hold it (the box distance is a lower
+    /// bound of the segment distance), so its exact distance is skipped. The comparison
+    /// keeps a relative margin of 1e-12, far above the rounding of either distance, so a
+    /// skipped pair is always strictly further.
+    #[inline]
+    fn min_clearance(&self, l: &[Vector3<f64>; 6], r: f64) -> (f64, usize, usize) {
+        let b = &self.platform.base_joints;
+        let mut top = [Vector3::zeros(); 6];
+        let mut lo = [Vector3::zeros(); 6];
+        let mut hi = [Vector3::zeros(); 6];
+        for i in 0..6 {
+            top[i] = b[i] + l[i];
+            lo[i] = b[i].inf(&top[i]);
+            hi[i] = b[i].sup(&top[i]);
+        }
+        // (clearance, index into PAIRS)
+        let mut best = (f64::INFINITY, usize::MAX);
+        for &k in PAIR_ORDER.iter() {
+            let (i, j) = PAIRS[k];
+            if best.1 != usize::MAX {
+                let mut gap2 = 0.0;
+                for a in 0..3 {
+                    let g = (lo[j][a] - hi[i][a]).max(lo[i][a] - hi[j][a]);
+                    if g > 0.0 {
+                        gap2 += g * g;
+                    }
+                }
+                let reach = (best.0 + 2.0 * r).max(0.0) * (1.0 + 1e-12);
+                if gap2 > reach * reach {
+                    continue;
+                }
+            }
+            let (d, _, _) = segment_distance(&b[i], &top[i], &b[j], &top[j]);
+            let clear = d - 2.0 * r;
+            if clear < best.0 || (clear == best.0 && k < best.1) {
+                best = (clear, k);
+            }
+        }
+        match PAIRS.get(best.1) {
+            Some(&(i, j)) => (best.0, i + 1, j + 1),
+            // Only when every distance is NaN; a plain scan keeps no pair then either.
+            None => (f64::INFINITY, 0, 0),
+        }
+    }
+
     fn kappa_relative(&self, kappa: f64) -> f64 {
         (self.ln_kappa_max - kappa.ln()) / self.ln_kappa_max
     }
@@ -607,15 +680,9 @@ impl<'a> Checker<'a> {
             }
         }
         if let Some(r) = self.leg_radius {
-            let b = &p.base_joints;
-            for &(i, j) in PAIRS.iter() {
-                let (d, _, _) = segment_distance(&b[i], &(b[i] + l[i]), &b[j], &(b[j] + l[j]));
-                let clear = d - 2.0 * r;
-                if clear < c.clearance {
-                    c.clearance = clear;
-                    c.pair = (i + 1, j + 1);
-                }
-            }
+            let (clear, a, b) = self.min_clearance(&l, r);
+            c.clearance = clear;
+            c.pair = (a, b);
             offer(
                 &mut best,
                 c.clearance / self.half_stroke,
@@ -657,14 +724,7 @@ impl<'a> Checker<'a> {
             }
         }
         if let Some(r) = self.leg_radius {
-            let b = &p.base_joints;
-            let mut clear = (f64::INFINITY, 0, 0);
-            for &(i, j) in PAIRS.iter() {
-                let (d, _, _) = segment_distance(&b[i], &(b[i] + l[i]), &b[j], &(b[j] + l[j]));
-                if d - 2.0 * r < clear.0 {
-                    clear = (d - 2.0 * r, i + 1, j + 1);
-                }
-            }
+            let clear = self.min_clearance(&l, r);
             offer(
                 &mut best,
                 clear.0 / self.half_stroke,
@@ -723,6 +783,56 @@ impl<'a> Checker<'a> {
         })
     }
 
+    /// Every margin of N poses (`poses`: N rows of six) into `out`, whose slices must hold N
+    /// rows each; parallel in chunks of rows, each chunk writing its own rows in place.
+    pub fn check_columns_into(&self, poses: &[f64], out: CheckColumns<'_>) -> Result<()> {
+        let n = poses.len() / 6;
+        validate_poses(poses)?;
+        if out.values.len() != n * CHECK_FLOAT_COLUMNS
+            || out.pair.len() != 2 * n
+            || out.binding.len() != n
+            || out.binding_legs.len() != 2 * n
+            || out.reachable.len() != n
+        {
+            return Err(Error::input(
+                "out",
+                format!("the output arrays do not hold {n} rows"),
+            ));
+        }
+        const CHUNK: usize = 256;
+        const W: usize = CHECK_FLOAT_COLUMNS;
+        out.values
+            .par_chunks_mut(W * CHUNK)
+            .zip(out.pair.par_chunks_mut(2 * CHUNK))
+            .zip(out.binding.par_chunks_mut(CHUNK))
+            .zip(out.binding_legs.par_chunks_mut(2 * CHUNK))
+            .zip(out.reachable.par_chunks_mut(CHUNK))
+            .zip(poses.par_chunks(6 * CHUNK))
+            .for_each(|(((((v, pair), binding), legs), reachable), x)| {
+                for (k, x) in x.chunks_exact(6).enumerate() {
+                    let c = self.check(&Vector6::from_column_slice(x));
+                    let row = &mut v[k * W..(k + 1) * W];
+                    row[0..6].copy_from_slice(&c.lengths);
+                    row[6..12].copy_from_slice(&c.stroke_margin);
+                    row[12..18].copy_from_slice(&c.base_angle);
+                    row[18..24].copy_from_slice(&c.base_margin);
+                    row[24..30].copy_from_slice(&c.platform_angle);
+                    row[30..36].copy_from_slice(&c.platform_margin);
+                    row[36] = c.clearance;
+                    row[37] = c.kappa;
+                    row[38] = c.kappa_margin;
+                    row[39] = c.relative_margin;
+                    pair[2 * k] = c.pair.0 as i64;
+                    pair[2 * k + 1] = c.pair.1 as i64;
+                    binding[k] = c.binding as i64;
+                    legs[2 * k] = c.binding_leg as i64;
+                    legs[2 * k + 1] = c.binding_leg2 as i64;
+                    reachable[k] = c.reachable();
+                }
+            });
+        Ok(())
+    }
+
     /// Writes [`SUMMARY_COLUMNS`] numbers per pose: reachable (0/1), binding code, binding
     /// leg, second leg, relative margin. Parallel.
     pub fn summary_into(&self, poses: &[f64], out: &mut [f64]) -> Result<()> {
@@ -735,23 +845,13 @@ impl<'a> Checker<'a> {
     where
         F: Fn(&Vector6<f64>, &mut [f64]) + Sync,
     {
-        if poses.len() % 6 != 0 || out.len() != poses.len() / 6 * width {
+        if out.len() != poses.len() / 6 * width {
             return Err(Error::input(
-                "poses",
-                format!("{} numbers are not rows of six", poses.len()),
+                "out",
+                format!("expected {} numbers", poses.len() / 6 * width),
             ));
         }
-        if let Some(i) = poses.iter().position(|v| !v.is_finite()) {
-            return Err(Error::input(
-                "poses",
-                format!(
-                    "row {} column {} is {} (must be finite)",
-                    i / 6,
-                    i % 6,
-                    poses[i]
-                ),
-            ));
-        }
+        validate_poses(poses)?;
         const CHUNK: usize = 256;
         out.par_chunks_mut(width * CHUNK)
             .zip(poses.par_chunks(6 * CHUNK))
@@ -762,6 +862,28 @@ impl<'a> Checker<'a> {
             });
         Ok(())
     }
+}
+
+/// Refuses poses that are not rows of six finite numbers, naming the first bad one.
+fn validate_poses(poses: &[f64]) -> Result<()> {
+    if poses.len() % 6 != 0 {
+        return Err(Error::input(
+            "poses",
+            format!("{} numbers are not rows of six", poses.len()),
+        ));
+    }
+    if let Some(i) = poses.iter().position(|v| !v.is_finite()) {
+        return Err(Error::input(
+            "poses",
+            format!(
+                "row {} column {} is {} (must be finite)",
+                i / 6,
+                i % 6,
+                poses[i]
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// Runs `f` on a rayon pool of `threads` threads (`None`: the global pool).
@@ -965,6 +1087,46 @@ mod tests {
             assert_eq!(row[39], c.kappa);
             assert_eq!(row[45] == 1.0, c.reachable());
         }
+        // The column outputs hold the same numbers as the table.
+        let n = xs.len();
+        let (mut values, mut pair, mut binding, mut legs, mut reachable) = (
+            vec![0.0; n * CHECK_FLOAT_COLUMNS],
+            vec![0i64; 2 * n],
+            vec![0i64; n],
+            vec![0i64; 2 * n],
+            vec![false; n],
+        );
+        let cols = CheckColumns {
+            values: &mut values,
+            pair: &mut pair,
+            binding: &mut binding,
+            binding_legs: &mut legs,
+            reachable: &mut reachable,
+        };
+        ch.check_columns_into(&flat, cols).unwrap();
+        for (k, row) in out.chunks_exact(CHECK_COLUMNS).enumerate() {
+            let v = &values[k * CHECK_FLOAT_COLUMNS..(k + 1) * CHECK_FLOAT_COLUMNS];
+            assert_eq!(&v[..37], &row[..37]);
+            assert_eq!(&v[37..], &[row[39], row[40], row[44]]);
+            assert_eq!(
+                [pair[2 * k], pair[2 * k + 1]],
+                [row[37] as i64, row[38] as i64]
+            );
+            assert_eq!(binding[k], row[41] as i64);
+            assert_eq!(
+                [legs[2 * k], legs[2 * k + 1]],
+                [row[42] as i64, row[43] as i64]
+            );
+            assert_eq!(reachable[k], row[45] == 1.0);
+        }
+        let short = CheckColumns {
+            values: &mut values[..CHECK_FLOAT_COLUMNS],
+            pair: &mut pair,
+            binding: &mut binding,
+            binding_legs: &mut legs,
+            reachable: &mut reachable,
+        };
+        assert!(ch.check_columns_into(&flat, short).is_err());
         let mut bad = flat.clone();
         bad[13] = f64::NAN;
         let err = ch.check_into(&bad, &mut out).unwrap_err().to_string();
