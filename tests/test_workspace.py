@@ -354,3 +354,18 @@ def test_report_section_places_case1_inside_and_a_far_target_outside():
     far = sc.platform.home_pose + 1.5 * (target - sc.platform.home_pose)
     text = "\n".join(ws.report_section(sc.platform, far, "far")[0])
     assert "lies **outside**" in text and "mm short" in text
+
+
+def test_check_poses_reads_any_memory_layout_alike():
+    # C order is read in place, other layouts are converted: the numbers are the same.
+    p = limited()
+    rng = np.random.default_rng(3)
+    x = p.home_pose + rng.uniform(-1, 1, (50, 6)) * np.array([0.04] * 3 + [0.2] * 3)
+    c = p.check_poses(x)
+    for other in (np.asfortranarray(x), np.repeat(x, 2, axis=0)[::2], x.tolist()):
+        o = p.check_poses(other)
+        for name in ("lengths", "base_angle", "clearance", "kappa", "pair", "binding_pair"):
+            np.testing.assert_array_equal(getattr(o, name), getattr(c, name), err_msg=name)
+        np.testing.assert_array_equal(o.reachable, c.reachable)
+    assert c.pair.dtype == np.int64 and c.binding.dtype == np.int64
+    assert c.reachable.dtype == bool and c.binding_leg.shape == (50,)

@@ -67,29 +67,37 @@ class PoseChecks:
         return 1 if self.reachable.ndim == 0 else len(self.reachable)
 
 
-def _pose_checks(table: np.ndarray, batched: bool) -> PoseChecks:
-    """Named views of the core's (N, 46) table."""
-    t = table
+def _pose_checks(
+    values: np.ndarray,
+    pair: np.ndarray,
+    binding: np.ndarray,
+    legs: np.ndarray,
+    reachable: np.ndarray,
+    batched: bool,
+) -> PoseChecks:
+    """Named views of the core's outputs: the (N, 40) float table, the (N, 2) leg pairs, the
+    (N,) binding codes, the (N, 2) binding legs and the (N,) reachable flags."""
+    t = values
 
-    def legs(k: int) -> np.ndarray:
+    def legs6(k: int) -> np.ndarray:
         return t[:, k : k + 6]
 
     checks = PoseChecks(
-        lengths=legs(0),
-        stroke_margin=legs(6),
-        base_angle=legs(12),
-        base_margin=legs(18),
-        platform_angle=legs(24),
-        platform_margin=legs(30),
+        lengths=legs6(0),
+        stroke_margin=legs6(6),
+        base_angle=legs6(12),
+        base_margin=legs6(18),
+        platform_angle=legs6(24),
+        platform_margin=legs6(30),
         clearance=t[:, 36],
-        pair=t[:, 37:39].astype(np.int64),
-        kappa=t[:, 39],
-        kappa_margin=t[:, 40],
-        binding=t[:, 41].astype(np.int64),
-        binding_leg=t[:, 42].astype(np.int64),
-        binding_pair=t[:, 42:44].astype(np.int64),
-        relative_margin=t[:, 44],
-        reachable=t[:, 45] == 1.0,
+        pair=pair,
+        kappa=t[:, 37],
+        kappa_margin=t[:, 38],
+        binding=binding,
+        binding_leg=legs[:, 0],
+        binding_pair=legs,
+        relative_margin=t[:, 39],
+        reachable=reachable,
     )
     if batched:
         return checks

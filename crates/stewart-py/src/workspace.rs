@@ -4,12 +4,12 @@
 
 use nalgebra::{Vector3, Vector6};
 use numpy::ndarray::Array2;
-use numpy::{IntoPyArray, PyArray2, PyArrayMethods};
+use numpy::{IntoPyArray, PyArray2, PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use stewart_core::workspace::{
-    check_memory, with_threads, Grid, GridAxis, RayHit, WorkspaceKind, CHECK_COLUMNS,
-    SUMMARY_COLUMNS,
+    check_memory, with_threads, CheckColumns, Grid, GridAxis, RayHit, WorkspaceKind,
+    CHECK_FLOAT_COLUMNS, SUMMARY_COLUMNS,
 };
 use stewart_core::{Checker, Platform};
 
@@ -29,10 +29,15 @@ fn threads_arg(py: Python<'_>, threads: Option<usize>) -> PyResult<Option<usize>
     Ok(threads)
 }
 
-/// Bytes per pose of a full check (the input row, the output row).
-const CHECK_BYTES: usize = (CHECK_COLUMNS + 6) * 8;
+/// Bytes per pose of a full check: the input row and the outputs (40 floats, five integers,
+/// a flag).
+const CHECK_BYTES: usize = (CHECK_FLOAT_COLUMNS + 6 + 5) * 8 + 1;
 
 /// `Platform.check_poses`: every margin of N poses as `stewart.workspace.PoseChecks`.
+///
+/// A C-contiguous float64 array is read in place (no copy); the outputs are allocated by Rust
+/// and handed to NumPy without a copy, and the worker threads write every output where it ends
+/// up, so nothing is converted after the loop.
 pub fn check_poses<'py>(
     py: Python<'py>,
     platform: &PyPlatform,
@@ -56,20 +61,54 @@ pub fn check_poses<'py>(
         }
     };
     check_memory("poses", n, CHECK_BYTES, max_memory).py_err(py)?;
-    let (values, _) = floats(poses, "poses")?;
-    let out = PyArray2::<f64>::zeros(py, [n, CHECK_COLUMNS], false);
+    let mut values = vec![0.0f64; n * CHECK_FLOAT_COLUMNS];
+    let mut pair = vec![0i64; 2 * n];
+    let mut binding = vec![0i64; n];
+    let mut legs = vec![0i64; 2 * n];
+    let mut reachable = vec![false; n];
     {
-        let mut rw = out.readwrite();
-        let slice = rw
-            .as_slice_mut()
-            .map_err(|e| input_error(py, "out", e.to_string()))?;
-        py.detach(|| with_threads(threads, || ch.check_into(&values, slice)))
-            .py_err(py)?
-            .py_err(py)?;
+        let out = CheckColumns {
+            values: &mut values,
+            pair: &mut pair,
+            binding: &mut binding,
+            binding_legs: &mut legs,
+            reachable: &mut reachable,
+        };
+        // In place only when the rows lie one after the other (C order); `as_slice` would also
+        // take a Fortran-ordered array, whose flat order is not rows of six.
+        let array = poses
+            .cast::<PyArrayDyn<f64>>()
+            .ok()
+            .filter(|a| a.is_c_contiguous());
+        let view = match array {
+            Some(a) => Some(
+                a.try_readonly()
+                    .map_err(|e| input_error(py, "poses", format!("cannot be read ({e})")))?,
+            ),
+            None => None,
+        };
+        match view.as_ref().and_then(|v| v.as_slice().ok()) {
+            Some(x) => py.detach(|| with_threads(threads, || ch.check_columns_into(x, out))),
+            None => {
+                let (x, _) = floats(poses, "poses")?;
+                py.detach(|| with_threads(threads, || ch.check_columns_into(&x, out)))
+            }
+        }
+        .py_err(py)?
+        .py_err(py)?;
     }
+    let rows = |v: Vec<i64>| Array2::from_shape_vec((n, 2), v).expect("two columns");
+    let values = Array2::from_shape_vec((n, CHECK_FLOAT_COLUMNS), values).expect("rows");
     py.import("stewart.workspace")?
         .getattr("_pose_checks")?
-        .call1((out, shape.len() == 2))
+        .call1((
+            values.into_pyarray(py),
+            rows(pair).into_pyarray(py),
+            binding.into_pyarray(py),
+            rows(legs).into_pyarray(py),
+            reachable.into_pyarray(py),
+            shape.len() == 2,
+        ))
 }
 
 /// The shape of an array-like without converting its values when it is already an array.
