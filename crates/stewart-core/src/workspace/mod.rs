@@ -376,10 +376,29 @@ fn angle_between(a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
     a.cross(b).norm().atan2(a.dot(b))
 }
 
+/// The pairs of columns of one Jacobi sweep, in five rounds of three disjoint pairs (a
+/// round-robin tournament): the three rotations of a round touch different columns, so they do
+/// not wait on each other and the processor overlaps their divisions and square roots.
+const SWEEP: [[(usize, usize); 3]; 5] = [
+    [(0, 1), (2, 3), (4, 5)],
+    [(0, 2), (1, 4), (3, 5)],
+    [(0, 3), (1, 5), (2, 4)],
+    [(0, 4), (1, 3), (2, 5)],
+    [(0, 5), (1, 2), (3, 4)],
+];
+
+#[inline(always)]
+fn dot6(a: &[f64; 6], b: &[f64; 6]) -> f64 {
+    (a[0] * b[0] + a[1] * b[1]) + (a[2] * b[2] + a[3] * b[3]) + (a[4] * b[4] + a[5] * b[5])
+}
+
 /// The scaled condition number `σ_max / σ_min` of `J D` by one-sided (Hestenes) Jacobi on its
-/// columns: rotations orthogonalise the columns pairwise until every pair is orthogonal to
-/// rounding, and the singular values are then the column norms. Working on `J D` itself (not
-/// on `(J D)ᵀ J D`) keeps the small singular value accurate to rounding relative to itself.
+/// columns: rotations orthogonalise the columns pairwise until, in one whole sweep, every pair
+/// is orthogonal to rounding (`|c_p · c_q| ≤ ε |c_p| |c_q|`), and the singular values are then
+/// the column norms. Working on `J D` itself (not on `(J D)ᵀ J D`) keeps the small singular
+/// value accurate to rounding relative to itself. The columns of `J D` have norms of order 1
+/// (unit leg directions and moment arms over the platform radius), far from overflow of the
+/// fourth powers in the rotation angle.
 fn kappa_of(jd: &Matrix6<f64>) -> f64 {
     let mut c = [[0.0f64; 6]; 6]; // c[k] = column k
     for (k, col) in c.iter_mut().enumerate() {
@@ -387,31 +406,29 @@ fn kappa_of(jd: &Matrix6<f64>) -> f64 {
             *v = jd[(i, k)];
         }
     }
-    let dot = |a: &[f64; 6], b: &[f64; 6]| -> f64 { a.iter().zip(b).map(|(x, y)| x * y).sum() };
     let mut norm2 = [0.0f64; 6];
     for _sweep in 0..40 {
         for k in 0..6 {
-            norm2[k] = dot(&c[k], &c[k]);
+            norm2[k] = dot6(&c[k], &c[k]);
         }
         let mut rotated = false;
-        for p in 0..5 {
-            for q in (p + 1)..6 {
+        for round in &SWEEP {
+            for &(p, q) in round {
                 let (a, b) = (norm2[p], norm2[q]);
-                let g = dot(&c[p], &c[q]);
+                let g = dot6(&c[p], &c[q]);
                 if g.abs() <= f64::EPSILON * (a * b).sqrt() || g == 0.0 {
                     continue;
                 }
                 rotated = true;
-                let zeta = (b - a) / (2.0 * g);
-                let t = zeta.signum() / (zeta.abs() + (1.0 + zeta * zeta).sqrt());
+                // tan θ of the rotation that zeroes g, the smaller root of t² + 2ζt − 1 with
+                // ζ = (b − a) / 2g, written with one division: t = sgn(ζ) / (|ζ| + √(1 + ζ²)).
+                let d = b - a;
+                let two_g = if d >= 0.0 { 2.0 * g } else { -2.0 * g };
+                let t = two_g / (d.abs() + (d * d + 4.0 * g * g).sqrt());
                 let cs = 1.0 / (1.0 + t * t).sqrt();
                 let sn = cs * t;
-                let (cp, cq) = if p < q {
-                    let (lo, hi) = c.split_at_mut(q);
-                    (&mut lo[p], &mut hi[0])
-                } else {
-                    unreachable!()
-                };
+                let (lo, hi) = c.split_at_mut(q);
+                let (cp, cq) = (&mut lo[p], &mut hi[0]);
                 for i in 0..6 {
                     let (x, y) = (cp[i], cq[i]);
                     cp[i] = cs * x - sn * y;
@@ -428,7 +445,7 @@ fn kappa_of(jd: &Matrix6<f64>) -> f64 {
     let mut max = 0.0f64;
     let mut min = f64::INFINITY;
     for col in &c {
-        let n2 = dot(col, col);
+        let n2 = dot6(col, col);
         max = max.max(n2);
         min = min.min(n2);
     }
