@@ -7,10 +7,10 @@
 //! valgrind --tool=callgrind target/release/examples/workspace_count 10000 full
 //! ```
 //!
-//! The difference of the two totals over 10 000 is the cost of one pose (`full`: every margin;
-//! `summary`: reachable and binding only).
+//! The difference of the two totals over 10 000 is the cost of one pose (`full`: every margin,
+//! as `Platform.check_poses` computes them; `summary`: reachable and binding only, as the maps).
 
-use stewart_core::workspace::{with_threads, CHECK_COLUMNS, SUMMARY_COLUMNS};
+use stewart_core::workspace::{with_threads, CheckColumns, CHECK_FLOAT_COLUMNS, SUMMARY_COLUMNS};
 use stewart_core::{Checker, Platform};
 
 fn main() {
@@ -36,19 +36,35 @@ fn main() {
             x.push(p.home_pose[d] + half * next());
         }
     }
-    let width = if full { CHECK_COLUMNS } else { SUMMARY_COLUMNS };
-    let mut out = vec![0.0; n * width];
+    // `full` runs what `Platform.check_poses` runs: every margin into the column outputs.
+    let mut values = vec![0.0; if full { n * CHECK_FLOAT_COLUMNS } else { 0 }];
+    let mut pair = vec![0i64; if full { 2 * n } else { 0 }];
+    let mut binding = vec![0i64; if full { n } else { 0 }];
+    let mut legs = vec![0i64; if full { 2 * n } else { 0 }];
+    let mut flags = vec![false; if full { n } else { 0 }];
+    let mut out = vec![0.0; if full { 0 } else { n * SUMMARY_COLUMNS }];
     with_threads(Some(1), || {
         if full {
-            checker.check_into(&x, &mut out)
+            let cols = CheckColumns {
+                values: &mut values,
+                pair: &mut pair,
+                binding: &mut binding,
+                binding_legs: &mut legs,
+                reachable: &mut flags,
+            };
+            checker.check_columns_into(&x, cols)
         } else {
             checker.summary_into(&x, &mut out)
         }
     })
     .expect("one thread")
     .expect("finite poses");
-    // The reachable flag: the last column of a full row, the first of a summary.
-    let col = if full { CHECK_COLUMNS - 1 } else { 0 };
-    let reachable = out.chunks_exact(width).filter(|r| r[col] == 1.0).count();
+    let reachable = if full {
+        flags.iter().filter(|r| **r).count()
+    } else {
+        out.chunks_exact(SUMMARY_COLUMNS)
+            .filter(|r| r[0] == 1.0)
+            .count()
+    };
     println!("{n} poses, {reachable} reachable");
 }

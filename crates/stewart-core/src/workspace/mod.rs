@@ -376,6 +376,9 @@ fn angle_between(a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
     a.cross(b).norm().atan2(a.dot(b))
 }
 
+/// Poses whose κ [`Checker::check_columns_into`] computes together ([`kappa_lanes`]).
+const KAPPA_LANES: usize = 8;
+
 /// The pairs of columns of one Jacobi sweep, in five rounds of three disjoint pairs (a
 /// round-robin tournament): the three rotations of a round touch different columns, so they do
 /// not wait on each other and the processor overlaps their divisions and square roots.
@@ -454,6 +457,101 @@ fn kappa_of(jd: &Matrix6<f64>) -> f64 {
     } else {
         f64::INFINITY
     }
+}
+
+/// [`kappa_of`] of `N` matrices at once, in lockstep: the same operations on each, so the
+/// results are bit for bit those of [`kappa_of`], but the `N` independent rotation chains
+/// fill the processor's pipelines (and its vector lanes) where one chain would wait on its
+/// divisions and square roots. A pair that is already orthogonal to rounding is rotated by
+/// the identity (`cos = 1`, `sin = 0`, which leaves every number unchanged), and the sweeps
+/// go on until no matrix rotates.
+// Index loops over lanes read more plainly than iterator chains here.
+#[allow(clippy::needless_range_loop)]
+#[inline(always)]
+fn kappa_lanes<const N: usize>(jd: &[Matrix6<f64>; N]) -> [f64; N] {
+    // c[k][i][m]: column k, row i, matrix m.
+    let mut c = [[[0.0f64; N]; 6]; 6];
+    for k in 0..6 {
+        for i in 0..6 {
+            for m in 0..N {
+                c[k][i][m] = jd[m][(i, k)];
+            }
+        }
+    }
+    let dot = |x: &[[f64; N]; 6], y: &[[f64; N]; 6]| -> [f64; N] {
+        std::array::from_fn(|m| {
+            (x[0][m] * y[0][m] + x[1][m] * y[1][m])
+                + (x[2][m] * y[2][m] + x[3][m] * y[3][m])
+                + (x[4][m] * y[4][m] + x[5][m] * y[5][m])
+        })
+    };
+    let mut norm2 = [[0.0f64; N]; 6];
+    for _sweep in 0..40 {
+        for k in 0..6 {
+            norm2[k] = dot(&c[k], &c[k]);
+        }
+        let mut rotated = false;
+        for round in &SWEEP {
+            for &(p, q) in round {
+                let g = dot(&c[p], &c[q]);
+                let mut cs = [1.0f64; N];
+                let mut sn = [0.0f64; N];
+                let mut tg = [0.0f64; N];
+                let mut any = false;
+                // Branch-free over the lanes (so they vectorise): a lane that does not rotate
+                // takes t = 0, that is cos = 1 and sin = 0 exactly.
+                for m in 0..N {
+                    let (a, b) = (norm2[p][m], norm2[q][m]);
+                    let gm = g[m];
+                    let skip = gm.abs() <= f64::EPSILON * (a * b).sqrt() || gm == 0.0;
+                    any |= !skip;
+                    let d = b - a;
+                    let two_g = if d >= 0.0 { 2.0 * gm } else { -2.0 * gm };
+                    let t = two_g / (d.abs() + (d * d + 4.0 * gm * gm).sqrt());
+                    let t = if skip { 0.0 } else { t };
+                    cs[m] = 1.0 / (1.0 + t * t).sqrt();
+                    sn[m] = cs[m] * t;
+                    tg[m] = t * gm;
+                }
+                if !any {
+                    continue;
+                }
+                rotated = true;
+                let (lo, hi) = c.split_at_mut(q);
+                let (cp, cq) = (&mut lo[p], &mut hi[0]);
+                for i in 0..6 {
+                    for m in 0..N {
+                        let (x, y) = (cp[i][m], cq[i][m]);
+                        cp[i][m] = cs[m] * x - sn[m] * y;
+                        cq[i][m] = sn[m] * x + cs[m] * y;
+                    }
+                }
+                for m in 0..N {
+                    norm2[p][m] -= tg[m];
+                    norm2[q][m] += tg[m];
+                }
+            }
+        }
+        if !rotated {
+            break;
+        }
+    }
+    std::array::from_fn(|m| {
+        let mut max = 0.0f64;
+        let mut min = f64::INFINITY;
+        for col in &c {
+            let n2 = (col[0][m] * col[0][m] + col[1][m] * col[1][m])
+                + (col[2][m] * col[2][m] + col[3][m] * col[3][m])
+                + (col[4][m] * col[4][m] + col[5][m] * col[5][m]);
+            max = max.max(n2);
+            min = min.min(n2);
+        }
+        if min > 0.0 && min.is_finite() {
+            (max / min).sqrt()
+        } else {
+            f64::INFINITY
+        }
+    })
 }
 
 /// Whether `κ(J D) < k` is certain, from the Gram matrix `G = (J D)ᵀ J D` alone: with `u` an
@@ -649,6 +747,47 @@ impl<'a> Checker<'a> {
 
     /// Every margin of the pose `x = [px, py, pz, roll, pitch, yaw]`.
     pub fn check(&self, x: &Vector6<f64>) -> PoseCheck {
+        let (c, best, jd) = self.check_but_kappa(x);
+        self.with_kappa(c, best, kappa_of(&jd))
+    }
+
+    /// [`Checker::check`] of `N` poses, their κ computed together ([`kappa_lanes`]): the same
+    /// numbers, faster.
+    #[inline(always)]
+    fn check_lanes<const N: usize>(&self, x: &[Vector6<f64>; N]) -> [PoseCheck; N] {
+        let parts: [_; N] = std::array::from_fn(|m| self.check_but_kappa(&x[m]));
+        let jd: [Matrix6<f64>; N] = std::array::from_fn(|m| parts[m].2);
+        let kappa = kappa_lanes(&jd);
+        std::array::from_fn(|m| self.with_kappa(parts[m].0, parts[m].1, kappa[m]))
+    }
+
+    /// Adds κ, its margin and the binding limit to a check of every other limit.
+    #[inline]
+    fn with_kappa(
+        &self,
+        mut c: PoseCheck,
+        mut best: (f64, Limit, usize, usize),
+        kappa: f64,
+    ) -> PoseCheck {
+        c.kappa = kappa;
+        c.kappa_margin = self.kappa_max - c.kappa;
+        offer(
+            &mut best,
+            self.kappa_relative(c.kappa),
+            Limit::Conditioning,
+            0,
+            0,
+        );
+        (c.relative_margin, c.binding, c.binding_leg, c.binding_leg2) = best;
+        c
+    }
+
+    /// Every margin but κ's, the smallest relative margin so far and the scaled Jacobian.
+    #[inline]
+    fn check_but_kappa(
+        &self,
+        x: &Vector6<f64>,
+    ) -> (PoseCheck, (f64, Limit, usize, usize), Matrix6<f64>) {
         let (l, n, len, pose) = self.legs(x);
         let p = self.platform;
         let (lo, hi) = (p.legs.stroke_min, p.legs.stroke_max);
@@ -708,17 +847,8 @@ impl<'a> Checker<'a> {
                 c.pair.1,
             );
         }
-        c.kappa = kappa_of(&self.scaled_jacobian(&pose, &n));
-        c.kappa_margin = self.kappa_max - c.kappa;
-        offer(
-            &mut best,
-            self.kappa_relative(c.kappa),
-            Limit::Conditioning,
-            0,
-            0,
-        );
-        (c.relative_margin, c.binding, c.binding_leg, c.binding_leg2) = best;
-        c
+        let jd = self.scaled_jacobian(&pose, &n);
+        (c, best, jd)
     }
 
     /// Whether the pose is reachable and which limit binds. κ is computed exactly only when
@@ -825,29 +955,57 @@ impl<'a> Checker<'a> {
             .zip(out.binding_legs.par_chunks_mut(2 * CHUNK))
             .zip(out.reachable.par_chunks_mut(CHUNK))
             .zip(poses.par_chunks(6 * CHUNK))
-            .for_each(|(((((v, pair), binding), legs), reachable), x)| {
-                for (k, x) in x.chunks_exact(6).enumerate() {
-                    let c = self.check(&Vector6::from_column_slice(x));
-                    let row = &mut v[k * W..(k + 1) * W];
-                    row[0..6].copy_from_slice(&c.lengths);
-                    row[6..12].copy_from_slice(&c.stroke_margin);
-                    row[12..18].copy_from_slice(&c.base_angle);
-                    row[18..24].copy_from_slice(&c.base_margin);
-                    row[24..30].copy_from_slice(&c.platform_angle);
-                    row[30..36].copy_from_slice(&c.platform_margin);
-                    row[36] = c.clearance;
-                    row[37] = c.kappa;
-                    row[38] = c.kappa_margin;
-                    row[39] = c.relative_margin;
-                    pair[2 * k] = c.pair.0 as i64;
-                    pair[2 * k + 1] = c.pair.1 as i64;
-                    binding[k] = c.binding as i64;
-                    legs[2 * k] = c.binding_leg as i64;
-                    legs[2 * k + 1] = c.binding_leg2 as i64;
-                    reachable[k] = c.reachable();
-                }
-            });
+            .for_each(
+                |(((((values, pair), binding), binding_legs), reachable), x)| {
+                    let out = CheckColumns {
+                        values,
+                        pair,
+                        binding,
+                        binding_legs,
+                        reachable,
+                    };
+                    self.check_chunk(x, out);
+                },
+            );
         Ok(())
+    }
+
+    /// The rows of one chunk of [`Checker::check_columns_into`], [`KAPPA_LANES`] poses at a
+    /// time (the last group repeats its last pose and drops the copies).
+    fn check_chunk(&self, x: &[f64], out: CheckColumns<'_>) {
+        const W: usize = CHECK_FLOAT_COLUMNS;
+        let rows = x.len() / 6;
+        let pose = |k: usize| Vector6::from_column_slice(&x[6 * k..6 * k + 6]);
+        let mut write = |k: usize, c: &PoseCheck| {
+            let row = &mut out.values[k * W..(k + 1) * W];
+            row[0..6].copy_from_slice(&c.lengths);
+            row[6..12].copy_from_slice(&c.stroke_margin);
+            row[12..18].copy_from_slice(&c.base_angle);
+            row[18..24].copy_from_slice(&c.base_margin);
+            row[24..30].copy_from_slice(&c.platform_angle);
+            row[30..36].copy_from_slice(&c.platform_margin);
+            row[36] = c.clearance;
+            row[37] = c.kappa;
+            row[38] = c.kappa_margin;
+            row[39] = c.relative_margin;
+            out.pair[2 * k] = c.pair.0 as i64;
+            out.pair[2 * k + 1] = c.pair.1 as i64;
+            out.binding[k] = c.binding as i64;
+            out.binding_legs[2 * k] = c.binding_leg as i64;
+            out.binding_legs[2 * k + 1] = c.binding_leg2 as i64;
+            out.reachable[k] = c.reachable();
+        };
+        let mut k = 0;
+        while k < rows {
+            let group: [Vector6<f64>; KAPPA_LANES] =
+                std::array::from_fn(|m| pose((k + m).min(rows - 1)));
+            let checks = self.check_lanes(&group);
+            let take = KAPPA_LANES.min(rows - k);
+            for c in &checks[..take] {
+                write(k, c);
+                k += 1;
+            }
+        }
     }
 
     /// Writes [`SUMMARY_COLUMNS`] numbers per pose: reachable (0/1), binding code, binding
@@ -981,6 +1139,41 @@ mod tests {
         let mut rank5 = Matrix6::identity();
         rank5[(5, 5)] = 0.0;
         assert!(kappa_of(&rank5).is_infinite());
+    }
+
+    #[test]
+    fn kappa_in_lanes_is_kappa_of_each_bit_for_bit() {
+        let mut state = 17u64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let mut rank5 = Matrix6::identity();
+        rank5[(2, 2)] = 0.0;
+        for k in 0..200 {
+            // Lanes that converge after different numbers of sweeps, singular ones among them.
+            let m: [Matrix6<f64>; 8] = std::array::from_fn(|l| match (k + l) % 11 {
+                0 => Matrix6::identity(),
+                1 => rank5,
+                2 => Matrix6::zeros(),
+                _ => {
+                    let mut m = Matrix6::from_fn(|_, _| next());
+                    m.column_mut(l % 6).scale_mut(10f64.powf(-((k % 7) as f64)));
+                    m
+                }
+            });
+            let lanes = kappa_lanes(&m);
+            for l in 0..8 {
+                let one = kappa_of(&m[l]);
+                assert!(
+                    lanes[l] == one || (lanes[l].is_infinite() && one.is_infinite()),
+                    "{k} {l}: {} vs {one}",
+                    lanes[l]
+                );
+            }
+        }
     }
 
     #[test]
