@@ -494,29 +494,35 @@ fn kappa_lanes<const N: usize>(jd: &[Matrix6<f64>; N]) -> [f64; N] {
         for round in &SWEEP {
             for &(p, q) in round {
                 let g = dot(&c[p], &c[q]);
-                let mut cs = [1.0f64; N];
-                let mut sn = [0.0f64; N];
-                let mut tg = [0.0f64; N];
+                // Which lanes rotate; the divisions and square roots below run only when one
+                // does (after convergence, a whole sweep is these tests alone).
+                let mut skip = [false; N];
                 let mut any = false;
-                // Branch-free over the lanes (so they vectorise): a lane that does not rotate
-                // takes t = 0, that is cos = 1 and sin = 0 exactly.
                 for m in 0..N {
                     let (a, b) = (norm2[p][m], norm2[q][m]);
-                    let gm = g[m];
-                    let skip = gm.abs() <= f64::EPSILON * (a * b).sqrt() || gm == 0.0;
-                    any |= !skip;
-                    let d = b - a;
-                    let two_g = if d >= 0.0 { 2.0 * gm } else { -2.0 * gm };
-                    let t = two_g / (d.abs() + (d * d + 4.0 * gm * gm).sqrt());
-                    let t = if skip { 0.0 } else { t };
-                    cs[m] = 1.0 / (1.0 + t * t).sqrt();
-                    sn[m] = cs[m] * t;
-                    tg[m] = t * gm;
+                    skip[m] = g[m].abs() <= f64::EPSILON * (a * b).sqrt() || g[m] == 0.0;
+                    any |= !skip[m];
                 }
                 if !any {
                     continue;
                 }
                 rotated = true;
+                let mut cs = [1.0f64; N];
+                let mut sn = [0.0f64; N];
+                let mut tg = [0.0f64; N];
+                // Branch-free over the lanes (so they vectorise): a lane that does not rotate
+                // takes t = 0, that is cos = 1 and sin = 0 exactly.
+                for m in 0..N {
+                    let (a, b) = (norm2[p][m], norm2[q][m]);
+                    let gm = g[m];
+                    let d = b - a;
+                    let two_g = if d >= 0.0 { 2.0 * gm } else { -2.0 * gm };
+                    let t = two_g / (d.abs() + (d * d + 4.0 * gm * gm).sqrt());
+                    let t = if skip[m] { 0.0 } else { t };
+                    cs[m] = 1.0 / (1.0 + t * t).sqrt();
+                    sn[m] = cs[m] * t;
+                    tg[m] = t * gm;
+                }
                 let (lo, hi) = c.split_at_mut(q);
                 let (cp, cq) = (&mut lo[p], &mut hi[0]);
                 for i in 0..6 {
