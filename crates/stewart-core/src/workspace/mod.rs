@@ -7,6 +7,7 @@
 //! divided by half the stroke `(L_max - L_min)/2`, joint angles by their limit, and the
 //! conditioning as `ln(κ_max/κ) / ln κ_max`. All are 0 on their limit, positive inside.
 
+mod angle;
 mod maps;
 pub mod segment;
 
@@ -371,9 +372,19 @@ fn offer(best: &mut (f64, Limit, usize, usize), rel: f64, limit: Limit, leg: usi
     }
 }
 
+/// The twelve joint angles of a pose, base joints then platform joints, computed together so
+/// that their independent polynomial evaluations overlap.
 #[inline]
-fn angle_between(a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
-    a.cross(b).norm().atan2(a.dot(b))
+fn joint_angles(n: &[Vector3<f64>; 6], a: &[Vector3<f64>; 6], s: &[Vector3<f64>; 6]) -> [f64; 12] {
+    let mut y = [0.0; 12];
+    let mut x = [0.0; 12];
+    for i in 0..6 {
+        y[i] = n[i].cross(&a[i]).norm();
+        x[i] = n[i].dot(&a[i]);
+        y[6 + i] = n[i].cross(&s[i]).norm();
+        x[6 + i] = n[i].dot(&s[i]);
+    }
+    angle::angles(&y, &x)
 }
 
 /// Poses whose κ [`Checker::check_columns_into`] computes together ([`kappa_lanes`]).
@@ -814,6 +825,8 @@ impl<'a> Checker<'a> {
             relative_margin: f64::INFINITY,
         };
         let mut best = (f64::INFINITY, Limit::Stroke, 1, 0);
+        let s: [Vector3<f64>; 6] = std::array::from_fn(|i| pose.rotation * self.platform_axes[i]);
+        let angles = joint_angles(&n, &self.base_axes, &s);
         for i in 0..6 {
             c.stroke_margin[i] = (len[i] - lo).min(hi - len[i]);
             offer(
@@ -823,13 +836,12 @@ impl<'a> Checker<'a> {
                 i + 1,
                 0,
             );
-            c.base_angle[i] = angle_between(&n[i], &self.base_axes[i]);
+            c.base_angle[i] = angles[i];
             if let Some(m) = self.base_max {
                 c.base_margin[i] = m - c.base_angle[i];
                 offer(&mut best, c.base_margin[i] / m, Limit::BaseAngle, i + 1, 0);
             }
-            let s = pose.rotation * self.platform_axes[i];
-            c.platform_angle[i] = angle_between(&n[i], &s);
+            c.platform_angle[i] = angles[6 + i];
             if let Some(m) = self.platform_max {
                 c.platform_margin[i] = m - c.platform_angle[i];
                 offer(
@@ -864,15 +876,22 @@ impl<'a> Checker<'a> {
         let p = self.platform;
         let (lo, hi) = (p.legs.stroke_min, p.legs.stroke_max);
         let mut best = (f64::INFINITY, Limit::Stroke, 1, 0);
+        let angles = if self.base_max.is_some() || self.platform_max.is_some() {
+            let s: [Vector3<f64>; 6] =
+                std::array::from_fn(|i| pose.rotation * self.platform_axes[i]);
+            joint_angles(&n, &self.base_axes, &s)
+        } else {
+            [0.0; 12]
+        };
         for i in 0..6 {
             let m = (len[i] - lo).min(hi - len[i]);
             offer(&mut best, m / self.half_stroke, Limit::Stroke, i + 1, 0);
             if let Some(m) = self.base_max {
-                let a = angle_between(&n[i], &self.base_axes[i]);
+                let a = angles[i];
                 offer(&mut best, (m - a) / m, Limit::BaseAngle, i + 1, 0);
             }
             if let Some(m) = self.platform_max {
-                let a = angle_between(&n[i], &(pose.rotation * self.platform_axes[i]));
+                let a = angles[6 + i];
                 offer(&mut best, (m - a) / m, Limit::PlatformAngle, i + 1, 0);
             }
         }
