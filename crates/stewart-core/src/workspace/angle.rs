@@ -117,6 +117,9 @@ mod tests {
         ] {
             check(y, x);
         }
-        assert_eq!(angles(&[0.0, 0.0, 1.0], &[1.0, -0.0, 0.0]), [0.0, PI, FRAC_PI_2]);
+        assert_eq!(
+            angles(&[0.0, 0.0, 1.0], &[1.0, -0.0, 0.0]),
+            [0.0, PI, FRAC_PI_2]
+        );
     }
 }
