@@ -284,6 +284,24 @@ impl PoseCheck {
     }
 }
 
+/// A check before any limit is looked at: margins `+∞` where a limit may be absent.
+const EMPTY_CHECK: PoseCheck = PoseCheck {
+    lengths: [0.0; 6],
+    stroke_margin: [0.0; 6],
+    base_angle: [0.0; 6],
+    base_margin: [f64::INFINITY; 6],
+    platform_angle: [0.0; 6],
+    platform_margin: [f64::INFINITY; 6],
+    clearance: f64::INFINITY,
+    pair: (0, 0),
+    kappa: 0.0,
+    kappa_margin: 0.0,
+    binding: Limit::Stroke,
+    binding_leg: 1,
+    binding_leg2: 0,
+    relative_margin: f64::INFINITY,
+};
+
 /// Whether a pose is reachable and which limit binds, without the individual margins.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Summary {
@@ -764,28 +782,33 @@ impl<'a> Checker<'a> {
 
     /// Every margin of the pose `x = [px, py, pz, roll, pitch, yaw]`.
     pub fn check(&self, x: &Vector6<f64>) -> PoseCheck {
-        let (c, best, jd) = self.check_but_kappa(x);
-        self.with_kappa(c, best, kappa_of(&jd))
+        let mut c = EMPTY_CHECK;
+        let mut jd = Matrix6::zeros();
+        let best = self.check_but_kappa(x, &mut c, &mut jd);
+        self.set_kappa(&mut c, best, kappa_of(&jd));
+        c
     }
 
-    /// [`Checker::check`] of `N` poses, their κ computed together ([`kappa_lanes`]): the same
-    /// numbers, faster.
+    /// [`Checker::check`] of `N` poses into `c`, their κ computed together ([`kappa_lanes`]):
+    /// the same numbers, faster. `jd` is room for the Jacobians.
     #[inline(always)]
-    fn check_lanes<const N: usize>(&self, x: &[Vector6<f64>; N]) -> [PoseCheck; N] {
-        let parts: [_; N] = std::array::from_fn(|m| self.check_but_kappa(&x[m]));
-        let jd: [Matrix6<f64>; N] = std::array::from_fn(|m| parts[m].2);
-        let kappa = kappa_lanes(&jd);
-        std::array::from_fn(|m| self.with_kappa(parts[m].0, parts[m].1, kappa[m]))
+    fn check_lanes<const N: usize>(
+        &self,
+        x: &[Vector6<f64>; N],
+        c: &mut [PoseCheck; N],
+        jd: &mut [Matrix6<f64>; N],
+    ) {
+        let best: [_; N] =
+            std::array::from_fn(|m| self.check_but_kappa(&x[m], &mut c[m], &mut jd[m]));
+        let kappa: [f64; N] = kappa_lanes(jd);
+        for m in 0..N {
+            self.set_kappa(&mut c[m], best[m], kappa[m]);
+        }
     }
 
     /// Adds κ, its margin and the binding limit to a check of every other limit.
     #[inline]
-    fn with_kappa(
-        &self,
-        mut c: PoseCheck,
-        mut best: (f64, Limit, usize, usize),
-        kappa: f64,
-    ) -> PoseCheck {
+    fn set_kappa(&self, c: &mut PoseCheck, mut best: (f64, Limit, usize, usize), kappa: f64) {
         c.kappa = kappa;
         c.kappa_margin = self.kappa_max - c.kappa;
         offer(
@@ -796,34 +819,22 @@ impl<'a> Checker<'a> {
             0,
         );
         (c.relative_margin, c.binding, c.binding_leg, c.binding_leg2) = best;
-        c
     }
 
-    /// Every margin but κ's, the smallest relative margin so far and the scaled Jacobian.
+    /// Every margin but κ's into `c` (every field set), the scaled Jacobian into `jd`; returns
+    /// the smallest relative margin so far.
     #[inline]
     fn check_but_kappa(
         &self,
         x: &Vector6<f64>,
-    ) -> (PoseCheck, (f64, Limit, usize, usize), Matrix6<f64>) {
+        c: &mut PoseCheck,
+        jd: &mut Matrix6<f64>,
+    ) -> (f64, Limit, usize, usize) {
         let (l, n, len, pose) = self.legs(x);
         let p = self.platform;
         let (lo, hi) = (p.legs.stroke_min, p.legs.stroke_max);
-        let mut c = PoseCheck {
-            lengths: len,
-            stroke_margin: [0.0; 6],
-            base_angle: [0.0; 6],
-            base_margin: [f64::INFINITY; 6],
-            platform_angle: [0.0; 6],
-            platform_margin: [f64::INFINITY; 6],
-            clearance: f64::INFINITY,
-            pair: (0, 0),
-            kappa: 0.0,
-            kappa_margin: 0.0,
-            binding: Limit::Stroke,
-            binding_leg: 1,
-            binding_leg2: 0,
-            relative_margin: f64::INFINITY,
-        };
+        *c = EMPTY_CHECK;
+        c.lengths = len;
         let mut best = (f64::INFINITY, Limit::Stroke, 1, 0);
         let s: [Vector3<f64>; 6] = std::array::from_fn(|i| pose.rotation * self.platform_axes[i]);
         let angles = joint_angles(&n, &self.base_axes, &s);
@@ -865,8 +876,8 @@ impl<'a> Checker<'a> {
                 c.pair.1,
             );
         }
-        let jd = self.scaled_jacobian(&pose, &n);
-        (c, best, jd)
+        *jd = self.scaled_jacobian(&pose, &n);
+        best
     }
 
     /// Whether the pose is reachable and which limit binds. κ is computed exactly only when
@@ -1020,11 +1031,13 @@ impl<'a> Checker<'a> {
             out.binding_legs[2 * k + 1] = c.binding_leg2 as i64;
             out.reachable[k] = c.reachable();
         };
+        let mut checks = [EMPTY_CHECK; KAPPA_LANES];
+        let mut jd = [Matrix6::zeros(); KAPPA_LANES];
         let mut k = 0;
         while k < rows {
             let group: [Vector6<f64>; KAPPA_LANES] =
                 std::array::from_fn(|m| pose((k + m).min(rows - 1)));
-            let checks = self.check_lanes(&group);
+            self.check_lanes(&group, &mut checks, &mut jd);
             let take = KAPPA_LANES.min(rows - k);
             for c in &checks[..take] {
                 write(k, c);
