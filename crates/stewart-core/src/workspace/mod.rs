@@ -746,27 +746,26 @@ impl<'a> Checker<'a> {
             lo[i] = b[i].inf(&top[i]);
             hi[i] = b[i].sup(&top[i]);
         }
-        // (clearance, index into PAIRS)
+        // (clearance, index into PAIRS); reach2: the squared distance beyond which a pair
+        // cannot hold the minimum (+∞ until a first distance is known).
         let mut best = (f64::INFINITY, usize::MAX);
+        let mut reach2 = f64::INFINITY;
         for &k in PAIR_ORDER.iter() {
             let (i, j) = PAIRS[k];
-            if best.1 != usize::MAX {
-                let mut gap2 = 0.0;
-                for a in 0..3 {
-                    let g = (lo[j][a] - hi[i][a]).max(lo[i][a] - hi[j][a]);
-                    if g > 0.0 {
-                        gap2 += g * g;
-                    }
-                }
-                let reach = (best.0 + 2.0 * r).max(0.0) * (1.0 + 1e-12);
-                if gap2 > reach * reach {
-                    continue;
-                }
+            let mut gap2 = 0.0;
+            for a in 0..3 {
+                let g = (lo[j][a] - hi[i][a]).max(lo[i][a] - hi[j][a]).max(0.0);
+                gap2 += g * g;
+            }
+            if gap2 > reach2 {
+                continue;
             }
             let (d, _, _) = segment_distance(&b[i], &top[i], &b[j], &top[j]);
             let clear = d - 2.0 * r;
             if clear < best.0 || (clear == best.0 && k < best.1) {
                 best = (clear, k);
+                let reach = (best.0 + 2.0 * r).max(0.0) * (1.0 + 1e-12);
+                reach2 = reach * reach;
             }
         }
         match PAIRS.get(best.1) {

@@ -11,6 +11,7 @@ use nalgebra::Vector3;
 /// other parameter against the clamped one (each one-dimensional problem is exact), with the
 /// zero-length and parallel cases taken apart explicitly so that no division by a vanishing
 /// determinant happens.
+#[inline]
 pub fn segment_distance(
     p0: &Vector3<f64>,
     p1: &Vector3<f64>,
