@@ -68,6 +68,16 @@ pub trait ActuatorModel {
     ) -> Vector6<f64> {
         Vector6::zeros()
     }
+    /// [`ActuatorModel::state_rate`] from the leg rates `q̇ = J t` already computed.
+    #[inline]
+    fn state_rate_at(
+        &self,
+        _voltage: &Vector6<f64>,
+        _current: &Vector6<f64>,
+        _leg_rates: &Vector6<f64>,
+    ) -> Vector6<f64> {
+        Vector6::zeros()
+    }
     /// The energy it stores (J): rotor kinetic `½ J_r |q̇|²` and inductors `½ L_a |i|²`.
     #[inline]
     fn stored_energy(&self, _legs: &Legs, _twist: &Vector6<f64>, _current: &Vector6<f64>) -> f64 {
@@ -141,6 +151,15 @@ impl ActuatorModel for DcMotorParams {
     ) -> Vector6<f64> {
         let ldot = legs.rates(twist);
         self.current_rate(voltage, current, &ldot)
+    }
+    #[inline]
+    fn state_rate_at(
+        &self,
+        voltage: &Vector6<f64>,
+        current: &Vector6<f64>,
+        leg_rates: &Vector6<f64>,
+    ) -> Vector6<f64> {
+        self.current_rate(voltage, current, leg_rates)
     }
     #[inline]
     fn stored_energy(&self, legs: &Legs, twist: &Vector6<f64>, current: &Vector6<f64>) -> f64 {
@@ -231,6 +250,15 @@ impl ActuatorModel for Actuator {
         twist: &Vector6<f64>,
     ) -> Vector6<f64> {
         dispatch!(self, a => a.state_rate(voltage, current, legs, twist))
+    }
+    #[inline]
+    fn state_rate_at(
+        &self,
+        voltage: &Vector6<f64>,
+        current: &Vector6<f64>,
+        leg_rates: &Vector6<f64>,
+    ) -> Vector6<f64> {
+        dispatch!(self, a => a.state_rate_at(voltage, current, leg_rates))
     }
     #[inline]
     fn stored_energy(&self, legs: &Legs, twist: &Vector6<f64>, current: &Vector6<f64>) -> f64 {

@@ -4,13 +4,15 @@
 //! velocity-quadratic term and `g_x` gravity. Joint space (`q` = leg lengths):
 //! `M_q q̈ + c_q(q, q̇) + G_q(q) + c_v q̇ = u + d`, with `M_q = J⁻ᵀ M_x J⁻¹`.
 
-use nalgebra::{Cholesky, Matrix3, Matrix6, Vector3, Vector6};
+// Fixed-size numeric kernels: index loops read as the formulas do.
+#![allow(clippy::needless_range_loop)]
+
+use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 
 use crate::error::{Error, Result};
 use crate::kinematics::{Legs, Pose};
-use crate::lu6::Lu6;
+use crate::lu6::{dot6, Cholesky6, Lu6};
 use crate::platform::Platform;
-use crate::rotation::skew;
 
 fn split(t: &Vector6<f64>) -> (Vector3<f64>, Vector3<f64>) {
     (
@@ -36,44 +38,232 @@ pub struct PoseDynamics {
     k: [f64; 6],
     /// `k'_i = dk/dL` (kg·m).
     kp: [f64; 6],
+    /// `1/L_i` (1/m).
+    inv_len: [f64; 6],
+    /// `a_i = k_i/L_i²` (kg): the leg's transverse mass at its platform joint,
+    /// `M_l = a I + (m2 − a) n nᵀ`.
+    k_over_l2: [f64; 6],
+    /// `(k'_i L_i − 2 k_i)/L_i³` (kg/m): the coefficient of `L̇ s⊥` in `q_l`.
+    q_coef: [f64; 6],
+    /// `m2 − a_i` (kg).
+    axial_mass: [f64; 6],
+    /// The legs' `n` and `r` by component, leg by leg (`[n_x, n_y, n_z, r_x, r_y, r_z]`), so
+    /// that the loops over the legs run on six-wide arrays the compiler packs into vector
+    /// operations.
+    soa: [[f64; 6]; 6],
     /// `ρ = R c_p`, the platform's centre of mass relative to T's origin, in B (m).
     rho: Vector3<f64>,
     /// Platform inertia about its centre of mass, in B (kg·m²).
     inertia_world: Matrix3<f64>,
 }
 
-/// Leg `M_l a = m2 n (n·a) + (k/L²)(a − n (n·a))`.
-fn leg_mass_apply(m2: f64, k_over_l2: f64, n: &Vector3<f64>, a: &Vector3<f64>) -> Vector3<f64> {
-    let na = n.dot(a);
-    n * (m2 * na) + (a - n * na) * k_over_l2
+/// `Σ a_i` as two partial sums (even and odd legs) that the compiler packs into one two-wide
+/// vector operation.
+#[inline(always)]
+fn sum6(a: &[f64; 6]) -> f64 {
+    (a[0] + a[2] + a[4]) + (a[1] + a[3] + a[5])
+}
+
+/// The twist-dependent terms of one evaluation (see [`PoseDynamics::velocity_terms`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VelocityTerms {
+    /// Leg rates `q̇ = J t` (m/s).
+    pub rates: Vector6<f64>,
+    /// The velocity-product wrench `h_x(x, t)` (N, N·m).
+    pub bias: Vector6<f64>,
+    /// `(J̇ t)` (m/s²).
+    pub jdot_t: Vector6<f64>,
 }
 
 impl PoseDynamics {
+    /// All terms zero: a workspace for [`Platform::pose_dynamics_into`], filled in place.
+    pub fn zeroed() -> Self {
+        PoseDynamics {
+            legs: Legs {
+                r: [Vector3::zeros(); 6],
+                n: [Vector3::zeros(); 6],
+                length: Vector6::zeros(),
+                jacobian: Matrix6::zeros(),
+            },
+            mass_matrix: Matrix6::zeros(),
+            gravity: Vector6::zeros(),
+            k: [0.0; 6],
+            kp: [0.0; 6],
+            inv_len: [0.0; 6],
+            k_over_l2: [0.0; 6],
+            q_coef: [0.0; 6],
+            axial_mass: [0.0; 6],
+            soa: [[0.0; 6]; 6],
+            rho: Vector3::zeros(),
+            inertia_world: Matrix3::zeros(),
+        }
+    }
+
     /// The velocity-product wrench `h_x(x, t)` (N, N·m): quadratic in the twist, no gravity.
     pub fn bias(&self, platform: &Platform, twist: &Vector6<f64>) -> Vector6<f64> {
-        let (_, w) = split(twist);
+        self.velocity_terms(platform, twist).bias
+    }
+
+    /// Everything of one evaluation that depends on the twist, in one pass over the legs:
+    /// the leg rates `J t`, the bias wrench `h_x(x, t)` and `(J̇ t)`.
+    ///
+    /// Per leg, with `c = w × (w × r) = w (w·r) − r |w|²` and `s⊥ = ṡ − n L̇`:
+    /// `f_i = M_l c + q_l = a c + n ((m2 − a)(n·c) + m2 e2 |s⊥|²/L²) + s⊥ q_coef L̇`,
+    /// `(J̇t)_i = n·c + |s⊥|²/L`.
+    #[inline]
+    pub fn velocity_terms(&self, platform: &Platform, twist: &Vector6<f64>) -> VelocityTerms {
+        #[cfg(target_arch = "x86_64")]
+        if crate::lu6::has_avx() {
+            // SAFETY: the CPU has AVX (checked at run time); the same arithmetic either way.
+            return unsafe { self.velocity_terms_avx(platform, twist) };
+        }
+        self.velocity_terms_portable(platform, twist)
+    }
+
+    /// The body of [`Self::velocity_terms`] compiled for AVX (three-operand vector instructions; no
+    /// FMA, so every result is bit for bit the portable one).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    unsafe fn velocity_terms_avx(
+        &self,
+        platform: &Platform,
+        twist: &Vector6<f64>,
+    ) -> VelocityTerms {
+        self.velocity_terms_portable(platform, twist)
+    }
+
+    /// The body of [`Self::velocity_terms`], inlined into both variants.
+    #[inline(always)]
+    fn velocity_terms_portable(&self, platform: &Platform, twist: &Vector6<f64>) -> VelocityTerms {
+        let (v, w) = split(twist);
         let m = platform.mass;
-        let lp = &platform.legs;
+        let m2e2 = platform.legs.upper_mass * platform.legs.upper_com;
         let rho = self.rho;
-        let wwr = w.cross(&w.cross(&rho));
+        let ww = w.norm_squared();
+        let [nx, ny, nz, rx, ry, rz] = &self.soa;
+        // Leg by leg, six-wide: each lane is one leg, no lane depends on another.
+        let mut rates = [0.0; 6];
+        let mut jdot = [0.0; 6];
+        let mut f = [[0.0; 6]; 6];
+        for i in 0..6 {
+            // ṡ = v + w × r
+            let sx = v[0] + (w[1] * rz[i] - w[2] * ry[i]);
+            let sy = v[1] + (w[2] * rx[i] - w[0] * rz[i]);
+            let sz = v[2] + (w[0] * ry[i] - w[1] * rx[i]);
+            let ld = nx[i] * sx + ny[i] * sy + nz[i] * sz;
+            let (px, py, pz) = (sx - nx[i] * ld, sy - ny[i] * ld, sz - nz[i] * ld);
+            let sp2 = px * px + py * py + pz * pz;
+            // c = w × (w × r) = w (w·r) − r |w|²
+            let wr = w[0] * rx[i] + w[1] * ry[i] + w[2] * rz[i];
+            let (cx, cy, cz) = (
+                w[0] * wr - rx[i] * ww,
+                w[1] * wr - ry[i] * ww,
+                w[2] * wr - rz[i] * ww,
+            );
+            let nc = nx[i] * cx + ny[i] * cy + nz[i] * cz;
+            let inv = self.inv_len[i];
+            let a = self.k_over_l2[i];
+            let along = self.axial_mass[i] * nc + m2e2 * sp2 * (inv * inv);
+            let across = self.q_coef[i] * ld;
+            let fx = cx * a + nx[i] * along + px * across;
+            let fy = cy * a + ny[i] * along + py * across;
+            let fz = cz * a + nz[i] * along + pz * across;
+            f[0][i] = fx;
+            f[1][i] = fy;
+            f[2][i] = fz;
+            f[3][i] = ry[i] * fz - rz[i] * fy;
+            f[4][i] = rz[i] * fx - rx[i] * fz;
+            f[5][i] = rx[i] * fy - ry[i] * fx;
+            rates[i] = ld;
+            jdot[i] = nc + sp2 * inv;
+        }
+        let wwr = w * w.dot(&rho) - rho * ww;
+        let fp = wwr * m;
+        let tp = w.cross(&(self.inertia_world * w)) + rho.cross(&wwr) * m;
+        let platform_part = [fp[0], fp[1], fp[2], tp[0], tp[1], tp[2]];
+        VelocityTerms {
+            rates: Vector6::from(rates),
+            bias: Vector6::from_fn(|k, _| platform_part[k] + sum6(&f[k])),
+            jdot_t: Vector6::from(jdot),
+        }
+    }
+
+    /// The symmetric bilinear forms of `h_x` and `J̇t` at the twists `a`, `b`: `B(a, b)` with
+    /// `B(t, t)` = [`PoseDynamics::bias`] and [`PoseDynamics::jdot_t`] at `t`, in one pass
+    /// (what polarisation gives with four quadratic evaluations).
+    #[inline]
+    pub fn bias_bilinear(
+        &self,
+        platform: &Platform,
+        a: &Vector6<f64>,
+        b: &Vector6<f64>,
+    ) -> (Vector6<f64>, Vector6<f64>) {
+        #[cfg(target_arch = "x86_64")]
+        if crate::lu6::has_avx() {
+            // SAFETY: the CPU has AVX (checked at run time); the same arithmetic either way.
+            return unsafe { self.bias_bilinear_avx(platform, a, b) };
+        }
+        self.bias_bilinear_portable(platform, a, b)
+    }
+
+    /// The body of [`Self::bias_bilinear`] compiled for AVX (no FMA: the same bits as the portable
+    /// one).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    unsafe fn bias_bilinear_avx(
+        &self,
+        platform: &Platform,
+        a: &Vector6<f64>,
+        b: &Vector6<f64>,
+    ) -> (Vector6<f64>, Vector6<f64>) {
+        self.bias_bilinear_portable(platform, a, b)
+    }
+
+    /// The body of [`Self::bias_bilinear`], inlined into both variants.
+    #[inline(always)]
+    fn bias_bilinear_portable(
+        &self,
+        platform: &Platform,
+        a: &Vector6<f64>,
+        b: &Vector6<f64>,
+    ) -> (Vector6<f64>, Vector6<f64>) {
+        let (va, wa) = split(a);
+        let (vb, wb) = split(b);
+        let m = platform.mass;
+        let m2 = platform.legs.upper_mass;
+        let m2e2 = m2 * platform.legs.upper_com;
+        let rho = self.rho;
+        let wab = wa.dot(&wb);
+        // ½[w_a × (w_b × x) + w_b × (w_a × x)] = ½[w_a (w_b·x) + w_b (w_a·x)] − x (w_a·w_b)
+        let sym2 = |x: &Vector3<f64>| (wa * wb.dot(x) + wb * wa.dot(x)) * 0.5 - x * wab;
+        let wwr = sym2(&rho);
         let mut f = wwr * m;
-        let mut tau = w.cross(&(self.inertia_world * w)) + rho.cross(&wwr) * m;
-        let sd = self.legs.joint_velocities(twist);
-        for (i, sdi) in sd.iter().enumerate() {
+        let iwa = self.inertia_world * wa;
+        let iwb = self.inertia_world * wb;
+        let mut tau = (wa.cross(&iwb) + wb.cross(&iwa)) * 0.5 + rho.cross(&wwr) * m;
+        let mut jd = Vector6::zeros();
+        for i in 0..6 {
             let n = self.legs.n[i];
             let r = self.legs.r[i];
-            let len = self.legs.length[i];
-            let ldot = n.dot(sdi);
-            let s_perp = sdi - n * ldot;
-            let omega2 = s_perp.norm_squared() / (len * len);
-            let q_l = n * (lp.upper_mass * lp.upper_com * omega2)
-                + s_perp * ((self.kp[i] * len - 2.0 * self.k[i]) * ldot / (len * len * len));
-            let centripetal = w.cross(&w.cross(&r));
-            let fi = leg_mass_apply(lp.upper_mass, self.k[i] / (len * len), &n, &centripetal) + q_l;
+            let inv = self.inv_len[i];
+            let k_a = self.k_over_l2[i];
+            let sa = va + wa.cross(&r);
+            let sb = vb + wb.cross(&r);
+            let la = n.dot(&sa);
+            let lb = n.dot(&sb);
+            let pa = sa - n * la;
+            let pb = sb - n * lb;
+            let pp = pa.dot(&pb);
+            let c = sym2(&r);
+            let nc = n.dot(&c);
+            let fi = c * k_a
+                + n * ((m2 - k_a) * nc + m2e2 * pp * (inv * inv))
+                + (pa * lb + pb * la) * (0.5 * self.q_coef[i]);
             f += fi;
             tau += r.cross(&fi);
+            jd[i] = nc + pp * inv;
         }
-        join(&f, &tau)
+        (join(&f, &tau), jd)
     }
 
     /// `(J̇ t)`: the velocity-product part of the leg accelerations (m/s²).
@@ -118,6 +308,25 @@ pub struct JointDynamics {
 }
 
 impl JointDynamics {
+    /// All terms zero: a workspace for [`Platform::joint_dynamics_into`], filled in place.
+    pub fn zeroed() -> Self {
+        JointDynamics {
+            task: PoseDynamics::zeroed(),
+            gravity: Vector6::zeros(),
+            lu: Lu6::identity(),
+        }
+    }
+
+    /// Recomputes the joint-space terms (the factorisation of `J`, `G_q`) from `self.task`,
+    /// in place.
+    pub fn refresh_joint_terms(&mut self, platform: &Platform) -> Result<()> {
+        if !self.lu.factor(&self.task.legs.jacobian) {
+            return Err(platform.numerically_singular(&self.task.legs));
+        }
+        self.gravity = self.lu.solve_transpose(&self.task.gravity);
+        Ok(())
+    }
+
     /// `J⁻¹ y`: the twist whose leg rates are `y`.
     pub fn twist_of(&self, y: &Vector6<f64>) -> Vector6<f64> {
         self.lu.solve(y)
@@ -167,7 +376,8 @@ impl JointDynamics {
         self.leg_forces_of(&(h - self.task.mass_matrix * a))
     }
 
-    /// `C_q(q, q̇) y` by exact polarisation of the quadratic `c_q` (docs/equations.md §2.4).
+    /// `C_q(q, q̇) y`, the symmetric bilinear form of the quadratic `c_q` (docs/equations.md §2.4;
+    /// the same as its exact polarisation, evaluated in one pass).
     pub fn christoffel_product(
         &self,
         platform: &Platform,
@@ -186,12 +396,28 @@ impl JointDynamics {
         t: &Vector6<f64>,
         ty: &Vector6<f64>,
     ) -> Vector6<f64> {
-        let tp = t + ty;
-        let tm = t - ty;
-        let dh = self.task.bias(platform, &tp) - self.task.bias(platform, &tm);
-        let dj = self.task.jdot_t(&tp) - self.task.jdot_t(&tm);
-        let wrench = dh - self.task.mass_matrix * self.twist_of(&dj);
-        self.leg_forces_of(&wrench) * 0.25
+        // The bilinear form of c_q, B(t, t_y), in one pass: equal to the polarisation
+        // ¼[c_q(t + t_y) − c_q(t − t_y)] (docs/equations.md §2.4) up to rounding.
+        let (h, j) = self.task.bias_bilinear(platform, t, ty);
+        let wrench = h - self.task.mass_matrix * self.twist_of(&j);
+        self.leg_forces_of(&wrench)
+    }
+
+    /// `M_q a + C_q(q, q̇) y` (N) in one pass, the inertial part of the tracking laws:
+    /// `J⁻ᵀ [M_x J⁻¹ (a − J̇(t, t_y)) + h_x(t, t_y)]` with `t = J⁻¹ q̇`, `t_y = J⁻¹ y` and
+    /// `h_x(·, ·)`, `J̇(·, ·)` the bilinear forms (one solve with `Jᵀ` instead of two).
+    pub fn inertial_forces(
+        &self,
+        platform: &Platform,
+        qdot: &Vector6<f64>,
+        a: &Vector6<f64>,
+        y: &Vector6<f64>,
+    ) -> Vector6<f64> {
+        let t = self.twist_of(qdot);
+        let ty = self.twist_of(y);
+        let (h, j) = self.task.bias_bilinear(platform, &t, &ty);
+        let accel = self.twist_of(&(a - j));
+        self.leg_forces_of(&(self.task.mass_matrix * accel + h))
     }
 
     /// The full Christoffel matrix `C_q(q, q̇)`, column by column (for tests and analysis).
@@ -209,76 +435,187 @@ impl Platform {
     /// The pose-dependent dynamics terms `M_x`, `g_x` and the leg scalars.
     #[inline]
     pub fn pose_dynamics(&self, pose: &Pose) -> Result<PoseDynamics> {
-        let legs = self.inverse_kinematics(pose)?;
-        Ok(self.pose_dynamics_of(pose, legs))
+        let mut d = PoseDynamics::zeroed();
+        self.pose_dynamics_into(pose, &mut d)?;
+        Ok(d)
     }
 
     /// As [`Platform::pose_dynamics`], with the legs already computed.
     #[inline]
     pub fn pose_dynamics_of(&self, pose: &Pose, legs: Legs) -> PoseDynamics {
+        let mut d = PoseDynamics::zeroed();
+        d.legs = legs;
+        self.pose_terms_into(pose, &mut d);
+        d
+    }
+
+    /// [`Platform::pose_dynamics`] into a workspace, in place (no terms moved or copied).
+    /// On an error `d` is partly overwritten.
+    #[inline]
+    pub fn pose_dynamics_into(&self, pose: &Pose, d: &mut PoseDynamics) -> Result<()> {
+        self.inverse_kinematics_into(pose, &mut d.legs)?;
+        self.pose_terms_into(pose, d);
+        Ok(())
+    }
+
+    /// The pose terms of `d` (`M_x`, `g_x`, leg scalars) from its legs `d.legs` at `pose`.
+    ///
+    /// Legs: `M_l = a I + b n nᵀ` with `a = k/L²`, `b = m2 − a`, so that
+    /// `Σ Sᵀ M_l S = Jᵀ diag(b) J + Σ a SᵀS` (`J_i = [n; r × n]` is the Jacobian row) with
+    /// `SᵀS = [[I, −[r]×], [[r]×, |r|² I − r rᵀ]]`. `M_x` is symmetric: its upper triangle is
+    /// computed (each entry a dot product of two Jacobian columns over the six legs) and
+    /// mirrored.
+    #[inline]
+    pub fn pose_terms_into(&self, pose: &Pose, d: &mut PoseDynamics) {
+        #[cfg(target_arch = "x86_64")]
+        if crate::lu6::has_avx() {
+            // SAFETY: the CPU has AVX (checked at run time); the same arithmetic either way.
+            return unsafe { self.pose_terms_into_avx(pose, d) };
+        }
+        self.pose_terms_into_portable(pose, d)
+    }
+
+    /// The body of [`Self::pose_terms_into`] compiled for AVX (three-operand vector instructions; no
+    /// FMA, so every result is bit for bit the portable one).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    unsafe fn pose_terms_into_avx(&self, pose: &Pose, d: &mut PoseDynamics) {
+        self.pose_terms_into_portable(pose, d)
+    }
+
+    /// The body of [`Self::pose_terms_into`], inlined into both variants.
+    #[inline(always)]
+    fn pose_terms_into_portable(&self, pose: &Pose, d: &mut PoseDynamics) {
         let m = self.mass;
         let lp = &self.legs;
         let g = self.gravity;
-        let rho = pose.rotation * self.com;
-        let iw = pose.rotation * self.inertia * pose.rotation.transpose();
-        let rx = skew(&rho);
-        let mut fg = -g * m;
-        let mut tg = -rho.cross(&g) * m;
-        let (m1, e1, m2, e2) = (lp.lower_mass, lp.lower_com, lp.upper_mass, lp.upper_com);
-        let base_k = m1 * e1 * e1 + lp.lower_inertia + lp.upper_inertia;
-        let mut k = [0.0; 6];
-        let mut kp = [0.0; 6];
-        // Legs: M_l = a I + b n nᵀ with a = k/L², b = m2 − a, so that
-        // Σ Sᵀ M_l S = Jᵀ diag(b) J + Σ a SᵀS (J_i = [n; r × n] is the Jacobian row) with
-        // SᵀS = [[I, −[r]×], [[r]×, |r|² I − r rᵀ]]: one 6×6 product, no 3×3 products per leg.
-        let mut jb = legs.jacobian;
-        let mut sum_a = 0.0;
-        let mut sum_ar2 = 0.0;
-        let mut sum_ar = Vector3::zeros();
-        let mut sum_arr = Matrix3::zeros();
-        for i in 0..6 {
-            let len = legs.length[i];
-            let n = legs.n[i];
-            let r = legs.r[i];
-            let arm = len - e2;
-            k[i] = base_k + m2 * arm * arm;
-            kp[i] = 2.0 * m2 * arm;
-            let a = k[i] / (len * len);
-            jb.row_mut(i).scale_mut(m2 - a);
-            sum_a += a;
-            sum_ar2 += a * r.norm_squared();
-            let ar = r * a;
-            sum_ar += ar;
-            sum_arr.ger(1.0, &ar, &r, 1.0);
-            // μ = m1 e1 + m2 (L − e2), the first moment of the leg about its base joint;
-            // g_l = −m2 (g·n) n − (μ/L) Π g.
-            let mu = m1 * e1 + m2 * arm;
-            let gn = g.dot(&n);
-            let gl = -n * (m2 * gn) - (g - n * gn) * (mu / len);
-            fg += gl;
-            tg += r.cross(&gl);
-        }
-        let mut mm = legs.jacobian.tr_mul(&jb);
-        // Platform, M_p = [[m I, −m[ρ]×], [m[ρ]×, I_w − m[ρ]×[ρ]×]], and the legs' a SᵀS.
-        let coupling = skew(&(rho * m + sum_ar));
-        let rot = iw - rx * rx * m + Matrix3::identity() * sum_ar2 - sum_arr;
-        for i in 0..3 {
-            mm[(i, i)] += m + sum_a;
-            for j in 0..3 {
-                mm[(i, 3 + j)] -= coupling[(i, j)];
-                mm[(3 + j, i)] -= coupling[(i, j)];
-                mm[(3 + i, 3 + j)] += rot[(i, j)];
+        let rot = &pose.rotation;
+        let rho = rot * self.com;
+        // I_w = R I_p Rᵀ, symmetric.
+        let ri = rot * self.inertia;
+        let mut iw = Matrix3::zeros();
+        for a in 0..3 {
+            for b in a..3 {
+                let x =
+                    ri[(a, 0)] * rot[(b, 0)] + ri[(a, 1)] * rot[(b, 1)] + ri[(a, 2)] * rot[(b, 2)];
+                iw[(a, b)] = x;
+                iw[(b, a)] = x;
             }
         }
-        PoseDynamics {
-            legs,
-            mass_matrix: mm,
-            gravity: join(&fg, &tg),
-            k,
-            kp,
-            rho,
-            inertia_world: iw,
+        let (m1, e1, m2, e2) = (lp.lower_mass, lp.lower_com, lp.upper_mass, lp.upper_com);
+        let base_k = m1 * e1 * e1 + lp.lower_inertia + lp.upper_inertia;
+        let m1e1 = m1 * e1;
+        for i in 0..6 {
+            let (n, r) = (d.legs.n[i], d.legs.r[i]);
+            for k in 0..3 {
+                d.soa[k][i] = n[k];
+                d.soa[3 + k][i] = r[k];
+            }
         }
+        // Leg by leg, six-wide (one lane per leg): the scalars, the lanes of the sums of
+        // a, a|r|², a r, a r rᵀ (xx, xy, xz, yy, yz, zz), of g_l and of r × g_l, where
+        // g_l = −m2 (g·n) n − (μ/L) Π g = n ((μ/L − m2)(g·n)) − g μ/L,
+        // μ = m1 e1 + m2 (L − e2) the first moment of the leg about its base joint.
+        let [nx, ny, nz, rx, ry, rz] = d.soa;
+        let mut lanes = [[0.0; 6]; 17];
+        for i in 0..6 {
+            let len = d.legs.length[i];
+            let inv = 1.0 / len;
+            let arm = len - e2;
+            let k = base_k + m2 * arm * arm;
+            let kp = 2.0 * m2 * arm;
+            let a = k * (inv * inv);
+            d.k[i] = k;
+            d.kp[i] = kp;
+            d.inv_len[i] = inv;
+            d.k_over_l2[i] = a;
+            d.axial_mass[i] = m2 - a;
+            d.q_coef[i] = (kp * len - 2.0 * k) * (inv * inv * inv);
+            let (arx, ary, arz) = (a * rx[i], a * ry[i], a * rz[i]);
+            lanes[0][i] = a;
+            lanes[1][i] = arx * rx[i] + ary * ry[i] + arz * rz[i];
+            lanes[2][i] = arx;
+            lanes[3][i] = ary;
+            lanes[4][i] = arz;
+            lanes[5][i] = arx * rx[i];
+            lanes[6][i] = arx * ry[i];
+            lanes[7][i] = arx * rz[i];
+            lanes[8][i] = ary * ry[i];
+            lanes[9][i] = ary * rz[i];
+            lanes[10][i] = arz * rz[i];
+            let mu_l = (m1e1 + m2 * arm) * inv;
+            let gn = (mu_l - m2) * (g[0] * nx[i] + g[1] * ny[i] + g[2] * nz[i]);
+            let (gx, gy, gz) = (
+                nx[i] * gn - g[0] * mu_l,
+                ny[i] * gn - g[1] * mu_l,
+                nz[i] * gn - g[2] * mu_l,
+            );
+            lanes[11][i] = gx;
+            lanes[12][i] = gy;
+            lanes[13][i] = gz;
+            lanes[14][i] = ry[i] * gz - rz[i] * gy;
+            lanes[15][i] = rz[i] * gx - rx[i] * gz;
+            lanes[16][i] = rx[i] * gy - ry[i] * gx;
+        }
+        let sum: [f64; 17] = std::array::from_fn(|k| sum6(&lanes[k]));
+        let (sum_a, sum_ar2) = (sum[0], sum[1]);
+        let sum_ar = Vector3::new(sum[2], sum[3], sum[4]);
+        let sum_arr = [sum[5], sum[6], sum[7], sum[8], sum[9], sum[10]];
+        let fg = Vector3::new(sum[11], sum[12], sum[13]) - g * m;
+        let tg = Vector3::new(sum[14], sum[15], sum[16]) - rho.cross(&g) * m;
+        let b = d.axial_mass;
+        // Jᵀ diag(b) J, upper triangle. J is column-major: column c is js[6c..6c + 6].
+        let js = d.legs.jacobian.as_slice();
+        let mut bj = [[0.0; 6]; 6];
+        for c in 0..6 {
+            for i in 0..6 {
+                bj[c][i] = b[i] * js[6 * c + i];
+            }
+        }
+        let mm = &mut d.mass_matrix;
+        for c in 0..6 {
+            for e in c..6 {
+                mm[(c, e)] = dot6(&bj[c], &js[6 * e..]);
+            }
+        }
+        // Platform, M_p = [[m I, −m[ρ]×], [m[ρ]×, I_w − m[ρ]×[ρ]×]], and the legs' a SᵀS;
+        // [ρ]×[ρ]× = ρ ρᵀ − |ρ|² I.
+        let cpl = rho * m + sum_ar;
+        let diag_lin = m + sum_a;
+        for i in 0..3 {
+            mm[(i, i)] += diag_lin;
+        }
+        // −[c]× in the upper right block.
+        mm[(0, 4)] += cpl[2];
+        mm[(0, 5)] -= cpl[1];
+        mm[(1, 3)] -= cpl[2];
+        mm[(1, 5)] += cpl[0];
+        mm[(2, 3)] += cpl[1];
+        mm[(2, 4)] -= cpl[0];
+        let rr = m * rho.norm_squared() + sum_ar2;
+        let idx = [
+            (0, 0, 0),
+            (0, 1, 1),
+            (0, 2, 2),
+            (1, 1, 3),
+            (1, 2, 4),
+            (2, 2, 5),
+        ];
+        for (a, c, k) in idx {
+            let mut x = iw[(a, c)] - m * rho[a] * rho[c] - sum_arr[k];
+            if a == c {
+                x += rr;
+            }
+            mm[(3 + a, 3 + c)] += x;
+        }
+        for c in 0..6 {
+            for e in (c + 1)..6 {
+                mm[(e, c)] = mm[(c, e)];
+            }
+        }
+        d.gravity = join(&fg, &tg);
+        d.rho = rho;
+        d.inertia_world = iw;
     }
 
     /// Platform acceleration `[v̇; ẇ]` (base frame) under axial leg forces `u` (N) delivered
@@ -304,18 +641,74 @@ impl Platform {
         j_r: f64,
         b_r: f64,
     ) -> Result<Vector6<f64>> {
-        let j = &d.legs.jacobian;
-        let qdot = j * twist;
-        let mut leg = axial - qdot * (self.legs.viscous_friction + b_r);
-        let mut m = d.mass_matrix;
-        if j_r != 0.0 {
-            leg -= d.jdot_t(twist) * j_r;
-            m += j.transpose() * j * j_r;
+        let vt = d.velocity_terms(self, twist);
+        let m = self.effective_mass(d, j_r)?;
+        Ok(self.accelerations_from(d, &vt, &m, axial, j_r, b_r))
+    }
+
+    /// The factorised `M_x + J_r JᵀJ` of [`Platform::accelerations`] (Cholesky), or an error
+    /// naming the pose when it is not positive definite.
+    pub fn effective_mass(&self, d: &PoseDynamics, j_r: f64) -> Result<Cholesky6> {
+        let mut m = Cholesky6::identity();
+        self.effective_mass_into(d, j_r, &mut m)?;
+        Ok(m)
+    }
+
+    /// [`Platform::effective_mass`] into `out`, in place.
+    #[inline(always)]
+    pub fn effective_mass_into(
+        &self,
+        d: &PoseDynamics,
+        j_r: f64,
+        out: &mut Cholesky6,
+    ) -> Result<()> {
+        let ok = if j_r != 0.0 {
+            let js = d.legs.jacobian.as_slice();
+            let mut m = d.mass_matrix;
+            for c in 0..6 {
+                for e in c..6 {
+                    m[(c, e)] += j_r * dot6(&js[6 * c..], &js[6 * e..]);
+                    if e != c {
+                        m[(e, c)] = m[(c, e)];
+                    }
+                }
+            }
+            out.factor(&m)
+        } else {
+            out.factor(&d.mass_matrix)
+        };
+        if ok {
+            Ok(())
+        } else {
+            Err(Error::input(
+                "pose",
+                "the mass matrix is not positive definite here",
+            ))
         }
-        let rhs = j.transpose() * leg - d.bias(self, twist) - d.gravity;
-        let chol = Cholesky::new(m)
-            .ok_or_else(|| Error::input("pose", "the mass matrix is not positive definite here"))?;
-        Ok(chol.solve(&rhs))
+    }
+
+    /// [`Platform::accelerations`] from the twist's terms `vt` and the factorised mass `m`
+    /// ([`Platform::effective_mass`] with the same `j_r`).
+    #[inline(always)]
+    pub fn accelerations_from(
+        &self,
+        d: &PoseDynamics,
+        vt: &VelocityTerms,
+        m: &Cholesky6,
+        axial: &Vector6<f64>,
+        j_r: f64,
+        b_r: f64,
+    ) -> Vector6<f64> {
+        let mut leg = axial - vt.rates * (self.legs.viscous_friction + b_r);
+        if j_r != 0.0 {
+            leg -= vt.jdot_t * j_r;
+        }
+        let js = d.legs.jacobian.as_slice();
+        let mut rhs = Vector6::zeros();
+        for c in 0..6 {
+            rhs[c] = dot6(&js[6 * c..], leg.as_slice()) - vt.bias[c] - d.gravity[c];
+        }
+        m.solve(&rhs)
     }
 
     /// Leg forces `u` (N) that produce the acceleration `[v̇; ẇ]` at this pose and twist:
@@ -336,6 +729,13 @@ impl Platform {
     pub fn joint_dynamics(&self, pose: &Pose) -> Result<JointDynamics> {
         let task = self.pose_dynamics(pose)?;
         self.joint_dynamics_of(task)
+    }
+
+    /// [`Platform::joint_dynamics`] into a workspace, in place. On an error `jd` is partly
+    /// overwritten.
+    pub fn joint_dynamics_into(&self, pose: &Pose, jd: &mut JointDynamics) -> Result<()> {
+        self.pose_dynamics_into(pose, &mut jd.task)?;
+        jd.refresh_joint_terms(self)
     }
 
     /// The joint-space model from already computed pose terms.
@@ -393,6 +793,37 @@ mod tests {
         p.legs.upper_mass = 0.4;
         p.legs.viscous_friction = 3.0;
         p
+    }
+
+    /// The kernels compiled for AVX round every operation as the portable ones do: the same
+    /// bits (so a run gives the same numbers on every x86-64 machine).
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn the_avx_kernels_give_the_portable_bits() {
+        if !crate::lu6::has_avx() {
+            return;
+        }
+        let p = heavy();
+        for (pose, t) in states() {
+            let legs = p.inverse_kinematics(&pose).unwrap();
+            let (mut a, mut b) = (PoseDynamics::zeroed(), PoseDynamics::zeroed());
+            a.legs = legs;
+            b.legs = legs;
+            p.pose_terms_into_portable(&pose, &mut a);
+            // SAFETY: AVX is present (checked above).
+            unsafe { p.pose_terms_into_avx(&pose, &mut b) };
+            assert_eq!(a.mass_matrix, b.mass_matrix);
+            assert_eq!(a.gravity, b.gravity);
+            let va = a.velocity_terms_portable(&p, &t);
+            // SAFETY: as above.
+            let vb = unsafe { a.velocity_terms_avx(&p, &t) };
+            assert_eq!(va, vb);
+            let y = Vector6::from_fn(|i, _| 0.1 * i as f64 - 0.2);
+            let ba = a.bias_bilinear_portable(&p, &t, &y);
+            // SAFETY: as above.
+            let bb = unsafe { a.bias_bilinear_avx(&p, &t, &y) };
+            assert_eq!(ba, bb);
+        }
     }
 
     #[test]
@@ -478,6 +909,12 @@ mod tests {
             let a = jd.christoffel_product(&p, &qd, &y);
             let b = jd.christoffel_product(&p, &y, &qd);
             assert!((a - b).amax() < 1e-12 * (1.0 + a.amax()));
+            // The one-pass bilinear form is the exact polarisation of the quadratic c_q.
+            let polar = (jd.coriolis(&p, &(qd + y)) - jd.coriolis(&p, &(qd - y))) * 0.25;
+            assert!(
+                (a - polar).amax() < 1e-12 * (1.0 + polar.amax()),
+                "{a} {polar}"
+            );
             // Ṁ_q − 2 C_q is skew, with Ṁ_q by central differences along the motion.
             let eps = 1e-6;
             let mp = p

@@ -166,13 +166,43 @@ impl Platform {
     /// Inverse kinematics (seed eq. 4): the legs at a pose. Fails only for a leg of zero length.
     #[inline]
     pub fn inverse_kinematics(&self, pose: &Pose) -> Result<Legs> {
-        let mut r = [Vector3::zeros(); 6];
-        let mut n = [Vector3::zeros(); 6];
-        let mut length = Vector6::zeros();
-        let mut jacobian = Matrix6::zeros();
+        let mut legs = Legs {
+            r: [Vector3::zeros(); 6],
+            n: [Vector3::zeros(); 6],
+            length: Vector6::zeros(),
+            jacobian: Matrix6::zeros(),
+        };
+        self.inverse_kinematics_into(pose, &mut legs)?;
+        Ok(legs)
+    }
+
+    /// [`Platform::inverse_kinematics`] into `legs`, in place (a workspace reused across
+    /// evaluations). On an error `legs` is partly overwritten.
+    #[inline]
+    pub fn inverse_kinematics_into(&self, pose: &Pose, legs: &mut Legs) -> Result<()> {
+        #[cfg(target_arch = "x86_64")]
+        if crate::lu6::has_avx() {
+            // SAFETY: the CPU has AVX (checked at run time); the same arithmetic either way.
+            return unsafe { self.inverse_kinematics_into_avx(pose, legs) };
+        }
+        self.inverse_kinematics_into_portable(pose, legs)
+    }
+
+    /// The body of [`Self::inverse_kinematics_into`] compiled for AVX (three-operand vector instructions; no
+    /// FMA, so every result is bit for bit the portable one).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    unsafe fn inverse_kinematics_into_avx(&self, pose: &Pose, legs: &mut Legs) -> Result<()> {
+        self.inverse_kinematics_into_portable(pose, legs)
+    }
+
+    /// The body of [`Self::inverse_kinematics_into`], inlined into both variants.
+    #[inline(always)]
+    fn inverse_kinematics_into_portable(&self, pose: &Pose, legs: &mut Legs) -> Result<()> {
+        let rot = &pose.rotation;
         for i in 0..6 {
-            r[i] = pose.rotation * self.platform_joints[i];
-            let l = pose.position + r[i] - self.base_joints[i];
+            let r = rot * self.platform_joints[i];
+            let l = pose.position + r - self.base_joints[i];
             let len = l.norm();
             if len.is_nan() || len <= 1e-12 {
                 return Err(Error::input(
@@ -180,20 +210,17 @@ impl Platform {
                     format!("leg {} has zero or non-finite length ({len})", i + 1),
                 ));
             }
-            length[i] = len;
-            n[i] = l / len;
-            let m = r[i].cross(&n[i]);
+            let n = l / len;
+            let m = r.cross(&n);
+            legs.r[i] = r;
+            legs.n[i] = n;
+            legs.length[i] = len;
             for k in 0..3 {
-                jacobian[(i, k)] = n[i][k];
-                jacobian[(i, 3 + k)] = m[k];
+                legs.jacobian[(i, k)] = n[k];
+                legs.jacobian[(i, 3 + k)] = m[k];
             }
         }
-        Ok(Legs {
-            r,
-            n,
-            length,
-            jacobian,
-        })
+        Ok(())
     }
 
     /// Leg lengths at a pose, m.
@@ -226,15 +253,16 @@ impl Platform {
     /// `Some(κ)` when the scaled condition number exceeds `limit`, `None` otherwise.
     ///
     /// The SVD behind κ is the costliest part of a control tick, so it is skipped when the
-    /// Frobenius bound `κ₂ ≤ κ_F = ‖JD‖_F ‖(JD)⁻¹‖_F` (one LU) already shows `κ ≤ limit`;
-    /// the answer is the same as comparing the exact κ.
+    /// Gram matrix `G = (JD)ᵀ(JD)` already shows `κ ≤ limit` (see
+    /// [`Platform::kappa_clearly_within`]); the answer is the same as comparing the exact κ.
     pub fn kappa_exceeds(&self, legs: &Legs, limit: f64) -> Option<f64> {
-        let jd = self.scaled_jacobian(legs);
-        if let Some(lu) = crate::lu6::Lu6::new(&jd) {
-            let kappa_f = jd.norm() * lu.inverse().norm();
-            if kappa_f <= limit {
-                return None;
-            }
+        self.kappa_exceeds_scaled(legs, limit, 1.0 / self.platform_radius())
+    }
+
+    /// [`Platform::kappa_exceeds`] with `1/ℓ` (the inverse platform radius) given.
+    pub fn kappa_exceeds_scaled(&self, legs: &Legs, limit: f64, inv_radius: f64) -> Option<f64> {
+        if self.kappa_clearly_within_scaled(legs, limit, inv_radius) {
+            return None;
         }
         let kappa = self.condition_number_of(legs);
         if kappa.is_nan() || kappa > limit {
@@ -242,6 +270,59 @@ impl Platform {
         } else {
             None
         }
+    }
+
+    /// Whether `κ = cond₂(JD) < limit/2` is certain from one Cholesky factorisation:
+    /// `σ_max² ≤ tr G = ‖JD‖_F²`, so `G − μ I` positive definite with `μ = 4 tr G/limit²`
+    /// gives `σ_min > 2 σ_max/limit`. `μ` also carries `64 ε tr G`, more than the rounding of
+    /// forming and factorising `G`, so that a pass is never a rounding artefact. `false`
+    /// decides nothing (the caller computes κ).
+    #[inline]
+    pub fn kappa_clearly_within(&self, legs: &Legs, limit: f64) -> bool {
+        self.kappa_clearly_within_scaled(legs, limit, 1.0 / self.platform_radius())
+    }
+
+    /// [`Platform::kappa_clearly_within`] with `1/ℓ` given.
+    #[inline]
+    pub fn kappa_clearly_within_scaled(&self, legs: &Legs, limit: f64, inv_l: f64) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        if crate::lu6::has_avx() {
+            // SAFETY: the CPU has AVX (checked at run time); the same arithmetic either way.
+            return unsafe { self.kappa_clearly_within_avx(legs, limit, inv_l) };
+        }
+        self.kappa_clearly_within_portable(legs, limit, inv_l)
+    }
+
+    /// The body of [`Self::kappa_clearly_within`] compiled for AVX (three-operand vector instructions; no
+    /// FMA, so every result is bit for bit the portable one).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    unsafe fn kappa_clearly_within_avx(&self, legs: &Legs, limit: f64, inv_l: f64) -> bool {
+        self.kappa_clearly_within_portable(legs, limit, inv_l)
+    }
+
+    /// The body of [`Self::kappa_clearly_within`], inlined into both variants.
+    #[inline(always)]
+    fn kappa_clearly_within_portable(&self, legs: &Legs, limit: f64, inv_l: f64) -> bool {
+        let js = legs.jacobian.as_slice();
+        let scale = [1.0, 1.0, 1.0, inv_l, inv_l, inv_l];
+        let mut g = Matrix6::zeros();
+        for c in 0..6 {
+            for e in c..6 {
+                let x = crate::lu6::dot6(&js[6 * c..], &js[6 * e..]) * (scale[c] * scale[e]);
+                g[(c, e)] = x;
+                g[(e, c)] = x;
+            }
+        }
+        let trace = g.trace();
+        if !trace.is_finite() {
+            return false;
+        }
+        let mu = 4.0 * trace / (limit * limit) + 64.0 * f64::EPSILON * trace;
+        for i in 0..6 {
+            g[(i, i)] -= mu;
+        }
+        crate::lu6::Cholesky6::identity().factor(&g)
     }
 
     /// The scaled condition number at a pose.
@@ -400,6 +481,61 @@ mod tests {
         let sol = p.forward_kinematics(&q, &p.home(), &FkOptions::default());
         assert!(matches!(sol.status, FkStatus::Failed(_)));
         assert!(sol.into_result().is_err());
+    }
+
+    #[test]
+    fn the_gram_test_of_kappa_agrees_with_the_svd() {
+        let p = Platform::default();
+        let mut poses: Vec<Pose> = poses().iter().map(Pose::from_vector).collect();
+        // Towards a singularity: the platform turned about z until κ grows past 1e3.
+        for k in 0..40 {
+            let yaw = 0.9 + 0.02 * k as f64;
+            poses.push(Pose::from_vector(&Vector6::new(
+                0.0, 0.0, 0.2, 0.0, 0.0, yaw,
+            )));
+        }
+        let mut fast = 0;
+        for pose in poses {
+            let Ok(legs) = p.inverse_kinematics(&pose) else {
+                continue;
+            };
+            let kappa = p.condition_number_of(&legs);
+            for limit in [5.0, 10.0, 1e2, 1e3, 1e6] {
+                if p.kappa_clearly_within(&legs, limit) {
+                    fast += 1;
+                    assert!(kappa < limit / 2.0, "{kappa} {limit}");
+                }
+                let exceeds = p.kappa_exceeds(&legs, limit);
+                assert_eq!(exceeds.is_some(), kappa > limit, "{kappa} {limit}");
+            }
+        }
+        assert!(fast > 0);
+    }
+
+    /// The AVX variants round as the portable ones do: the same bits.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn the_avx_variants_give_the_portable_bits() {
+        if !crate::lu6::has_avx() {
+            return;
+        }
+        let p = Platform::default();
+        for x in poses() {
+            let pose = Pose::from_vector(&x);
+            let (mut a, mut b) = (
+                p.inverse_kinematics(&pose).unwrap(),
+                p.inverse_kinematics(&p.home()).unwrap(),
+            );
+            p.inverse_kinematics_into_portable(&pose, &mut a).unwrap();
+            // SAFETY: AVX is present (checked above); so below.
+            unsafe { p.inverse_kinematics_into_avx(&pose, &mut b) }.unwrap();
+            assert_eq!(a, b);
+            for limit in [5.0, 1e3] {
+                assert_eq!(p.kappa_clearly_within_portable(&a, limit, 3.0), unsafe {
+                    p.kappa_clearly_within_avx(&a, limit, 3.0)
+                });
+            }
+        }
     }
 
     #[test]

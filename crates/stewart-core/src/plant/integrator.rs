@@ -10,9 +10,10 @@ use nalgebra::{Quaternion, UnitQuaternion, Vector3, Vector6};
 use super::disturbance::Disturbance;
 use super::events::Event;
 use crate::actuator::{ActuatorModel, Drive};
-use crate::dynamics::PoseDynamics;
+use crate::dynamics::{PoseDynamics, VelocityTerms};
 use crate::error::{Error, Result};
 use crate::kinematics::Pose;
+use crate::lu6::Cholesky6;
 use crate::platform::Platform;
 use crate::rotation::quaternion_to_matrix;
 
@@ -59,22 +60,62 @@ impl Raw {
 }
 
 /// The state derivative at `s` under the external axial force `axial` and the held `voltage`,
-/// with the pose terms at `s` when already computed (`d`).
+/// with `d` the pose terms at `s`.
 fn derivative(
     platform: &Platform,
     s: &Raw,
-    d: Option<&PoseDynamics>,
+    d: &PoseDynamics,
     axial: &Vector6<f64>,
     voltage: &Vector6<f64>,
 ) -> Result<Raw> {
-    let fresh;
-    let d = match d {
-        Some(d) => d,
-        None => {
-            fresh = platform.pose_dynamics(&s.pose())?;
-            &fresh
-        }
-    };
+    #[cfg(target_arch = "x86_64")]
+    if crate::lu6::has_avx() {
+        // SAFETY: the CPU has AVX (checked at run time); the same arithmetic either way.
+        return unsafe { derivative_avx(platform, s, d, axial, voltage) };
+    }
+    derivative_portable(platform, s, d, axial, voltage)
+}
+
+/// [`derivative`] compiled for AVX (no FMA: the same bits as the portable one).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+unsafe fn derivative_avx(
+    platform: &Platform,
+    s: &Raw,
+    d: &PoseDynamics,
+    axial: &Vector6<f64>,
+    voltage: &Vector6<f64>,
+) -> Result<Raw> {
+    derivative_portable(platform, s, d, axial, voltage)
+}
+
+/// The body of [`derivative`], inlined into both variants.
+#[inline(always)]
+fn derivative_portable(
+    platform: &Platform,
+    s: &Raw,
+    d: &PoseDynamics,
+    axial: &Vector6<f64>,
+    voltage: &Vector6<f64>,
+) -> Result<Raw> {
+    let vt = d.velocity_terms(platform, &s.t);
+    let mut m = Cholesky6::identity();
+    platform.effective_mass_into(d, platform.actuator.reflected_inertia(), &mut m)?;
+    Ok(derivative_with(platform, s, d, &vt, &m, axial, voltage))
+}
+
+/// [`derivative`] from the twist's terms `vt` and the factorised mass `m` at `s` (one
+/// evaluation of the model serves several forces at the same state).
+#[inline(always)]
+fn derivative_with(
+    platform: &Platform,
+    s: &Raw,
+    d: &PoseDynamics,
+    vt: &VelocityTerms,
+    m: &Cholesky6,
+    axial: &Vector6<f64>,
+    voltage: &Vector6<f64>,
+) -> Raw {
     let w = Vector3::new(s.t[3], s.t[4], s.t[5]);
     // w is in B, so q̇ = ½ [0; w] ⊗ q (left product).
     let qdot = Quaternion::from_imag(w) * s.q * 0.5;
@@ -84,22 +125,36 @@ fn derivative(
     // The legs' own forces (realism: dry friction resists the leg rates, end stops push the
     // legs back into the stroke); skipped entirely when the platform has neither.
     if platform.legs.end_stop.is_some() || platform.dry_friction().is_active() {
-        f += leg_forces(platform, &d.legs.length, &d.legs.rates(&s.t));
+        f += leg_forces(platform, &d.legs.length, &vt.rates);
     }
-    let accel = platform.accelerations(
+    let accel = platform.accelerations_from(
         d,
-        &s.t,
+        vt,
+        m,
         &f,
         actuator.reflected_inertia(),
         actuator.reflected_damping(),
-    )?;
-    let di = actuator.state_rate(voltage, &s.i, &d.legs, &s.t);
-    Ok(Raw {
+    );
+    let di = actuator.state_rate_at(voltage, &s.i, &vt.rates);
+    Raw {
         p: Vector3::new(s.t[0], s.t[1], s.t[2]),
         q: qdot,
         t: accel,
         i: di,
-    })
+    }
+}
+
+/// The derivative at a stage state `x`: its pose terms computed into the workspace `ws`
+/// (in place), then [`derivative`].
+fn stage_derivative(
+    platform: &Platform,
+    x: &Raw,
+    ws: &mut PoseDynamics,
+    axial: &Vector6<f64>,
+    voltage: &Vector6<f64>,
+) -> Result<Raw> {
+    platform.pose_dynamics_into(&x.pose(), ws)?;
+    derivative(platform, x, ws, axial, voltage)
 }
 
 /// The forces the legs themselves add to the actuators' (N): the end stops' push minus the
@@ -111,7 +166,9 @@ pub(crate) fn leg_forces(platform: &Platform, q: &Vector6<f64>, qd: &Vector6<f64
 
 /// One RK4 step of length `h` from time `t`; `forces(t, pose, twist)` gives the axial
 /// force added to the legs at each stage (the held command, or a continuous law).
-/// `first`, when given, holds the pose terms at `s` for the first stage.
+/// `first` holds the pose and the pose terms at `s` for the first stage; the other stages
+/// compute theirs into the workspace `ws`.
+#[allow(clippy::too_many_arguments)]
 fn rk4(
     platform: &Platform,
     s: &Raw,
@@ -119,11 +176,60 @@ fn rk4(
     h: f64,
     forces: &mut ForceLaw<'_>,
     v: &Vector6<f64>,
-    first: Option<&PoseDynamics>,
+    first: Option<(&Pose, &PoseDynamics)>,
+    ws: &mut PoseDynamics,
 ) -> Result<Raw> {
-    let mut stage = |tt: f64, x: &Raw, d: Option<&PoseDynamics>| -> Result<Raw> {
-        let axial = forces(tt, &x.pose(), &x.t)?;
-        derivative(platform, x, d, &axial, v)
+    #[cfg(target_arch = "x86_64")]
+    if crate::lu6::has_avx() {
+        // SAFETY: the CPU has AVX (checked at run time); the same arithmetic either way.
+        return unsafe { rk4_avx(platform, s, t, h, forces, v, first, ws) };
+    }
+    rk4_portable(platform, s, t, h, forces, v, first, ws)
+}
+
+/// [`rk4`] compiled for AVX (no FMA: the same bits as the portable one).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn rk4_avx(
+    platform: &Platform,
+    s: &Raw,
+    t: f64,
+    h: f64,
+    forces: &mut ForceLaw<'_>,
+    v: &Vector6<f64>,
+    first: Option<(&Pose, &PoseDynamics)>,
+    ws: &mut PoseDynamics,
+) -> Result<Raw> {
+    rk4_portable(platform, s, t, h, forces, v, first, ws)
+}
+
+/// The body of [`rk4`], inlined into both variants.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn rk4_portable(
+    platform: &Platform,
+    s: &Raw,
+    t: f64,
+    h: f64,
+    forces: &mut ForceLaw<'_>,
+    v: &Vector6<f64>,
+    first: Option<(&Pose, &PoseDynamics)>,
+    ws: &mut PoseDynamics,
+) -> Result<Raw> {
+    let mut stage = |tt: f64, x: &Raw, d: Option<(&Pose, &PoseDynamics)>| -> Result<Raw> {
+        match d {
+            Some((pose, d)) => {
+                let axial = forces(tt, pose, &x.t)?;
+                derivative(platform, x, d, &axial, v)
+            }
+            None => {
+                let pose = x.pose();
+                let axial = forces(tt, &pose, &x.t)?;
+                platform.pose_dynamics_into(&pose, ws)?;
+                derivative(platform, x, ws, &axial, v)
+            }
+        }
     };
     let k1 = stage(t, s, first)?;
     let k2 = stage(t + 0.5 * h, &s.axpy(0.5 * h, &k1), None)?;
@@ -167,7 +273,8 @@ pub(crate) fn rk4_period(
     t0: f64,
     period: f64,
     substeps: usize,
-    start: &PoseDynamics,
+    start: (&Pose, &PoseDynamics),
+    ws: &mut PoseDynamics,
 ) -> Result<Period> {
     let h = period / substeps as f64;
     let slack = crate::defaults::TIME_SLACK * period;
@@ -186,6 +293,7 @@ pub(crate) fn rk4_period(
                 &mut **forces,
                 &Vector6::zeros(),
                 first,
+                ws,
             ),
             Input::Held(command) => {
                 let command: &Vector6<f64> = command;
@@ -196,7 +304,7 @@ pub(crate) fn rk4_period(
                     vsum += v;
                     let held = drive.held_force(command, &d);
                     let mut held = |_: f64, _: &Pose, _: &Vector6<f64>| Ok(held);
-                    rk4(platform, &raw, ts, h, &mut held, &v, first)
+                    rk4(platform, &raw, ts, h, &mut held, &v, first, ws)
                 })
             }
         }
@@ -278,6 +386,7 @@ pub(crate) fn multirate_period(
     drive_steps: usize,
     mech_steps: usize,
     start: &PoseDynamics,
+    ws: &mut PoseDynamics,
 ) -> Result<Period> {
     let motor =
         match drive {
@@ -305,16 +414,19 @@ pub(crate) fn multirate_period(
             let d = disturbance.at(ts, slack);
             dsum += d * per_mech as f64;
             let held = drive.held_force(command, &d);
-            let fresh;
             let d0 = if m == 0 {
                 start
             } else {
-                fresh = platform.pose_dynamics(&raw.pose())?;
-                &fresh
+                platform.pose_dynamics_into(&raw.pose(), ws)?;
+                &*ws
             };
-            let k1 = derivative(platform, &raw, Some(d0), &held, &zero)?;
-            let rate0 = d0.legs.rates(&raw.t);
-            let slope = d0.legs.accelerations(&raw.t, &k1.t);
+            // One evaluation at the step's start serves both first-stage derivatives (at the
+            // state's current, then at the fitted one).
+            let vt0 = d0.velocity_terms(platform, &raw.t);
+            let m0 = platform.effective_mass(d0, platform.actuator.reflected_inertia())?;
+            let k1 = derivative_with(platform, &raw, d0, &vt0, &m0, &held, &zero);
+            let rate0 = vt0.rates;
+            let slope = d0.legs.jacobian * k1.t + vt0.jdot_t;
             // The first stage at the fitted current (below) instead of the state's.
             // The electrics over the step, drive period by drive period.
             segments.clear();
@@ -358,23 +470,25 @@ pub(crate) fn multirate_period(
                     mid_fit
                 }
             };
-            let stage = |x: Raw, tau: f64| -> Result<Raw> {
-                let x = Raw {
-                    i: current_at(tau),
-                    ..x
-                };
-                derivative(platform, &x, None, &held, &zero)
-            };
-            let k1 = derivative(
+            let k1 = derivative_with(
                 platform,
                 &Raw {
                     i: start_fit,
                     ..raw
                 },
-                Some(d0),
+                d0,
+                &vt0,
+                &m0,
                 &held,
                 &zero,
-            )?;
+            );
+            let mut stage = |x: Raw, tau: f64| -> Result<Raw> {
+                let x = Raw {
+                    i: current_at(tau),
+                    ..x
+                };
+                stage_derivative(platform, &x, ws, &held, &zero)
+            };
             let k2 = stage(raw.axpy(0.5 * big_h, &k1), 0.5 * big_h)?;
             let k3 = stage(raw.axpy(0.5 * big_h, &k2), 0.5 * big_h)?;
             let k4 = stage(raw.axpy(big_h, &k3), big_h)?;
@@ -399,4 +513,38 @@ pub(crate) fn multirate_period(
         voltage_sum: vsum,
         disturbance_sum: dsum,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The stage derivative compiled for AVX rounds as the portable one does: the same bits.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn the_avx_derivative_gives_the_portable_bits() {
+        if !crate::lu6::has_avx() {
+            return;
+        }
+        for platform in [
+            Platform::default(),
+            Platform::default().with_ideal_actuators(),
+        ] {
+            for (pose, t) in crate::test_states::states() {
+                let d = platform.pose_dynamics(&pose).unwrap();
+                let s = Raw {
+                    p: pose.position,
+                    q: *crate::rotation::matrix_to_quaternion(&pose.rotation).quaternion(),
+                    t,
+                    i: Vector6::from_fn(|k, _| 0.1 * k as f64),
+                };
+                let u = Vector6::from_fn(|k, _| 3.0 - k as f64);
+                let v = Vector6::repeat(2.0);
+                let a = derivative_portable(&platform, &s, &d, &u, &v).unwrap();
+                // SAFETY: AVX is present (checked above).
+                let b = unsafe { derivative_avx(&platform, &s, &d, &u, &v) }.unwrap();
+                assert_eq!((a.p, a.q, a.t, a.i), (b.p, b.q, b.t, b.i));
+            }
+        }
+    }
 }

@@ -149,16 +149,30 @@ pub struct Plant {
     /// Mechanical RK4 steps per period when the multirate scheme runs (0: it does not).
     mechanical_substeps: usize,
     state: PlantState,
+    /// The pose of `state` (computed once per state).
+    pose: Pose,
+    /// `1/ℓ`, the platform radius's inverse, for the condition check.
+    inv_radius: f64,
     tick: u64,
     /// The drive between command and actuators, with its state (the current loop).
     drive: Drive,
     /// The sensors' noise and last estimate.
     sensors: SensorState,
-    /// The legs at the current state (kept so that a tick computes them once).
-    legs: Legs,
-    /// The pose terms of the dynamics at the current state, once asked for: the controller's
-    /// model and the first RK4 stage of the next step share them.
-    dynamics: Option<PoseDynamics>,
+    /// The model at the current state, filled in place once asked for (see [`Terms`]): the
+    /// controller's model and the first RK4 stage of the next step share its pose terms.
+    /// Its legs (`at_state.task.legs`) are always those of the state: a tick computes them
+    /// once.
+    at_state: Box<JointDynamics>,
+    /// Where a step computes the legs of its new state; swapped with `at_state` when the step
+    /// is committed (two pointers, nothing copied).
+    at_next: Box<JointDynamics>,
+    /// How much of `at_state` is valid for the current state.
+    at_state_terms: Terms,
+    /// A workspace for the controller's model at another pose (estimated poses, a model of
+    /// its own), filled in place.
+    elsewhere: Box<JointDynamics>,
+    /// The RK4 stages' workspace: each stage's pose terms are computed into it in place.
+    stage: Box<PoseDynamics>,
     /// Mean voltage over the last period (V).
     voltage: Vector6<f64>,
     /// Disturbance in the last period (N).
@@ -173,6 +187,17 @@ pub struct Plant {
     /// the index of its open contact.
     contacts: Vec<Contact>,
     open_contact: [Option<usize>; 6],
+}
+
+/// How much of the plant's model at its state is computed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+enum Terms {
+    /// Nothing: the state moved since.
+    None,
+    /// The pose terms (`M_x`, `g_x`, the legs).
+    Pose,
+    /// The pose terms and the joint-space ones (the factorisation of `J`, `G_q`).
+    Joint,
 }
 
 /// A leg's contact with an end stop: from its first tick outside the stroke until it is back.
@@ -272,7 +297,7 @@ impl Plant {
             .drive(options.command, options.current_bandwidth)?;
         let sensors = SensorState::new(s);
         let home = platform.home();
-        let legs = platform.inverse_kinematics(&home)?;
+        let inv_radius = 1.0 / platform.platform_radius();
         let mut plant = Plant {
             platform,
             options,
@@ -284,11 +309,16 @@ impl Plant {
                 twist: Vector6::zeros(),
                 current: Vector6::zeros(),
             },
+            pose: home,
+            inv_radius,
             tick: 0,
             drive,
             sensors,
-            legs,
-            dynamics: None,
+            at_state: Box::new(JointDynamics::zeroed()),
+            at_next: Box::new(JointDynamics::zeroed()),
+            at_state_terms: Terms::None,
+            elsewhere: Box::new(JointDynamics::zeroed()),
+            stage: Box::new(PoseDynamics::zeroed()),
             voltage: Vector6::zeros(),
             disturbance: Vector6::zeros(),
             model: None,
@@ -381,8 +411,9 @@ impl Plant {
             twist: *twist,
             current,
         };
-        self.legs = legs;
-        self.dynamics = None;
+        self.at_state.task.legs = legs;
+        self.pose = self.state.pose();
+        self.at_state_terms = Terms::None;
         self.tick = 0;
         self.sensors = SensorState::new(&self.options.sensors);
         self.voltage = Vector6::zeros();
@@ -446,34 +477,69 @@ impl Plant {
 
     /// True leg lengths and rates.
     pub fn true_joint_state(&self) -> Result<(Vector6<f64>, Vector6<f64>)> {
-        Ok((self.legs.length, self.legs.rates(&self.state.twist)))
+        let legs = &self.at_state.task.legs;
+        Ok((legs.length, legs.rates(&self.state.twist)))
     }
 
     /// The legs at the true state.
     pub fn legs(&self) -> &Legs {
-        &self.legs
+        &self.at_state.task.legs
     }
 
     /// The pose terms of the dynamics (`M_x`, `g_x`, ...) at the true state, computed once
     /// per tick and reused by the next step's first RK4 stage.
     pub fn state_dynamics(&mut self) -> &PoseDynamics {
-        let (platform, pose, legs) = (&self.platform, self.state.pose(), self.legs);
-        self.dynamics
-            .get_or_insert_with(|| platform.pose_dynamics_of(&pose, legs))
+        self.ensure_state_terms(Terms::Pose)
+            .expect("the pose terms at the state take no factorisation");
+        &self.at_state.task
+    }
+
+    /// Computes the model at the true state in place up to `terms` (the pose terms from the
+    /// legs the step already has; the factorisation of `J` on request).
+    fn ensure_state_terms(&mut self, terms: Terms) -> Result<()> {
+        if self.at_state_terms == Terms::None {
+            self.platform
+                .pose_terms_into(&self.pose, &mut self.at_state.task);
+            self.at_state_terms = Terms::Pose;
+        }
+        if terms == Terms::Joint && self.at_state_terms == Terms::Pose {
+            self.at_state.refresh_joint_terms(&self.platform)?;
+            self.at_state_terms = Terms::Joint;
+        }
+        Ok(())
     }
 
     /// The joint-space model at the pose `measurement` reports: the plant's own pose terms when
     /// that is the plant's true pose now (they also serve its next RK4 stage), computed afresh
     /// otherwise (estimated poses, older measurements).
     pub fn model_for(&mut self, measurement: &Measurement) -> Result<JointDynamics> {
-        if let Some(model) = &self.model {
-            return model.joint_dynamics(&measurement.pose);
-        }
-        if measurement.pose == self.state().pose() {
-            let task = self.state_dynamics().clone();
-            self.platform().joint_dynamics_of(task)
+        self.model_at(measurement).cloned()
+    }
+
+    /// [`Plant::model_for`] without a copy: the model is computed in place in the plant's
+    /// own workspaces (the one at its state is shared with the next RK4 stage).
+    pub fn model_at(&mut self, measurement: &Measurement) -> Result<&JointDynamics> {
+        Ok(if self.prepare_model(measurement)? {
+            &self.at_state
         } else {
-            self.platform().joint_dynamics(&measurement.pose)
+            &self.elsewhere
+        })
+    }
+
+    /// Computes the controller's model for `measurement`: `true` when it is the one at the
+    /// state (`at_state`), `false` when it went into `elsewhere`.
+    fn prepare_model(&mut self, measurement: &Measurement) -> Result<bool> {
+        if let Some(model) = &self.model {
+            model.joint_dynamics_into(&measurement.pose, &mut self.elsewhere)?;
+            return Ok(false);
+        }
+        if measurement.pose == self.pose {
+            self.ensure_state_terms(Terms::Joint)?;
+            Ok(true)
+        } else {
+            self.platform
+                .joint_dynamics_into(&measurement.pose, &mut self.elsewhere)?;
+            Ok(false)
         }
     }
 
@@ -485,23 +551,34 @@ impl Plant {
         measurement: &Measurement,
         reference: &JointReference,
     ) -> Result<(Vector6<f64>, f64)> {
-        let model = self.model_for(measurement)?;
+        let model = if self.prepare_model(measurement)? {
+            &*self.at_state
+        } else {
+            &*self.elsewhere
+        };
         let (u, v) = crate::simulator::control_with(
-            self.model(),
+            self.model.as_deref().unwrap_or(&self.platform),
             controller,
             measurement,
             reference,
-            &model,
+            model,
         );
         crate::simulator::check_command(controller, &u, measurement, reference)?;
         Ok((u, v))
+    }
+
+    /// [`Plant::energy`] from the pose terms at the true state, computed once per tick and
+    /// shared with the controller's model and the next RK4 stage.
+    pub fn state_energy(&mut self) -> (f64, f64) {
+        self.state_dynamics();
+        self.energy_from(&self.at_state.task)
     }
 
     /// Mechanical energy of platform and legs, plus the rotor's kinetic energy
     /// `½ J_r |q̇|²` and the inductors' `½ L_a |i|²` with DC motors (J).
     pub fn energy(&self) -> Result<(f64, f64)> {
         let pose = self.state.pose();
-        let d = self.platform.pose_dynamics_of(&pose, self.legs);
+        let d = self.platform.pose_dynamics_of(&pose, *self.legs());
         Ok(self.energy_from(&d))
     }
 
@@ -528,7 +605,8 @@ impl Plant {
             &self.options.sensors,
             geometry,
             &self.state,
-            &self.legs,
+            &self.pose,
+            &self.at_state.task.legs,
             time,
             self.options.control_period,
             self.options.kappa_max,
@@ -589,12 +667,9 @@ impl Plant {
             i: self.state.current,
         };
         let mut drive = self.drive.clone();
-        let start = match self.dynamics.take() {
-            Some(d) => d,
-            None => self
-                .platform
-                .pose_dynamics_of(&self.state.pose(), self.legs),
-        };
+        self.state_dynamics();
+        let start = &self.at_state.task;
+        let stage = &mut *self.stage;
         let period = match input {
             Input::Held(command) if self.mechanical_substeps > 0 => integrator::multirate_period(
                 &self.platform,
@@ -606,7 +681,8 @@ impl Plant {
                 tc,
                 self.substeps,
                 self.mechanical_substeps,
-                &start,
+                start,
+                stage,
             )?,
             input => integrator::rk4_period(
                 &self.platform,
@@ -617,7 +693,8 @@ impl Plant {
                 t0,
                 tc,
                 self.substeps,
-                &start,
+                (&self.pose, start),
+                stage,
             )?,
         };
         let raw = period.state;
@@ -633,11 +710,14 @@ impl Plant {
             current: raw.i,
         };
         let pose = new_state.pose();
-        let legs = self.platform.inverse_kinematics(&pose).map_err(|e| {
-            stop(Event::NonFinite {
-                cause: Some(Box::new(e)),
-            })
-        })?;
+        self.platform
+            .inverse_kinematics_into(&pose, &mut self.at_next.task.legs)
+            .map_err(|e| {
+                stop(Event::NonFinite {
+                    cause: Some(Box::new(e)),
+                })
+            })?;
+        let legs = &self.at_next.task.legs;
         let violations = self.platform.stroke_violations(&legs.length);
         if let (Some(v), None) = (violations.first(), &self.platform.legs.end_stop) {
             return Err(stop(Event::StrokeExceeded {
@@ -648,7 +728,10 @@ impl Plant {
             }));
         }
         if (self.tick + 1) % self.options.kappa_check_every as u64 == 0 {
-            if let Some(kappa) = self.platform.kappa_exceeds(&legs, self.options.kappa_max) {
+            if let Some(kappa) =
+                self.platform
+                    .kappa_exceeds_scaled(legs, self.options.kappa_max, self.inv_radius)
+            {
                 return Err(stop(Event::Singular {
                     kappa,
                     limit: self.options.kappa_max,
@@ -657,10 +740,20 @@ impl Plant {
         }
         // Commit the step only if the sensors can read the new state (forward kinematics of
         // the measured legs may fail); otherwise the plant keeps its last valid state.
-        let saved = (self.state, self.tick, self.sensors.clone(), self.legs);
+        // Only a pose estimate (forward kinematics of the measured legs) can make the reading
+        // fail: the sensors' state is saved for that case only.
+        let can_fail = self.options.sensors.estimate_pose || self.model_geometry_differs;
+        let saved = (
+            self.state,
+            self.pose,
+            self.tick,
+            can_fail.then(|| self.sensors.clone()),
+        );
         self.state = new_state;
-        self.legs = legs;
+        self.pose = pose;
+        std::mem::swap(&mut self.at_state, &mut self.at_next);
         self.tick += 1;
+        let saved_terms = std::mem::replace(&mut self.at_state_terms, Terms::None);
         match self.measure() {
             Ok(m) => {
                 self.drive = drive;
@@ -674,7 +767,13 @@ impl Plant {
                 Ok(m)
             }
             Err(e) => {
-                (self.state, self.tick, self.sensors, self.legs) = saved;
+                let sensors;
+                (self.state, self.pose, self.tick, sensors) = saved;
+                if let Some(sensors) = sensors {
+                    self.sensors = sensors;
+                }
+                std::mem::swap(&mut self.at_state, &mut self.at_next);
+                self.at_state_terms = saved_terms;
                 Err(e)
             }
         }
