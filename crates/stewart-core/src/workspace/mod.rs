@@ -7,6 +7,7 @@
 //! divided by half the stroke `(L_max - L_min)/2`, joint angles by their limit, and the
 //! conditioning as `ln(κ_max/κ) / ln κ_max`. All are 0 on their limit, positive inside.
 
+mod angle;
 mod maps;
 pub mod segment;
 
@@ -283,6 +284,24 @@ impl PoseCheck {
     }
 }
 
+/// A check before any limit is looked at: margins `+∞` where a limit may be absent.
+const EMPTY_CHECK: PoseCheck = PoseCheck {
+    lengths: [0.0; 6],
+    stroke_margin: [0.0; 6],
+    base_angle: [0.0; 6],
+    base_margin: [f64::INFINITY; 6],
+    platform_angle: [0.0; 6],
+    platform_margin: [f64::INFINITY; 6],
+    clearance: f64::INFINITY,
+    pair: (0, 0),
+    kappa: 0.0,
+    kappa_margin: 0.0,
+    binding: Limit::Stroke,
+    binding_leg: 1,
+    binding_leg2: 0,
+    relative_margin: f64::INFINITY,
+};
+
 /// Whether a pose is reachable and which limit binds, without the individual margins.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Summary {
@@ -302,6 +321,25 @@ pub struct Summary {
 pub const CHECK_COLUMNS: usize = 46;
 /// Columns of one row of [`Checker::summary_into`]'s output.
 pub const SUMMARY_COLUMNS: usize = 5;
+/// Columns of one row of [`CheckColumns::values`].
+pub const CHECK_FLOAT_COLUMNS: usize = 40;
+
+/// The outputs of [`Checker::check_columns_into`] for N poses, each row-major: the numbers
+/// the Python API returns, written where they end up (no table to convert afterwards).
+#[derive(Debug)]
+pub struct CheckColumns<'a> {
+    /// N × [`CHECK_FLOAT_COLUMNS`]: lengths, stroke margins, base angles, base margins,
+    /// platform angles, platform margins (six each), clearance, κ, κ margin, relative margin.
+    pub values: &'a mut [f64],
+    /// N × 2: the legs (1 to 6) of the smallest clearance.
+    pub pair: &'a mut [i64],
+    /// N: the binding limit's code.
+    pub binding: &'a mut [i64],
+    /// N × 2: the binding leg and the second leg of an interfering pair.
+    pub binding_legs: &'a mut [i64],
+    /// N: every limit holds.
+    pub reachable: &'a mut [bool],
+}
 
 /// The limits of a platform resolved for fast checking (default axes computed once).
 #[derive(Debug, Clone)]
@@ -336,6 +374,11 @@ const PAIRS: [(usize, usize); 15] = [
     (4, 5),
 ];
 
+/// The indices into [`PAIRS`] in the order [`Checker::min_clearance`] visits them: first the
+/// pairs of neighbouring legs (which share a corner of the base or of the platform on a
+/// hexapod, and so hold the smallest clearance), then the rest, which a bound mostly settles.
+const PAIR_ORDER: [usize; 15] = [0, 5, 9, 12, 14, 4, 1, 2, 3, 6, 7, 8, 10, 11, 13];
+
 /// Leg vectors `l_i`, unit vectors `n_i`, lengths `L_i` and the pose.
 pub(crate) type LegState = ([Vector3<f64>; 6], [Vector3<f64>; 6], [f64; 6], Pose);
 
@@ -347,15 +390,47 @@ fn offer(best: &mut (f64, Limit, usize, usize), rel: f64, limit: Limit, leg: usi
     }
 }
 
+/// The twelve joint angles of a pose, base joints then platform joints, computed together so
+/// that their independent polynomial evaluations overlap.
 #[inline]
-fn angle_between(a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
-    a.cross(b).norm().atan2(a.dot(b))
+fn joint_angles(n: &[Vector3<f64>; 6], a: &[Vector3<f64>; 6], s: &[Vector3<f64>; 6]) -> [f64; 12] {
+    let mut y = [0.0; 12];
+    let mut x = [0.0; 12];
+    for i in 0..6 {
+        y[i] = n[i].cross(&a[i]).norm();
+        x[i] = n[i].dot(&a[i]);
+        y[6 + i] = n[i].cross(&s[i]).norm();
+        x[6 + i] = n[i].dot(&s[i]);
+    }
+    angle::angles(&y, &x)
+}
+
+/// Poses whose κ [`Checker::check_columns_into`] computes together ([`kappa_lanes`]).
+const KAPPA_LANES: usize = 8;
+
+/// The pairs of columns of one Jacobi sweep, in five rounds of three disjoint pairs (a
+/// round-robin tournament): the three rotations of a round touch different columns, so they do
+/// not wait on each other and the processor overlaps their divisions and square roots.
+const SWEEP: [[(usize, usize); 3]; 5] = [
+    [(0, 1), (2, 3), (4, 5)],
+    [(0, 2), (1, 4), (3, 5)],
+    [(0, 3), (1, 5), (2, 4)],
+    [(0, 4), (1, 3), (2, 5)],
+    [(0, 5), (1, 2), (3, 4)],
+];
+
+#[inline(always)]
+fn dot6(a: &[f64; 6], b: &[f64; 6]) -> f64 {
+    (a[0] * b[0] + a[1] * b[1]) + (a[2] * b[2] + a[3] * b[3]) + (a[4] * b[4] + a[5] * b[5])
 }
 
 /// The scaled condition number `σ_max / σ_min` of `J D` by one-sided (Hestenes) Jacobi on its
-/// columns: rotations orthogonalise the columns pairwise until every pair is orthogonal to
-/// rounding, and the singular values are then the column norms. Working on `J D` itself (not
-/// on `(J D)ᵀ J D`) keeps the small singular value accurate to rounding relative to itself.
+/// columns: rotations orthogonalise the columns pairwise until, in one whole sweep, every pair
+/// is orthogonal to rounding (`|c_p · c_q| ≤ ε |c_p| |c_q|`), and the singular values are then
+/// the column norms. Working on `J D` itself (not on `(J D)ᵀ J D`) keeps the small singular
+/// value accurate to rounding relative to itself. The columns of `J D` have norms of order 1
+/// (unit leg directions and moment arms over the platform radius), far from overflow of the
+/// fourth powers in the rotation angle.
 fn kappa_of(jd: &Matrix6<f64>) -> f64 {
     let mut c = [[0.0f64; 6]; 6]; // c[k] = column k
     for (k, col) in c.iter_mut().enumerate() {
@@ -363,31 +438,29 @@ fn kappa_of(jd: &Matrix6<f64>) -> f64 {
             *v = jd[(i, k)];
         }
     }
-    let dot = |a: &[f64; 6], b: &[f64; 6]| -> f64 { a.iter().zip(b).map(|(x, y)| x * y).sum() };
     let mut norm2 = [0.0f64; 6];
     for _sweep in 0..40 {
         for k in 0..6 {
-            norm2[k] = dot(&c[k], &c[k]);
+            norm2[k] = dot6(&c[k], &c[k]);
         }
         let mut rotated = false;
-        for p in 0..5 {
-            for q in (p + 1)..6 {
+        for round in &SWEEP {
+            for &(p, q) in round {
                 let (a, b) = (norm2[p], norm2[q]);
-                let g = dot(&c[p], &c[q]);
+                let g = dot6(&c[p], &c[q]);
                 if g.abs() <= f64::EPSILON * (a * b).sqrt() || g == 0.0 {
                     continue;
                 }
                 rotated = true;
-                let zeta = (b - a) / (2.0 * g);
-                let t = zeta.signum() / (zeta.abs() + (1.0 + zeta * zeta).sqrt());
+                // tan θ of the rotation that zeroes g, the smaller root of t² + 2ζt − 1 with
+                // ζ = (b − a) / 2g, written with one division: t = sgn(ζ) / (|ζ| + √(1 + ζ²)).
+                let d = b - a;
+                let two_g = if d >= 0.0 { 2.0 * g } else { -2.0 * g };
+                let t = two_g / (d.abs() + (d * d + 4.0 * g * g).sqrt());
                 let cs = 1.0 / (1.0 + t * t).sqrt();
                 let sn = cs * t;
-                let (cp, cq) = if p < q {
-                    let (lo, hi) = c.split_at_mut(q);
-                    (&mut lo[p], &mut hi[0])
-                } else {
-                    unreachable!()
-                };
+                let (lo, hi) = c.split_at_mut(q);
+                let (cp, cq) = (&mut lo[p], &mut hi[0]);
                 for i in 0..6 {
                     let (x, y) = (cp[i], cq[i]);
                     cp[i] = cs * x - sn * y;
@@ -404,7 +477,7 @@ fn kappa_of(jd: &Matrix6<f64>) -> f64 {
     let mut max = 0.0f64;
     let mut min = f64::INFINITY;
     for col in &c {
-        let n2 = dot(col, col);
+        let n2 = dot6(col, col);
         max = max.max(n2);
         min = min.min(n2);
     }
@@ -413,6 +486,107 @@ fn kappa_of(jd: &Matrix6<f64>) -> f64 {
     } else {
         f64::INFINITY
     }
+}
+
+/// [`kappa_of`] of `N` matrices at once, in lockstep: the same operations on each, so the
+/// results are bit for bit those of [`kappa_of`], but the `N` independent rotation chains
+/// fill the processor's pipelines (and its vector lanes) where one chain would wait on its
+/// divisions and square roots. A pair that is already orthogonal to rounding is rotated by
+/// the identity (`cos = 1`, `sin = 0`, which leaves every number unchanged), and the sweeps
+/// go on until no matrix rotates.
+// Index loops over lanes read more plainly than iterator chains here.
+#[allow(clippy::needless_range_loop)]
+#[inline(always)]
+fn kappa_lanes<const N: usize>(jd: &[Matrix6<f64>; N]) -> [f64; N] {
+    // c[k][i][m]: column k, row i, matrix m.
+    let mut c = [[[0.0f64; N]; 6]; 6];
+    for k in 0..6 {
+        for i in 0..6 {
+            for m in 0..N {
+                c[k][i][m] = jd[m][(i, k)];
+            }
+        }
+    }
+    let dot = |x: &[[f64; N]; 6], y: &[[f64; N]; 6]| -> [f64; N] {
+        std::array::from_fn(|m| {
+            (x[0][m] * y[0][m] + x[1][m] * y[1][m])
+                + (x[2][m] * y[2][m] + x[3][m] * y[3][m])
+                + (x[4][m] * y[4][m] + x[5][m] * y[5][m])
+        })
+    };
+    let mut norm2 = [[0.0f64; N]; 6];
+    for _sweep in 0..40 {
+        for k in 0..6 {
+            norm2[k] = dot(&c[k], &c[k]);
+        }
+        let mut rotated = false;
+        for round in &SWEEP {
+            for &(p, q) in round {
+                let g = dot(&c[p], &c[q]);
+                // Which lanes rotate; the divisions and square roots below run only when one
+                // does (after convergence, a whole sweep is these tests alone).
+                let mut skip = [false; N];
+                let mut any = false;
+                for m in 0..N {
+                    let (a, b) = (norm2[p][m], norm2[q][m]);
+                    skip[m] = g[m].abs() <= f64::EPSILON * (a * b).sqrt() || g[m] == 0.0;
+                    any |= !skip[m];
+                }
+                if !any {
+                    continue;
+                }
+                rotated = true;
+                let mut cs = [1.0f64; N];
+                let mut sn = [0.0f64; N];
+                let mut tg = [0.0f64; N];
+                // Branch-free over the lanes (so they vectorise): a lane that does not rotate
+                // takes t = 0, that is cos = 1 and sin = 0 exactly.
+                for m in 0..N {
+                    let (a, b) = (norm2[p][m], norm2[q][m]);
+                    let gm = g[m];
+                    let d = b - a;
+                    let two_g = if d >= 0.0 { 2.0 * gm } else { -2.0 * gm };
+                    let t = two_g / (d.abs() + (d * d + 4.0 * gm * gm).sqrt());
+                    let t = if skip[m] { 0.0 } else { t };
+                    cs[m] = 1.0 / (1.0 + t * t).sqrt();
+                    sn[m] = cs[m] * t;
+                    tg[m] = t * gm;
+                }
+                let (lo, hi) = c.split_at_mut(q);
+                let (cp, cq) = (&mut lo[p], &mut hi[0]);
+                for i in 0..6 {
+                    for m in 0..N {
+                        let (x, y) = (cp[i][m], cq[i][m]);
+                        cp[i][m] = cs[m] * x - sn[m] * y;
+                        cq[i][m] = sn[m] * x + cs[m] * y;
+                    }
+                }
+                for m in 0..N {
+                    norm2[p][m] -= tg[m];
+                    norm2[q][m] += tg[m];
+                }
+            }
+        }
+        if !rotated {
+            break;
+        }
+    }
+    std::array::from_fn(|m| {
+        let mut max = 0.0f64;
+        let mut min = f64::INFINITY;
+        for col in &c {
+            let n2 = (col[0][m] * col[0][m] + col[1][m] * col[1][m])
+                + (col[2][m] * col[2][m] + col[3][m] * col[3][m])
+                + (col[4][m] * col[4][m] + col[5][m] * col[5][m]);
+            max = max.max(n2);
+            min = min.min(n2);
+        }
+        if min > 0.0 && min.is_finite() {
+            (max / min).sqrt()
+        } else {
+            f64::INFINITY
+        }
+    })
 }
 
 /// Whether `κ(J D) < k` is certain, from the Gram matrix `G = (J D)ᵀ J D` alone: with `u` an
@@ -553,32 +727,116 @@ impl<'a> Checker<'a> {
         jd
     }
 
+    /// The smallest leg–leg clearance `d − 2r` over the 15 pairs and its pair of legs (1 to
+    /// 6): the first pair in [`PAIRS`] order on a tie, as a plain scan of the pairs finds.
+    ///
+    /// Only the minimum must be exact. A pair whose legs' bounding boxes are further apart
+    /// than the smallest distance found so far cannot hold it (the box distance is a lower
+    /// bound of the segment distance), so its exact distance is skipped. The comparison
+    /// keeps a relative margin of 1e-12, far above the rounding of either distance, so a
+    /// skipped pair is always strictly further.
+    #[inline]
+    fn min_clearance(&self, l: &[Vector3<f64>; 6], r: f64) -> (f64, usize, usize) {
+        let b = &self.platform.base_joints;
+        let mut top = [Vector3::zeros(); 6];
+        let mut lo = [Vector3::zeros(); 6];
+        let mut hi = [Vector3::zeros(); 6];
+        for i in 0..6 {
+            top[i] = b[i] + l[i];
+            lo[i] = b[i].inf(&top[i]);
+            hi[i] = b[i].sup(&top[i]);
+        }
+        // (clearance, index into PAIRS); reach2: the squared distance beyond which a pair
+        // cannot hold the minimum (+∞ until a first distance is known).
+        let mut best = (f64::INFINITY, usize::MAX);
+        let mut reach2 = f64::INFINITY;
+        for &k in PAIR_ORDER.iter() {
+            let (i, j) = PAIRS[k];
+            let mut gap2 = 0.0;
+            for a in 0..3 {
+                let g = (lo[j][a] - hi[i][a]).max(lo[i][a] - hi[j][a]).max(0.0);
+                gap2 += g * g;
+            }
+            if gap2 > reach2 {
+                continue;
+            }
+            let (d, _, _) = segment_distance(&b[i], &top[i], &b[j], &top[j]);
+            let clear = d - 2.0 * r;
+            if clear < best.0 || (clear == best.0 && k < best.1) {
+                best = (clear, k);
+                let reach = (best.0 + 2.0 * r).max(0.0) * (1.0 + 1e-12);
+                reach2 = reach * reach;
+            }
+        }
+        match PAIRS.get(best.1) {
+            Some(&(i, j)) => (best.0, i + 1, j + 1),
+            // Only when every distance is NaN; a plain scan keeps no pair then either.
+            None => (f64::INFINITY, 0, 0),
+        }
+    }
+
     fn kappa_relative(&self, kappa: f64) -> f64 {
         (self.ln_kappa_max - kappa.ln()) / self.ln_kappa_max
     }
 
     /// Every margin of the pose `x = [px, py, pz, roll, pitch, yaw]`.
     pub fn check(&self, x: &Vector6<f64>) -> PoseCheck {
+        let mut c = EMPTY_CHECK;
+        let mut jd = Matrix6::zeros();
+        let best = self.check_but_kappa(x, &mut c, &mut jd);
+        self.set_kappa(&mut c, best, kappa_of(&jd));
+        c
+    }
+
+    /// [`Checker::check`] of `N` poses into `c`, their κ computed together ([`kappa_lanes`]):
+    /// the same numbers, faster. `jd` is room for the Jacobians.
+    #[inline(always)]
+    fn check_lanes<const N: usize>(
+        &self,
+        x: &[Vector6<f64>; N],
+        c: &mut [PoseCheck; N],
+        jd: &mut [Matrix6<f64>; N],
+    ) {
+        let best: [_; N] =
+            std::array::from_fn(|m| self.check_but_kappa(&x[m], &mut c[m], &mut jd[m]));
+        let kappa: [f64; N] = kappa_lanes(jd);
+        for m in 0..N {
+            self.set_kappa(&mut c[m], best[m], kappa[m]);
+        }
+    }
+
+    /// Adds κ, its margin and the binding limit to a check of every other limit.
+    #[inline]
+    fn set_kappa(&self, c: &mut PoseCheck, mut best: (f64, Limit, usize, usize), kappa: f64) {
+        c.kappa = kappa;
+        c.kappa_margin = self.kappa_max - c.kappa;
+        offer(
+            &mut best,
+            self.kappa_relative(c.kappa),
+            Limit::Conditioning,
+            0,
+            0,
+        );
+        (c.relative_margin, c.binding, c.binding_leg, c.binding_leg2) = best;
+    }
+
+    /// Every margin but κ's into `c` (every field set), the scaled Jacobian into `jd`; returns
+    /// the smallest relative margin so far.
+    #[inline]
+    fn check_but_kappa(
+        &self,
+        x: &Vector6<f64>,
+        c: &mut PoseCheck,
+        jd: &mut Matrix6<f64>,
+    ) -> (f64, Limit, usize, usize) {
         let (l, n, len, pose) = self.legs(x);
         let p = self.platform;
         let (lo, hi) = (p.legs.stroke_min, p.legs.stroke_max);
-        let mut c = PoseCheck {
-            lengths: len,
-            stroke_margin: [0.0; 6],
-            base_angle: [0.0; 6],
-            base_margin: [f64::INFINITY; 6],
-            platform_angle: [0.0; 6],
-            platform_margin: [f64::INFINITY; 6],
-            clearance: f64::INFINITY,
-            pair: (0, 0),
-            kappa: 0.0,
-            kappa_margin: 0.0,
-            binding: Limit::Stroke,
-            binding_leg: 1,
-            binding_leg2: 0,
-            relative_margin: f64::INFINITY,
-        };
+        *c = EMPTY_CHECK;
+        c.lengths = len;
         let mut best = (f64::INFINITY, Limit::Stroke, 1, 0);
+        let s: [Vector3<f64>; 6] = std::array::from_fn(|i| pose.rotation * self.platform_axes[i]);
+        let angles = joint_angles(&n, &self.base_axes, &s);
         for i in 0..6 {
             c.stroke_margin[i] = (len[i] - lo).min(hi - len[i]);
             offer(
@@ -588,13 +846,12 @@ impl<'a> Checker<'a> {
                 i + 1,
                 0,
             );
-            c.base_angle[i] = angle_between(&n[i], &self.base_axes[i]);
+            c.base_angle[i] = angles[i];
             if let Some(m) = self.base_max {
                 c.base_margin[i] = m - c.base_angle[i];
                 offer(&mut best, c.base_margin[i] / m, Limit::BaseAngle, i + 1, 0);
             }
-            let s = pose.rotation * self.platform_axes[i];
-            c.platform_angle[i] = angle_between(&n[i], &s);
+            c.platform_angle[i] = angles[6 + i];
             if let Some(m) = self.platform_max {
                 c.platform_margin[i] = m - c.platform_angle[i];
                 offer(
@@ -607,15 +864,9 @@ impl<'a> Checker<'a> {
             }
         }
         if let Some(r) = self.leg_radius {
-            let b = &p.base_joints;
-            for &(i, j) in PAIRS.iter() {
-                let (d, _, _) = segment_distance(&b[i], &(b[i] + l[i]), &b[j], &(b[j] + l[j]));
-                let clear = d - 2.0 * r;
-                if clear < c.clearance {
-                    c.clearance = clear;
-                    c.pair = (i + 1, j + 1);
-                }
-            }
+            let (clear, a, b) = self.min_clearance(&l, r);
+            c.clearance = clear;
+            c.pair = (a, b);
             offer(
                 &mut best,
                 c.clearance / self.half_stroke,
@@ -624,17 +875,8 @@ impl<'a> Checker<'a> {
                 c.pair.1,
             );
         }
-        c.kappa = kappa_of(&self.scaled_jacobian(&pose, &n));
-        c.kappa_margin = self.kappa_max - c.kappa;
-        offer(
-            &mut best,
-            self.kappa_relative(c.kappa),
-            Limit::Conditioning,
-            0,
-            0,
-        );
-        (c.relative_margin, c.binding, c.binding_leg, c.binding_leg2) = best;
-        c
+        *jd = self.scaled_jacobian(&pose, &n);
+        best
     }
 
     /// Whether the pose is reachable and which limit binds. κ is computed exactly only when
@@ -644,27 +886,27 @@ impl<'a> Checker<'a> {
         let p = self.platform;
         let (lo, hi) = (p.legs.stroke_min, p.legs.stroke_max);
         let mut best = (f64::INFINITY, Limit::Stroke, 1, 0);
+        let angles = if self.base_max.is_some() || self.platform_max.is_some() {
+            let s: [Vector3<f64>; 6] =
+                std::array::from_fn(|i| pose.rotation * self.platform_axes[i]);
+            joint_angles(&n, &self.base_axes, &s)
+        } else {
+            [0.0; 12]
+        };
         for i in 0..6 {
             let m = (len[i] - lo).min(hi - len[i]);
             offer(&mut best, m / self.half_stroke, Limit::Stroke, i + 1, 0);
             if let Some(m) = self.base_max {
-                let a = angle_between(&n[i], &self.base_axes[i]);
+                let a = angles[i];
                 offer(&mut best, (m - a) / m, Limit::BaseAngle, i + 1, 0);
             }
             if let Some(m) = self.platform_max {
-                let a = angle_between(&n[i], &(pose.rotation * self.platform_axes[i]));
+                let a = angles[6 + i];
                 offer(&mut best, (m - a) / m, Limit::PlatformAngle, i + 1, 0);
             }
         }
         if let Some(r) = self.leg_radius {
-            let b = &p.base_joints;
-            let mut clear = (f64::INFINITY, 0, 0);
-            for &(i, j) in PAIRS.iter() {
-                let (d, _, _) = segment_distance(&b[i], &(b[i] + l[i]), &b[j], &(b[j] + l[j]));
-                if d - 2.0 * r < clear.0 {
-                    clear = (d - 2.0 * r, i + 1, j + 1);
-                }
-            }
+            let clear = self.min_clearance(&l, r);
             offer(
                 &mut best,
                 clear.0 / self.half_stroke,
@@ -723,6 +965,86 @@ impl<'a> Checker<'a> {
         })
     }
 
+    /// Every margin of N poses (`poses`: N rows of six) into `out`, whose slices must hold N
+    /// rows each; parallel in chunks of rows, each chunk writing its own rows in place.
+    pub fn check_columns_into(&self, poses: &[f64], out: CheckColumns<'_>) -> Result<()> {
+        let n = poses.len() / 6;
+        validate_poses(poses)?;
+        if out.values.len() != n * CHECK_FLOAT_COLUMNS
+            || out.pair.len() != 2 * n
+            || out.binding.len() != n
+            || out.binding_legs.len() != 2 * n
+            || out.reachable.len() != n
+        {
+            return Err(Error::input(
+                "out",
+                format!("the output arrays do not hold {n} rows"),
+            ));
+        }
+        const CHUNK: usize = 256;
+        const W: usize = CHECK_FLOAT_COLUMNS;
+        out.values
+            .par_chunks_mut(W * CHUNK)
+            .zip(out.pair.par_chunks_mut(2 * CHUNK))
+            .zip(out.binding.par_chunks_mut(CHUNK))
+            .zip(out.binding_legs.par_chunks_mut(2 * CHUNK))
+            .zip(out.reachable.par_chunks_mut(CHUNK))
+            .zip(poses.par_chunks(6 * CHUNK))
+            .for_each(
+                |(((((values, pair), binding), binding_legs), reachable), x)| {
+                    let out = CheckColumns {
+                        values,
+                        pair,
+                        binding,
+                        binding_legs,
+                        reachable,
+                    };
+                    self.check_chunk(x, out);
+                },
+            );
+        Ok(())
+    }
+
+    /// The rows of one chunk of [`Checker::check_columns_into`], [`KAPPA_LANES`] poses at a
+    /// time (the last group repeats its last pose and drops the copies).
+    fn check_chunk(&self, x: &[f64], out: CheckColumns<'_>) {
+        const W: usize = CHECK_FLOAT_COLUMNS;
+        let rows = x.len() / 6;
+        let pose = |k: usize| Vector6::from_column_slice(&x[6 * k..6 * k + 6]);
+        let mut write = |k: usize, c: &PoseCheck| {
+            let row = &mut out.values[k * W..(k + 1) * W];
+            row[0..6].copy_from_slice(&c.lengths);
+            row[6..12].copy_from_slice(&c.stroke_margin);
+            row[12..18].copy_from_slice(&c.base_angle);
+            row[18..24].copy_from_slice(&c.base_margin);
+            row[24..30].copy_from_slice(&c.platform_angle);
+            row[30..36].copy_from_slice(&c.platform_margin);
+            row[36] = c.clearance;
+            row[37] = c.kappa;
+            row[38] = c.kappa_margin;
+            row[39] = c.relative_margin;
+            out.pair[2 * k] = c.pair.0 as i64;
+            out.pair[2 * k + 1] = c.pair.1 as i64;
+            out.binding[k] = c.binding as i64;
+            out.binding_legs[2 * k] = c.binding_leg as i64;
+            out.binding_legs[2 * k + 1] = c.binding_leg2 as i64;
+            out.reachable[k] = c.reachable();
+        };
+        let mut checks = [EMPTY_CHECK; KAPPA_LANES];
+        let mut jd = [Matrix6::zeros(); KAPPA_LANES];
+        let mut k = 0;
+        while k < rows {
+            let group: [Vector6<f64>; KAPPA_LANES] =
+                std::array::from_fn(|m| pose((k + m).min(rows - 1)));
+            self.check_lanes(&group, &mut checks, &mut jd);
+            let take = KAPPA_LANES.min(rows - k);
+            for c in &checks[..take] {
+                write(k, c);
+                k += 1;
+            }
+        }
+    }
+
     /// Writes [`SUMMARY_COLUMNS`] numbers per pose: reachable (0/1), binding code, binding
     /// leg, second leg, relative margin. Parallel.
     pub fn summary_into(&self, poses: &[f64], out: &mut [f64]) -> Result<()> {
@@ -735,23 +1057,13 @@ impl<'a> Checker<'a> {
     where
         F: Fn(&Vector6<f64>, &mut [f64]) + Sync,
     {
-        if poses.len() % 6 != 0 || out.len() != poses.len() / 6 * width {
+        if out.len() != poses.len() / 6 * width {
             return Err(Error::input(
-                "poses",
-                format!("{} numbers are not rows of six", poses.len()),
+                "out",
+                format!("expected {} numbers", poses.len() / 6 * width),
             ));
         }
-        if let Some(i) = poses.iter().position(|v| !v.is_finite()) {
-            return Err(Error::input(
-                "poses",
-                format!(
-                    "row {} column {} is {} (must be finite)",
-                    i / 6,
-                    i % 6,
-                    poses[i]
-                ),
-            ));
-        }
+        validate_poses(poses)?;
         const CHUNK: usize = 256;
         out.par_chunks_mut(width * CHUNK)
             .zip(poses.par_chunks(6 * CHUNK))
@@ -762,6 +1074,28 @@ impl<'a> Checker<'a> {
             });
         Ok(())
     }
+}
+
+/// Refuses poses that are not rows of six finite numbers, naming the first bad one.
+fn validate_poses(poses: &[f64]) -> Result<()> {
+    if poses.len() % 6 != 0 {
+        return Err(Error::input(
+            "poses",
+            format!("{} numbers are not rows of six", poses.len()),
+        ));
+    }
+    if let Some(i) = poses.iter().position(|v| !v.is_finite()) {
+        return Err(Error::input(
+            "poses",
+            format!(
+                "row {} column {} is {} (must be finite)",
+                i / 6,
+                i % 6,
+                poses[i]
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// Runs `f` on a rayon pool of `threads` threads (`None`: the global pool).
@@ -842,6 +1176,41 @@ mod tests {
         let mut rank5 = Matrix6::identity();
         rank5[(5, 5)] = 0.0;
         assert!(kappa_of(&rank5).is_infinite());
+    }
+
+    #[test]
+    fn kappa_in_lanes_is_kappa_of_each_bit_for_bit() {
+        let mut state = 17u64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let mut rank5 = Matrix6::identity();
+        rank5[(2, 2)] = 0.0;
+        for k in 0..200 {
+            // Lanes that converge after different numbers of sweeps, singular ones among them.
+            let m: [Matrix6<f64>; 8] = std::array::from_fn(|l| match (k + l) % 11 {
+                0 => Matrix6::identity(),
+                1 => rank5,
+                2 => Matrix6::zeros(),
+                _ => {
+                    let mut m = Matrix6::from_fn(|_, _| next());
+                    m.column_mut(l % 6).scale_mut(10f64.powf(-((k % 7) as f64)));
+                    m
+                }
+            });
+            let lanes = kappa_lanes(&m);
+            for l in 0..8 {
+                let one = kappa_of(&m[l]);
+                assert!(
+                    lanes[l] == one || (lanes[l].is_infinite() && one.is_infinite()),
+                    "{k} {l}: {} vs {one}",
+                    lanes[l]
+                );
+            }
+        }
     }
 
     #[test]
@@ -965,6 +1334,46 @@ mod tests {
             assert_eq!(row[39], c.kappa);
             assert_eq!(row[45] == 1.0, c.reachable());
         }
+        // The column outputs hold the same numbers as the table.
+        let n = xs.len();
+        let (mut values, mut pair, mut binding, mut legs, mut reachable) = (
+            vec![0.0; n * CHECK_FLOAT_COLUMNS],
+            vec![0i64; 2 * n],
+            vec![0i64; n],
+            vec![0i64; 2 * n],
+            vec![false; n],
+        );
+        let cols = CheckColumns {
+            values: &mut values,
+            pair: &mut pair,
+            binding: &mut binding,
+            binding_legs: &mut legs,
+            reachable: &mut reachable,
+        };
+        ch.check_columns_into(&flat, cols).unwrap();
+        for (k, row) in out.chunks_exact(CHECK_COLUMNS).enumerate() {
+            let v = &values[k * CHECK_FLOAT_COLUMNS..(k + 1) * CHECK_FLOAT_COLUMNS];
+            assert_eq!(&v[..37], &row[..37]);
+            assert_eq!(&v[37..], &[row[39], row[40], row[44]]);
+            assert_eq!(
+                [pair[2 * k], pair[2 * k + 1]],
+                [row[37] as i64, row[38] as i64]
+            );
+            assert_eq!(binding[k], row[41] as i64);
+            assert_eq!(
+                [legs[2 * k], legs[2 * k + 1]],
+                [row[42] as i64, row[43] as i64]
+            );
+            assert_eq!(reachable[k], row[45] == 1.0);
+        }
+        let short = CheckColumns {
+            values: &mut values[..CHECK_FLOAT_COLUMNS],
+            pair: &mut pair,
+            binding: &mut binding,
+            binding_legs: &mut legs,
+            reachable: &mut reachable,
+        };
+        assert!(ch.check_columns_into(&flat, short).is_err());
         let mut bad = flat.clone();
         bad[13] = f64::NAN;
         let err = ch.check_into(&bad, &mut out).unwrap_err().to_string();
