@@ -104,32 +104,16 @@ impl PoseDynamics {
         self.velocity_terms(platform, twist).bias
     }
 
-    /// Everything of one evaluation that depends on the twist, in one pass over the legs:
-    /// the leg rates `J t`, the bias wrench `h_x(x, t)` and `(J̇ t)`.
-    ///
-    /// Per leg, with `c = w × (w × r) = w (w·r) − r |w|²` and `s⊥ = ṡ − n L̇`:
-    /// `f_i = M_l c + q_l = a c + n ((m2 − a)(n·c) + m2 e2 |s⊥|²/L²) + s⊥ q_coef L̇`,
-    /// `(J̇t)_i = n·c + |s⊥|²/L`.
-    #[inline]
-    pub fn velocity_terms(&self, platform: &Platform, twist: &Vector6<f64>) -> VelocityTerms {
-        #[cfg(target_arch = "x86_64")]
-        if crate::lu6::has_avx() {
-            // SAFETY: the CPU has AVX (checked at run time); the same arithmetic either way.
-            return unsafe { self.velocity_terms_avx(platform, twist) };
-        }
-        self.velocity_terms_portable(platform, twist)
-    }
-
-    /// The body of [`Self::velocity_terms`] compiled for AVX (three-operand vector instructions; no
-    /// FMA, so every result is bit for bit the portable one).
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx")]
-    unsafe fn velocity_terms_avx(
-        &self,
-        platform: &Platform,
-        twist: &Vector6<f64>,
-    ) -> VelocityTerms {
-        self.velocity_terms_portable(platform, twist)
+    avx_dispatch! {
+        /// Everything of one evaluation that depends on the twist, in one pass over the legs:
+        /// the leg rates `J t`, the bias wrench `h_x(x, t)` and `(J̇ t)`.
+        ///
+        /// Per leg, with `c = w × (w × r) = w (w·r) − r |w|²` and `s⊥ = ṡ − n L̇`:
+        /// `f_i = M_l c + q_l = a c + n ((m2 − a)(n·c) + m2 e2 |s⊥|²/L²) + s⊥ q_coef L̇`,
+        /// `(J̇t)_i = n·c + |s⊥|²/L`.
+        #[inline]
+        pub fn velocity_terms(&self, platform: &Platform, twist: &Vector6<f64>) -> VelocityTerms
+            => velocity_terms_avx / velocity_terms_portable;
     }
 
     /// The body of [`Self::velocity_terms`], inlined into both variants.
@@ -188,35 +172,18 @@ impl PoseDynamics {
         }
     }
 
-    /// The symmetric bilinear forms of `h_x` and `J̇t` at the twists `a`, `b`: `B(a, b)` with
-    /// `B(t, t)` = [`PoseDynamics::bias`] and [`PoseDynamics::jdot_t`] at `t`, in one pass
-    /// (what polarisation gives with four quadratic evaluations).
-    #[inline]
-    pub fn bias_bilinear(
-        &self,
-        platform: &Platform,
-        a: &Vector6<f64>,
-        b: &Vector6<f64>,
-    ) -> (Vector6<f64>, Vector6<f64>) {
-        #[cfg(target_arch = "x86_64")]
-        if crate::lu6::has_avx() {
-            // SAFETY: the CPU has AVX (checked at run time); the same arithmetic either way.
-            return unsafe { self.bias_bilinear_avx(platform, a, b) };
-        }
-        self.bias_bilinear_portable(platform, a, b)
-    }
-
-    /// The body of [`Self::bias_bilinear`] compiled for AVX (no FMA: the same bits as the portable
-    /// one).
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx")]
-    unsafe fn bias_bilinear_avx(
-        &self,
-        platform: &Platform,
-        a: &Vector6<f64>,
-        b: &Vector6<f64>,
-    ) -> (Vector6<f64>, Vector6<f64>) {
-        self.bias_bilinear_portable(platform, a, b)
+    avx_dispatch! {
+        /// The symmetric bilinear forms of `h_x` and `J̇t` at the twists `a`, `b`: `B(a, b)` with
+        /// `B(t, t)` = [`PoseDynamics::bias`] and [`PoseDynamics::jdot_t`] at `t`, in one pass
+        /// (what polarisation gives with four quadratic evaluations).
+        #[inline]
+        pub fn bias_bilinear(
+            &self,
+            platform: &Platform,
+            a: &Vector6<f64>,
+            b: &Vector6<f64>,
+        ) -> (Vector6<f64>, Vector6<f64>)
+            => bias_bilinear_avx / bias_bilinear_portable;
     }
 
     /// The body of [`Self::bias_bilinear`], inlined into both variants.
@@ -458,29 +425,17 @@ impl Platform {
         Ok(())
     }
 
-    /// The pose terms of `d` (`M_x`, `g_x`, leg scalars) from its legs `d.legs` at `pose`.
-    ///
-    /// Legs: `M_l = a I + b n nᵀ` with `a = k/L²`, `b = m2 − a`, so that
-    /// `Σ Sᵀ M_l S = Jᵀ diag(b) J + Σ a SᵀS` (`J_i = [n; r × n]` is the Jacobian row) with
-    /// `SᵀS = [[I, −[r]×], [[r]×, |r|² I − r rᵀ]]`. `M_x` is symmetric: its upper triangle is
-    /// computed (each entry a dot product of two Jacobian columns over the six legs) and
-    /// mirrored.
-    #[inline]
-    pub fn pose_terms_into(&self, pose: &Pose, d: &mut PoseDynamics) {
-        #[cfg(target_arch = "x86_64")]
-        if crate::lu6::has_avx() {
-            // SAFETY: the CPU has AVX (checked at run time); the same arithmetic either way.
-            return unsafe { self.pose_terms_into_avx(pose, d) };
-        }
-        self.pose_terms_into_portable(pose, d)
-    }
-
-    /// The body of [`Self::pose_terms_into`] compiled for AVX (three-operand vector instructions; no
-    /// FMA, so every result is bit for bit the portable one).
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx")]
-    unsafe fn pose_terms_into_avx(&self, pose: &Pose, d: &mut PoseDynamics) {
-        self.pose_terms_into_portable(pose, d)
+    avx_dispatch! {
+        /// The pose terms of `d` (`M_x`, `g_x`, leg scalars) from its legs `d.legs` at `pose`.
+        ///
+        /// Legs: `M_l = a I + b n nᵀ` with `a = k/L²`, `b = m2 − a`, so that
+        /// `Σ Sᵀ M_l S = Jᵀ diag(b) J + Σ a SᵀS` (`J_i = [n; r × n]` is the Jacobian row) with
+        /// `SᵀS = [[I, −[r]×], [[r]×, |r|² I − r rᵀ]]`. `M_x` is symmetric: its upper triangle is
+        /// computed (each entry a dot product of two Jacobian columns over the six legs) and
+        /// mirrored.
+        #[inline]
+        pub fn pose_terms_into(&self, pose: &Pose, d: &mut PoseDynamics)
+            => pose_terms_into_avx / pose_terms_into_portable;
     }
 
     /// The body of [`Self::pose_terms_into`], inlined into both variants.

@@ -176,24 +176,12 @@ impl Platform {
         Ok(legs)
     }
 
-    /// [`Platform::inverse_kinematics`] into `legs`, in place (a workspace reused across
-    /// evaluations). On an error `legs` is partly overwritten.
-    #[inline]
-    pub fn inverse_kinematics_into(&self, pose: &Pose, legs: &mut Legs) -> Result<()> {
-        #[cfg(target_arch = "x86_64")]
-        if crate::lu6::has_avx() {
-            // SAFETY: the CPU has AVX (checked at run time); the same arithmetic either way.
-            return unsafe { self.inverse_kinematics_into_avx(pose, legs) };
-        }
-        self.inverse_kinematics_into_portable(pose, legs)
-    }
-
-    /// The body of [`Self::inverse_kinematics_into`] compiled for AVX (three-operand vector instructions; no
-    /// FMA, so every result is bit for bit the portable one).
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx")]
-    unsafe fn inverse_kinematics_into_avx(&self, pose: &Pose, legs: &mut Legs) -> Result<()> {
-        self.inverse_kinematics_into_portable(pose, legs)
+    avx_dispatch! {
+        /// [`Platform::inverse_kinematics`] into `legs`, in place (a workspace reused across
+        /// evaluations). On an error `legs` is partly overwritten.
+        #[inline]
+        pub fn inverse_kinematics_into(&self, pose: &Pose, legs: &mut Legs) -> Result<()>
+            => inverse_kinematics_into_avx / inverse_kinematics_into_portable;
     }
 
     /// The body of [`Self::inverse_kinematics_into`], inlined into both variants.
@@ -282,23 +270,11 @@ impl Platform {
         self.kappa_clearly_within_scaled(legs, limit, 1.0 / self.platform_radius())
     }
 
-    /// [`Platform::kappa_clearly_within`] with `1/ℓ` given.
-    #[inline]
-    pub fn kappa_clearly_within_scaled(&self, legs: &Legs, limit: f64, inv_l: f64) -> bool {
-        #[cfg(target_arch = "x86_64")]
-        if crate::lu6::has_avx() {
-            // SAFETY: the CPU has AVX (checked at run time); the same arithmetic either way.
-            return unsafe { self.kappa_clearly_within_avx(legs, limit, inv_l) };
-        }
-        self.kappa_clearly_within_portable(legs, limit, inv_l)
-    }
-
-    /// The body of [`Self::kappa_clearly_within`] compiled for AVX (three-operand vector instructions; no
-    /// FMA, so every result is bit for bit the portable one).
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx")]
-    unsafe fn kappa_clearly_within_avx(&self, legs: &Legs, limit: f64, inv_l: f64) -> bool {
-        self.kappa_clearly_within_portable(legs, limit, inv_l)
+    avx_dispatch! {
+        /// [`Platform::kappa_clearly_within`] with `1/ℓ` given.
+        #[inline]
+        pub fn kappa_clearly_within_scaled(&self, legs: &Legs, limit: f64, inv_l: f64) -> bool
+            => kappa_clearly_within_avx / kappa_clearly_within_portable;
     }
 
     /// The body of [`Self::kappa_clearly_within`], inlined into both variants.

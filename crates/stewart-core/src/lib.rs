@@ -4,6 +4,9 @@
 //! Conventions (SI units): pose `[px, py, pz, roll, pitch, yaw]` with `R = Rz Ry Rx`; twist
 //! `[v; w]` with both in the base frame; joint space `q = [L1..L6]`, leg forces `u`.
 
+#[macro_use]
+mod dispatch;
+
 pub mod actuator;
 pub mod batch;
 pub mod controller;

@@ -39,25 +39,13 @@ impl Lu6 {
         f.factor(a).then_some(f)
     }
 
-    /// Factorises `a` into `self`, in place; `false` when a pivot is zero or not finite (then
-    /// `self` is partly overwritten). Row `k` is the pivot row of step `k`; the arithmetic is
-    /// that of textbook partial pivoting (the multipliers `row[k]/pivot` as `row[k]·(1/pivot)`).
-    #[inline]
-    pub fn factor(&mut self, a: &Matrix6<f64>) -> bool {
-        #[cfg(target_arch = "x86_64")]
-        if crate::lu6::has_avx() {
-            // SAFETY: the CPU has AVX (checked at run time); the same arithmetic either way.
-            return unsafe { self.factor_avx(a) };
-        }
-        self.factor_portable(a)
-    }
-
-    /// The body of [`Self::factor`] compiled for AVX (no FMA: the same bits as the portable
-    /// one).
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx")]
-    unsafe fn factor_avx(&mut self, a: &Matrix6<f64>) -> bool {
-        self.factor_portable(a)
+    avx_dispatch! {
+        /// Factorises `a` into `self`, in place; `false` when a pivot is zero or not finite (then
+        /// `self` is partly overwritten). Row `k` is the pivot row of step `k`; the arithmetic is
+        /// that of textbook partial pivoting (the multipliers `row[k]/pivot` as `row[k]·(1/pivot)`).
+        #[inline]
+        pub fn factor(&mut self, a: &Matrix6<f64>) -> bool
+            => factor_avx / factor_portable;
     }
 
     /// The body of [`Self::factor`], inlined into both variants.
@@ -79,23 +67,11 @@ impl Lu6 {
             && step::<5>(lu, &mut self.perm)
     }
 
-    /// `x` with `A x = b`.
-    #[inline]
-    pub fn solve(&self, b: &Vector6<f64>) -> Vector6<f64> {
-        #[cfg(target_arch = "x86_64")]
-        if crate::lu6::has_avx() {
-            // SAFETY: the CPU has AVX (checked at run time); the same arithmetic either way.
-            return unsafe { self.solve_avx(b) };
-        }
-        self.solve_portable(b)
-    }
-
-    /// The body of [`Self::solve`] compiled for AVX (no FMA: the same bits as the portable
-    /// one).
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx")]
-    unsafe fn solve_avx(&self, b: &Vector6<f64>) -> Vector6<f64> {
-        self.solve_portable(b)
+    avx_dispatch! {
+        /// `x` with `A x = b`.
+        #[inline]
+        pub fn solve(&self, b: &Vector6<f64>) -> Vector6<f64>
+            => solve_avx / solve_portable;
     }
 
     /// The body of [`Self::solve`], inlined into both variants.
@@ -120,23 +96,11 @@ impl Lu6 {
         Vector6::from_column_slice(&y)
     }
 
-    /// `x` with `Aᵀ x = b`: `Aᵀ = Uᵀ Lᵀ P`, so solve `Uᵀ z = b`, `Lᵀ w = z`, `x = Pᵀ w`.
-    #[inline]
-    pub fn solve_transpose(&self, b: &Vector6<f64>) -> Vector6<f64> {
-        #[cfg(target_arch = "x86_64")]
-        if crate::lu6::has_avx() {
-            // SAFETY: the CPU has AVX (checked at run time); the same arithmetic either way.
-            return unsafe { self.solve_transpose_avx(b) };
-        }
-        self.solve_transpose_portable(b)
-    }
-
-    /// The body of [`Self::solve_transpose`] compiled for AVX (no FMA: the same bits as the portable
-    /// one).
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx")]
-    unsafe fn solve_transpose_avx(&self, b: &Vector6<f64>) -> Vector6<f64> {
-        self.solve_transpose_portable(b)
+    avx_dispatch! {
+        /// `x` with `Aᵀ x = b`: `Aᵀ = Uᵀ Lᵀ P`, so solve `Uᵀ z = b`, `Lᵀ w = z`, `x = Pᵀ w`.
+        #[inline]
+        pub fn solve_transpose(&self, b: &Vector6<f64>) -> Vector6<f64>
+            => solve_transpose_avx / solve_transpose_portable;
     }
 
     /// The body of [`Self::solve_transpose`], inlined into both variants.

@@ -59,34 +59,17 @@ impl Raw {
     }
 }
 
-/// The state derivative at `s` under the external axial force `axial` and the held `voltage`,
-/// with `d` the pose terms at `s`.
-fn derivative(
-    platform: &Platform,
-    s: &Raw,
-    d: &PoseDynamics,
-    axial: &Vector6<f64>,
-    voltage: &Vector6<f64>,
-) -> Result<Raw> {
-    #[cfg(target_arch = "x86_64")]
-    if crate::lu6::has_avx() {
-        // SAFETY: the CPU has AVX (checked at run time); the same arithmetic either way.
-        return unsafe { derivative_avx(platform, s, d, axial, voltage) };
-    }
-    derivative_portable(platform, s, d, axial, voltage)
-}
-
-/// [`derivative`] compiled for AVX (no FMA: the same bits as the portable one).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx")]
-unsafe fn derivative_avx(
-    platform: &Platform,
-    s: &Raw,
-    d: &PoseDynamics,
-    axial: &Vector6<f64>,
-    voltage: &Vector6<f64>,
-) -> Result<Raw> {
-    derivative_portable(platform, s, d, axial, voltage)
+avx_dispatch! {
+    /// The state derivative at `s` under the external axial force `axial` and the held `voltage`,
+    /// with `d` the pose terms at `s`.
+    fn derivative(
+        platform: &Platform,
+        s: &Raw,
+        d: &PoseDynamics,
+        axial: &Vector6<f64>,
+        voltage: &Vector6<f64>,
+    ) -> Result<Raw>
+        => derivative_avx / derivative_portable;
 }
 
 /// The body of [`derivative`], inlined into both variants.
@@ -164,44 +147,23 @@ pub(crate) fn leg_forces(platform: &Platform, q: &Vector6<f64>, qd: &Vector6<f64
     platform.end_stop_forces(q, qd) - platform.friction_forces(qd)
 }
 
-/// One RK4 step of length `h` from time `t`; `forces(t, pose, twist)` gives the axial
-/// force added to the legs at each stage (the held command, or a continuous law).
-/// `first` holds the pose and the pose terms at `s` for the first stage; the other stages
-/// compute theirs into the workspace `ws`.
-#[allow(clippy::too_many_arguments)]
-fn rk4(
-    platform: &Platform,
-    s: &Raw,
-    t: f64,
-    h: f64,
-    forces: &mut ForceLaw<'_>,
-    v: &Vector6<f64>,
-    first: Option<(&Pose, &PoseDynamics)>,
-    ws: &mut PoseDynamics,
-) -> Result<Raw> {
-    #[cfg(target_arch = "x86_64")]
-    if crate::lu6::has_avx() {
-        // SAFETY: the CPU has AVX (checked at run time); the same arithmetic either way.
-        return unsafe { rk4_avx(platform, s, t, h, forces, v, first, ws) };
-    }
-    rk4_portable(platform, s, t, h, forces, v, first, ws)
-}
-
-/// [`rk4`] compiled for AVX (no FMA: the same bits as the portable one).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx")]
-#[allow(clippy::too_many_arguments)]
-unsafe fn rk4_avx(
-    platform: &Platform,
-    s: &Raw,
-    t: f64,
-    h: f64,
-    forces: &mut ForceLaw<'_>,
-    v: &Vector6<f64>,
-    first: Option<(&Pose, &PoseDynamics)>,
-    ws: &mut PoseDynamics,
-) -> Result<Raw> {
-    rk4_portable(platform, s, t, h, forces, v, first, ws)
+avx_dispatch! {
+    /// One RK4 step of length `h` from time `t`; `forces(t, pose, twist)` gives the axial
+    /// force added to the legs at each stage (the held command, or a continuous law).
+    /// `first` holds the pose and the pose terms at `s` for the first stage; the other stages
+    /// compute theirs into the workspace `ws`.
+    #[allow(clippy::too_many_arguments)]
+    fn rk4(
+        platform: &Platform,
+        s: &Raw,
+        t: f64,
+        h: f64,
+        forces: &mut ForceLaw<'_>,
+        v: &Vector6<f64>,
+        first: Option<(&Pose, &PoseDynamics)>,
+        ws: &mut PoseDynamics,
+    ) -> Result<Raw>
+        => rk4_avx / rk4_portable;
 }
 
 /// The body of [`rk4`], inlined into both variants.
