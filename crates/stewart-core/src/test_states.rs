@@ -44,3 +44,21 @@ pub fn states() -> Vec<(Pose, Vector6<f64>)> {
         .map(|(k, x)| (Pose::from_vector(x), twist(k)))
         .collect()
 }
+
+/// A reproducible stream of numbers uniform in `[0, 1)` from `seed`: a 64-bit linear
+/// congruential generator (no dependency, the same on every machine).
+pub fn uniform(seed: u64) -> impl FnMut() -> f64 {
+    let mut state = seed;
+    move || {
+        state = state
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// [`uniform`] mapped to `[-1, 1)`.
+pub fn symmetric(seed: u64) -> impl FnMut() -> f64 {
+    let mut u = uniform(seed);
+    move || u() * 2.0 - 1.0
+}

@@ -84,13 +84,7 @@ mod tests {
 
     #[test]
     fn matches_the_library_atan2_over_every_octant_and_scale() {
-        let mut state = 0x1234_5678_u64;
-        let mut next = || {
-            state = state
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1_442_695_040_888_963_407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = crate::test_states::uniform(0x1234_5678_u64);
         for _ in 0..200_000 {
             let t = next() * PI;
             let r = 10f64.powf(next() * 40.0 - 20.0);

@@ -1133,13 +1133,7 @@ mod tests {
 
     /// Poses about home from a fixed sequence.
     fn poses(n: usize, spread: f64) -> Vec<Vector6<f64>> {
-        let mut state = 7u64;
-        let mut next = || {
-            state = state
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1_442_695_040_888_963_407);
-            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut next = crate::test_states::symmetric(7u64);
         let home = Platform::default().home_pose;
         (0..n)
             .map(|_| {
@@ -1150,13 +1144,7 @@ mod tests {
 
     #[test]
     fn jacobi_condition_number_matches_the_svd() {
-        let mut state = 11u64;
-        let mut next = || {
-            state = state
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1_442_695_040_888_963_407);
-            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut next = crate::test_states::symmetric(11u64);
         for k in 0..500 {
             let mut m = Matrix6::from_fn(|_, _| next());
             // Spread the singular values over up to eight decades.
@@ -1180,13 +1168,7 @@ mod tests {
 
     #[test]
     fn kappa_in_lanes_is_kappa_of_each_bit_for_bit() {
-        let mut state = 17u64;
-        let mut next = || {
-            state = state
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1_442_695_040_888_963_407);
-            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut next = crate::test_states::symmetric(17u64);
         let mut rank5 = Matrix6::identity();
         rank5[(2, 2)] = 0.0;
         for k in 0..200 {
@@ -1215,13 +1197,7 @@ mod tests {
 
     #[test]
     fn the_gram_certificate_never_claims_a_kappa_it_does_not_have() {
-        let mut state = 23u64;
-        let mut next = || {
-            state = state
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1_442_695_040_888_963_407);
-            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut next = crate::test_states::symmetric(23u64);
         let (mut certified, mut refused) = (0, 0);
         for k in 0..2000 {
             let mut m = Matrix6::identity() * 2.0 + Matrix6::from_fn(|_, _| next());

@@ -192,13 +192,7 @@ mod tests {
     #[test]
     fn random_segments_match_a_brute_force_search() {
         // A fixed linear congruential sequence: no dependency, reproducible.
-        let mut state = 0x2545_f491_4f6c_dd1d_u64;
-        let mut next = || {
-            state = state
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1_442_695_040_888_963_407);
-            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut next = crate::test_states::symmetric(0x2545_f491_4f6c_dd1d_u64);
         for k in 0..300 {
             let mut pts: Vec<Vector3<f64>> = (0..4).map(|_| v(next(), next(), next())).collect();
             match k % 4 {
