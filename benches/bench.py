@@ -551,17 +551,7 @@ def print_report(info: dict, records: list, constraint: dict, dyn: dict, goals: 
         f"mujoco {info['mujoco']}"
     )
     print(f"load average at start {info['load_average_start']}, end {info['load_average_end']}")
-    section = None
-    for rec in records:
-        if rec["section"] != section:
-            section = rec["section"]
-            print(f"\n{section}")
-        r = f"{rec['ratio']:7.2f} {rec['ratio_label']}" if "ratio" in rec else ""
-        print(
-            f"  {rec['name']:<47} {fmt_time(rec['median_s']):>10} /{rec['unit']:<5}"
-            f" IQR {fmt_time(rec['iqr_s']):>9}  min {fmt_time(rec['min_s']):>9}"
-            f"  n={rec['repeats']:<3}{r}"
-        )
+    print_records(records, name_width=47, unit_width=5, with_min=True)
     print("\nloop-closure error over the 1 s runs")
     s = constraint["stewart"]
     print(
@@ -714,17 +704,25 @@ def work_precision_targets(wp: dict) -> list[dict]:
     return out
 
 
-def print_work_precision(records: list[dict], wp: dict) -> None:
+def print_records(records: list[dict], *, name_width: int, unit_width: int, with_min: bool) -> None:
+    """One line per timed case (median, IQR, optionally the minimum, repeats, ratio), under a
+    heading for each section."""
     section = None
     for rec in records:
         if rec["section"] != section:
             section = rec["section"]
             print(f"\n{section}")
         r = f"{rec['ratio']:7.2f} {rec['ratio_label']}" if "ratio" in rec else ""
+        low = f"  min {fmt_time(rec['min_s']):>9}" if with_min else ""
+        name, unit = f"{rec['name']:<{name_width}}", f"{rec['unit']:<{unit_width}}"
         print(
-            f"  {rec['name']:<55} {fmt_time(rec['median_s']):>10} /{rec['unit']:<4}"
-            f" IQR {fmt_time(rec['iqr_s']):>9}  n={rec['repeats']:<3}{r}"
+            f"  {name} {fmt_time(rec['median_s']):>10} /{unit}"
+            f" IQR {fmt_time(rec['iqr_s']):>9}{low}  n={rec['repeats']:<3}{r}"
         )
+
+
+def print_work_precision(records: list[dict], wp: dict) -> None:
+    print_records(records, name_width=55, unit_width=4, with_min=False)
     print()
     print(work_precision.table(wp))
 
