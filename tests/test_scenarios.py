@@ -480,3 +480,64 @@ def test_every_example_in_the_scenario_docs_parses():
     for block in blocks:
         sc = parse_scenario(merged(MINIMAL, block))
         assert np.isfinite(sc.trajectory.sample(0.5)[0]).all()
+
+
+OPEN_LOOP = """
+[scenario]
+duration = 0.2
+
+[trajectory]
+kind = "hold"
+offset = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+
+[initial]
+offset = [0.0, 0.0, 0.002, 0.0, 0.0, 0.0]
+
+[controller]
+kind = "open_loop"
+file = "{file}"
+"""
+
+
+@pytest.mark.parametrize("suffix", [".npy", ".csv", ".txt"])
+def test_an_open_loop_scenario_replays_a_recorded_run(tmp_path, suffix):
+    """A PD+ run's recorded forces, saved to a file and named by an open_loop scenario, drive the
+    same motion again (the controller no longer looks at the measurement)."""
+    closed = parse_scenario(
+        merged(
+            OPEN_LOOP.format(file="x"), '[controller]\nkind = "pd_plus"\nkp = 4000.0\nkd = 150.0\n'
+        )
+    )
+    ref = closed.run()
+    table = tmp_path / f"forces{suffix}"
+    if suffix == ".npy":
+        np.save(table, ref.force)
+    else:
+        np.savetxt(table, ref.force, delimiter="," if suffix == ".csv" else " ", fmt="%.17e")
+    sc = load_scenario(write_text(tmp_path, OPEN_LOOP.format(file=table.name)))
+    assert sc.controller_kind == "open_loop" and sc.force_limit is None
+    r = sc.run()
+    assert r.completed
+    np.testing.assert_allclose(r.q, ref.q, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(r.force[:-1], ref.force[:-1])
+
+
+def test_a_bad_open_loop_table_is_refused_naming_the_file(tmp_path):
+    missing = OPEN_LOOP.format(file="nowhere.npy")
+    with pytest.raises(ScenarioError, match="controller.file"):
+        load_scenario(write_text(tmp_path, missing))
+    np.save(tmp_path / "short.npy", np.zeros((10, 6)))
+    short = load_scenario(write_text(tmp_path, OPEN_LOOP.format(file="short.npy"), "s.toml"))
+    with pytest.raises(stewart.StewartError, match="10 rows"):
+        short.run()
+    np.save(tmp_path / "wide.npy", np.zeros((300, 5)))
+    with pytest.raises(ScenarioError, match="controller.file"):
+        load_scenario(write_text(tmp_path, OPEN_LOOP.format(file="wide.npy"), "w.toml"))
+    bad = np.zeros((300, 6))
+    bad[7, 2] = np.nan
+    np.save(tmp_path / "nan.npy", bad)
+    with pytest.raises(ScenarioError, match="controller.file.*element 44.*NaN"):
+        load_scenario(write_text(tmp_path, OPEN_LOOP.format(file="nan.npy"), "n.toml"))
+    data = merged(OPEN_LOOP.format(file="x.npy"), "[controller]\nkp = 1.0\n")
+    with pytest.raises(ScenarioError, match="controller.kp"):
+        parse_scenario(data)

@@ -27,9 +27,10 @@ may be given absolutely or as offsets from the platform's home pose (m, rad)::
                                      trajectory tables read as offsets (their home is zero)
                       sequence:      [[trajectory.segments]] (trajectory tables),
                                      switch_times (one fewer than the segments)
-    [controller]      kind (required: pd_gravity, pd_plus, slotine_li, computed_torque),
-                      kp and kd (lambda and kd for slotine_li), force_limit; a gain is a number
-                      for every leg or a list of six
+    [controller]      kind (required: pd_gravity, pd_plus, slotine_li, computed_torque,
+                      open_loop), kp and kd (lambda and kd for slotine_li), force_limit; a gain
+                      is a number for every leg or a list of six; open_loop: file (a table of
+                      leg forces, one row of six per tick, .npy or text)
     [disturbance]     kind = "step": time (s, 0), amplitude (N per leg, 1);
                       kind = "series": times, values (N x 6)
     [model]           the controller's own platform (default: the plant's): file =
@@ -126,6 +127,7 @@ _CONTROLLER_GAINS = {
     "pd_plus": ("kp", "kd"),
     "slotine_li": ("lambda", "kd"),
     "computed_torque": ("kp", "kd"),
+    "open_loop": ("file",),
 }
 _SENSOR_KEYS = (
     "quantization",
@@ -199,6 +201,8 @@ class Scenario:
     def controller(self) -> _core.Controller:
         """A fresh controller built from ``[controller]``."""
         build: Callable[..., _core.Controller] = getattr(_core.Controller, self.controller_kind)
+        if self.controller_kind == "open_loop":
+            return build(self.gains["commands"])
         if self.controller_kind == "slotine_li":
             return build(self.gains["lambda"], self.gains["kd"], force_limit=self.force_limit)
         return build(self.gains["kp"], self.gains["kd"], force_limit=self.force_limit)
@@ -735,6 +739,9 @@ class _Parser:
             kinds = ", ".join(f'"{k}"' for k in _CONTROLLER_GAINS)
             raise self.fail("controller.kind", f"{kind!r} is not one of {kinds}")
         names = _CONTROLLER_GAINS[kind]
+        if kind == "open_loop":
+            self.known(table, "controller", ("kind", *names))
+            return kind, {"commands": self.commands(table)}, None
         self.known(table, "controller", ("kind", *names, "force_limit"))
         gains: dict[str, Any] = {}
         for name in names:
@@ -750,6 +757,34 @@ class _Parser:
         except StewartError as exc:
             raise ScenarioError(f"{self.where}: [controller] {exc}") from exc
         return kind, gains, force_limit
+
+    def commands(self, table: Mapping[str, Any]) -> np.ndarray:
+        """The leg-force table of an ``open_loop`` controller: ``file`` (relative to the scenario
+        file) holds one row of six forces (N) per control tick, as ``.npy`` or as text (``.csv``
+        with commas, anything else with white space)."""
+        if "file" not in table:
+            raise self.fail("controller.file", "missing; open_loop needs the `file` of its table")
+        file = table["file"]
+        if not isinstance(file, str):
+            raise self.fail("controller.file", f"expected a path, got {_describe(file)}")
+        base = self.path.parent if self.path is not None else Path.cwd()
+        target = (base / file).resolve()
+        if not target.is_file():
+            raise self.fail("controller.file", f"no such force table {target}")
+        try:
+            if target.suffix == ".npy":
+                commands = np.load(target, allow_pickle=False)
+            else:
+                delimiter = "," if target.suffix == ".csv" else None
+                commands = np.loadtxt(target, delimiter=delimiter, ndmin=2)
+        except (OSError, ValueError) as exc:
+            raise self.fail("controller.file", f"cannot read {target}: {exc}") from None
+        try:  # the core checks the shape and that every force is finite
+            _core.Controller.open_loop(commands)
+        except StewartError as exc:
+            raise ScenarioError(f"{self.where}: `controller.file` ({target}): {exc}") from exc
+        result: np.ndarray = np.asarray(commands, dtype=float)
+        return result
 
     def disturbance(self, table: dict[str, Any]) -> _core.Disturbance | None:
         if not table:
