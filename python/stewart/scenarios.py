@@ -466,6 +466,18 @@ class _Parser:
             return float(value)
         return self.array(value, key, (6,))
 
+    def file(self, table: Mapping[str, Any], section: str, what: str) -> Path:
+        """The existing file ``section.file`` names, relative to the scenario file (or to the
+        working directory for a scenario given as data)."""
+        file = table["file"]
+        if not isinstance(file, str):
+            raise self.fail(f"{section}.file", f"expected a path, got {_describe(file)}")
+        base = self.path.parent if self.path is not None else Path.cwd()
+        target = (base / file).resolve()
+        if not target.is_file():
+            raise self.fail(f"{section}.file", f"no such {what} {target}")
+        return target
+
     def pose(
         self, table: Mapping[str, Any], section: str, absolute: str, offset: str, home: np.ndarray
     ) -> np.ndarray | None:
@@ -555,13 +567,7 @@ class _Parser:
                 raise self.fail(
                     f"platform.{first}", "give either `platform.file` or inline tables, not both"
                 )
-            file = table["file"]
-            if not isinstance(file, str):
-                raise self.fail("platform.file", f"expected a path, got {_describe(file)}")
-            base = self.path.parent if self.path is not None else Path.cwd()
-            target = (base / file).resolve()
-            if not target.is_file():
-                raise self.fail("platform.file", f"no such parameter file {target}")
+            target = self.file(table, "platform", "parameter file")
             try:
                 platform = _core.Platform.from_toml(str(target))
             except ParameterError as exc:
@@ -592,13 +598,7 @@ class _Parser:
                 raise self.fail(
                     f"model.{first}", "give either `model.file` or inline tables, not both"
                 )
-            file = table["file"]
-            if not isinstance(file, str):
-                raise self.fail("model.file", f"expected a path, got {_describe(file)}")
-            base = self.path.parent if self.path is not None else Path.cwd()
-            target = (base / file).resolve()
-            if not target.is_file():
-                raise self.fail("model.file", f"no such parameter file {target}")
+            target = self.file(table, "model", "parameter file")
             try:
                 return _core.Platform.from_toml(str(target))
             except ParameterError as exc:
@@ -764,13 +764,7 @@ class _Parser:
         with commas, anything else with white space)."""
         if "file" not in table:
             raise self.fail("controller.file", "missing; open_loop needs the `file` of its table")
-        file = table["file"]
-        if not isinstance(file, str):
-            raise self.fail("controller.file", f"expected a path, got {_describe(file)}")
-        base = self.path.parent if self.path is not None else Path.cwd()
-        target = (base / file).resolve()
-        if not target.is_file():
-            raise self.fail("controller.file", f"no such force table {target}")
+        target = self.file(table, "controller", "force table")
         try:
             if target.suffix == ".npy":
                 commands = np.load(target, allow_pickle=False)
