@@ -7,34 +7,10 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use stewart_core::workspace::{
     with_threads, CheckColumns, Grid, GridAxis, CHECK_FLOAT_COLUMNS, SUMMARY_COLUMNS,
 };
-use stewart_core::{Checker, Platform};
+use stewart_core::Checker;
 
-/// The default platform with every optional limit set.
-pub fn limited_platform() -> Platform {
-    Platform::from_toml_str(
-        "[joints]\nbase_max_angle = 0.6\nplatform_max_angle = 0.8\n[legs]\nleg_radius = 0.006\n",
-    )
-    .expect("valid limits")
-}
-
-/// `n` poses about home: ±40 mm, ±0.2 rad, from a fixed sequence.
-pub fn poses(p: &Platform, n: usize) -> Vec<f64> {
-    let mut state = 0x9e37_79b9_7f4a_7c15_u64;
-    let mut next = || {
-        state = state
-            .wrapping_mul(6_364_136_223_846_793_005)
-            .wrapping_add(1_442_695_040_888_963_407);
-        (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-    };
-    let mut out = Vec::with_capacity(6 * n);
-    for _ in 0..n {
-        for d in 0..6 {
-            let half = if d < 3 { 0.04 } else { 0.2 };
-            out.push(p.home_pose[d] + half * next());
-        }
-    }
-    out
-}
+mod common;
+use common::{limited_platform, workspace_poses as poses};
 
 fn workspace(c: &mut Criterion) {
     let p = limited_platform();

@@ -11,31 +11,18 @@
 //! as `Platform.check_poses` computes them; `summary`: reachable and binding only, as the maps).
 
 use stewart_core::workspace::{with_threads, CheckColumns, CHECK_FLOAT_COLUMNS, SUMMARY_COLUMNS};
-use stewart_core::{Checker, Platform};
+use stewart_core::Checker;
+
+#[path = "../benches/common/mod.rs"]
+mod common;
 
 fn main() {
     let mut args = std::env::args().skip(1);
     let n: usize = args.next().and_then(|a| a.parse().ok()).unwrap_or(10_000);
     let full = args.next().as_deref() != Some("summary");
-    let p = Platform::from_toml_str(
-        "[joints]\nbase_max_angle = 0.6\nplatform_max_angle = 0.8\n[legs]\nleg_radius = 0.006\n",
-    )
-    .expect("valid limits");
+    let p = common::limited_platform();
     let checker = Checker::new(&p, 1e3).expect("valid kappa_max");
-    let mut state = 0x9e37_79b9_7f4a_7c15_u64;
-    let mut next = || {
-        state = state
-            .wrapping_mul(6_364_136_223_846_793_005)
-            .wrapping_add(1_442_695_040_888_963_407);
-        (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-    };
-    let mut x = Vec::with_capacity(6 * n);
-    for _ in 0..n {
-        for d in 0..6 {
-            let half = if d < 3 { 0.04 } else { 0.2 };
-            x.push(p.home_pose[d] + half * next());
-        }
-    }
+    let x = common::workspace_poses(&p, n);
     // `full` runs what `Platform.check_poses` runs: every margin into the column outputs.
     let mut values = vec![0.0; if full { n * CHECK_FLOAT_COLUMNS } else { 0 }];
     let mut pair = vec![0i64; if full { 2 * n } else { 0 }];
