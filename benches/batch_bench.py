@@ -214,19 +214,12 @@ def memory(long_duration: float) -> dict:
 def dask_section(n: int, rounds: int) -> dict:
     import distributed
 
-    from stewart.sweep import uniform
+    from stewart.sweep import local_cluster, uniform
 
     vary = {"controller.kp": uniform(3000.0, 5000.0)}
     base = case()
     with (
-        distributed.LocalCluster(
-            n_workers=2,
-            threads_per_worker=1,
-            processes=True,
-            dashboard_address=None,
-            host="127.0.0.1",
-            worker_dashboard_address=None,
-        ) as cluster,
+        local_cluster(2) as cluster,
         distributed.Client(cluster, timeout="60s") as client,
     ):
         client.wait_for_workers(2, timeout=120)

@@ -12,7 +12,7 @@ import pytest
 
 import stewart
 from stewart.cli import main
-from stewart.sweep import build_cases, choice, normal, parse_spec, uniform
+from stewart.sweep import build_cases, choice, local_cluster, normal, parse_spec, uniform
 
 KP, KD = 4000.0, 150.0
 
@@ -239,14 +239,7 @@ def test_sweep_on_a_dask_local_cluster_equals_the_local_run():
     vary = {"controller.kp": uniform(2000.0, 6000.0)}
     local = stewart.sweep(base_case(), vary, samples=8, seed=9)
     with (
-        distributed.LocalCluster(
-            n_workers=2,
-            threads_per_worker=1,
-            processes=True,
-            dashboard_address=None,
-            host="127.0.0.1",
-            worker_dashboard_address=None,
-        ) as cluster,
+        local_cluster(2) as cluster,
         distributed.Client(cluster, timeout="30s") as client,
     ):
         client.wait_for_workers(2, timeout=60)

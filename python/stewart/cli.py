@@ -487,21 +487,16 @@ def _sweep_run(args: argparse.Namespace) -> int:
         raise InputError(f"invalid `--local-cluster`: {args.local_cluster}; give at least 1")
     if args.scheduler is not None or args.local_cluster is not None:
         try:
-            from distributed import Client, LocalCluster
+            from distributed import Client
         except ImportError as exc:
             raise ImportError(
                 "--scheduler and --local-cluster need dask.distributed: "
                 "pip install 'stewart[distributed]'"
             ) from exc
         if args.local_cluster is not None:
-            cluster = LocalCluster(  # type: ignore[no-untyped-call]
-                n_workers=args.local_cluster,
-                threads_per_worker=1,
-                processes=True,
-                host="127.0.0.1",
-                dashboard_address=None,
-                worker_dashboard_address=None,
-            )
+            from stewart.sweep import local_cluster
+
+            cluster = local_cluster(args.local_cluster)
             address = cluster
         else:
             cluster, address = None, args.scheduler

@@ -27,6 +27,7 @@ __all__ = [
     "Distribution",
     "build_cases",
     "choice",
+    "local_cluster",
     "loguniform",
     "normal",
     "parse_spec",
@@ -77,6 +78,26 @@ def _finite(name: str, *xs: float) -> None:
     for x in xs:
         if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
             raise InputError(f"invalid `{name}`: {x!r} is not a finite number")
+
+
+def local_cluster(n_workers: int) -> Any:
+    """A Dask ``LocalCluster`` of ``n_workers`` single-threaded worker processes bound to
+    127.0.0.1 only, without dashboards (needs ``stewart[distributed]``); close it, or use it
+    as a context manager."""
+    try:
+        from distributed import LocalCluster
+    except ImportError as exc:
+        raise ImportError(
+            "a local Dask cluster needs dask.distributed: pip install 'stewart[distributed]'"
+        ) from exc
+    return LocalCluster(  # type: ignore[no-untyped-call]
+        n_workers=n_workers,
+        threads_per_worker=1,
+        processes=True,
+        host="127.0.0.1",
+        dashboard_address=None,
+        worker_dashboard_address=None,
+    )
 
 
 def uniform(low: float, high: float) -> Distribution:
