@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import stewart
+from conftest import hold_scenario
 from stewart.scenarios import ScenarioError, parse_scenario
 
 if sys.version_info >= (3, 11):
@@ -58,20 +59,7 @@ def test_bad_scheme_options_are_refused_by_name(kw, named):
 
 
 def scenario(extra: str):
-    text = f"""
-[scenario]
-duration = 0.05
-{extra}
-
-[trajectory]
-kind = "hold"
-offset = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
-
-[controller]
-kind = "pd_plus"
-kp = 4000.0
-kd = 150.0
-"""
+    text = hold_scenario(0.05).replace("[scenario]\n", f"[scenario]\n{extra}\n", 1)
     return parse_scenario(tomllib.loads(text))
 
 

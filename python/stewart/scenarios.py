@@ -562,16 +562,7 @@ class _Parser:
         flags = {k: self.boolean(table, "platform", k) for k in _PLATFORM_FLAGS}
         params = {k: v for k, v in table.items() if k in _PLATFORM_TABLES}
         if "file" in table:
-            if params:
-                first = next(iter(params))
-                raise self.fail(
-                    f"platform.{first}", "give either `platform.file` or inline tables, not both"
-                )
-            target = self.file(table, "platform", "parameter file")
-            try:
-                platform = _core.Platform.from_toml(str(target))
-            except ParameterError as exc:
-                raise ScenarioError(f"{self.where}: `platform.file`: {exc}") from exc
+            platform = self.parameter_file(table, "platform", params)
         elif params:
             try:
                 platform = _core.Platform.from_dict(params)
@@ -587,22 +578,29 @@ class _Parser:
             platform = platform.with_massless_legs()
         return platform
 
+    def parameter_file(
+        self, table: Mapping[str, Any], section: str, inline: Mapping[str, Any]
+    ) -> _core.Platform:
+        """The platform of the parameter file ``section.file`` (refused beside ``inline``
+        tables)."""
+        if inline:
+            first = next(iter(inline))
+            raise self.fail(
+                f"{section}.{first}", f"give either `{section}.file` or inline tables, not both"
+            )
+        target = self.file(table, section, "parameter file")
+        try:
+            return _core.Platform.from_toml(str(target))
+        except ParameterError as exc:
+            raise ScenarioError(f"{self.where}: `{section}.file`: {exc}") from exc
+
     def model(self, table: dict[str, Any], plant: _core.Platform) -> _core.Platform | None:
         if not table:
             return None
         self.known(table, "model", ("file", *_PLATFORM_TABLES))
         params = {k: v for k, v in table.items() if k in _PLATFORM_TABLES}
         if "file" in table:
-            if params:
-                first = next(iter(params))
-                raise self.fail(
-                    f"model.{first}", "give either `model.file` or inline tables, not both"
-                )
-            target = self.file(table, "model", "parameter file")
-            try:
-                return _core.Platform.from_toml(str(target))
-            except ParameterError as exc:
-                raise ScenarioError(f"{self.where}: `model.file`: {exc}") from exc
+            return self.parameter_file(table, "model", params)
         merged = plant.to_dict()
         for name, sub in params.items():
             if not isinstance(sub, Mapping):
