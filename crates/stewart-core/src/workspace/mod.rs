@@ -8,6 +8,7 @@
 //! conditioning as `ln(κ_max/κ) / ln κ_max`. All are 0 on their limit, positive inside.
 
 mod angle;
+mod lanes;
 mod maps;
 pub mod segment;
 
@@ -390,22 +391,7 @@ fn offer(best: &mut (f64, Limit, usize, usize), rel: f64, limit: Limit, leg: usi
     }
 }
 
-/// The twelve joint angles of a pose, base joints then platform joints, computed together so
-/// that their independent polynomial evaluations overlap.
-#[inline]
-fn joint_angles(n: &[Vector3<f64>; 6], a: &[Vector3<f64>; 6], s: &[Vector3<f64>; 6]) -> [f64; 12] {
-    let mut y = [0.0; 12];
-    let mut x = [0.0; 12];
-    for i in 0..6 {
-        y[i] = n[i].cross(&a[i]).norm();
-        x[i] = n[i].dot(&a[i]);
-        y[6 + i] = n[i].cross(&s[i]).norm();
-        x[6 + i] = n[i].dot(&s[i]);
-    }
-    angle::angles(&y, &x)
-}
-
-/// Poses whose κ [`Checker::check_columns_into`] computes together ([`kappa_lanes`]).
+/// Poses whose κ [`Checker::check_columns_into`] computes together ([`kappa_columns`]).
 const KAPPA_LANES: usize = 8;
 
 /// The pairs of columns of one Jacobi sweep, in five rounds of three disjoint pairs (a
@@ -422,6 +408,32 @@ const SWEEP: [[(usize, usize); 3]; 5] = [
 #[inline(always)]
 fn dot6(a: &[f64; 6], b: &[f64; 6]) -> f64 {
     (a[0] * b[0] + a[1] * b[1]) + (a[2] * b[2] + a[3] * b[3]) + (a[4] * b[4] + a[5] * b[5])
+}
+
+/// Whether columns with squared norms `a`, `b` and product `g` are orthogonal to rounding,
+/// `|g| ≤ ε √(a b)`, squared so that no square root is taken.
+#[inline(always)]
+fn orthogonal(g: f64, a: f64, b: f64) -> bool {
+    g * g <= (f64::EPSILON * f64::EPSILON) * (a * b)
+}
+
+/// The rotation that makes columns with squared norms `a`, `b` and product `g ≠ 0`
+/// orthogonal: `(cos θ, sin θ, g tan θ)`, with `tan θ = t` the smaller root of
+/// `t² + 2ζt − 1`, `ζ = (b − a) / 2g`. With `d = b − a`, `r = √(d² + 4g²)` and
+/// `u = |d| + r`, `t = ±2g / u`, and since `u² + 4g² = 2ru`, `cos θ = u / √(2ru)` and
+/// `sin θ = ±2g / √(2ru)`: two square roots and one division (`1 / u = 2r / 2ru`), where the
+/// textbook form takes two of each. The arguments are squared column norms of order 1, so
+/// `2ru` is far from underflow and overflow.
+#[inline(always)]
+fn rotation(g: f64, a: f64, b: f64) -> (f64, f64, f64) {
+    let d = b - a;
+    let two_g = if d >= 0.0 { 2.0 * g } else { -2.0 * g };
+    let r = (d * d + 4.0 * g * g).sqrt();
+    let u = d.abs() + r;
+    let inv = 1.0 / (2.0 * r * u);
+    let root = inv.sqrt();
+    let tg = two_g * (2.0 * r * inv) * g;
+    (u * root, two_g * root, tg)
 }
 
 /// The scaled condition number `σ_max / σ_min` of `J D` by one-sided (Hestenes) Jacobi on its
@@ -448,17 +460,11 @@ fn kappa_of(jd: &Matrix6<f64>) -> f64 {
             for &(p, q) in round {
                 let (a, b) = (norm2[p], norm2[q]);
                 let g = dot6(&c[p], &c[q]);
-                if g.abs() <= f64::EPSILON * (a * b).sqrt() || g == 0.0 {
+                if orthogonal(g, a, b) {
                     continue;
                 }
                 rotated = true;
-                // tan θ of the rotation that zeroes g, the smaller root of t² + 2ζt − 1 with
-                // ζ = (b − a) / 2g, written with one division: t = sgn(ζ) / (|ζ| + √(1 + ζ²)).
-                let d = b - a;
-                let two_g = if d >= 0.0 { 2.0 * g } else { -2.0 * g };
-                let t = two_g / (d.abs() + (d * d + 4.0 * g * g).sqrt());
-                let cs = 1.0 / (1.0 + t * t).sqrt();
-                let sn = cs * t;
+                let (cs, sn, tg) = rotation(g, a, b);
                 let (lo, hi) = c.split_at_mut(q);
                 let (cp, cq) = (&mut lo[p], &mut hi[0]);
                 for i in 0..6 {
@@ -466,8 +472,8 @@ fn kappa_of(jd: &Matrix6<f64>) -> f64 {
                     cp[i] = cs * x - sn * y;
                     cq[i] = sn * x + cs * y;
                 }
-                norm2[p] = a - t * g;
-                norm2[q] = b + t * g;
+                norm2[p] = a - tg;
+                norm2[q] = b + tg;
             }
         }
         if !rotated {
@@ -488,25 +494,25 @@ fn kappa_of(jd: &Matrix6<f64>) -> f64 {
     }
 }
 
-/// [`kappa_of`] of `N` matrices at once, in lockstep: the same operations on each, so the
-/// results are bit for bit those of [`kappa_of`], but the `N` independent rotation chains
-/// fill the processor's pipelines (and its vector lanes) where one chain would wait on its
-/// divisions and square roots. A pair that is already orthogonal to rounding is rotated by
-/// the identity (`cos = 1`, `sin = 0`, which leaves every number unchanged), and the sweeps
-/// go on until no matrix rotates.
+/// [`kappa_columns`] of `N` matrices.
+#[cfg(test)]
+fn kappa_lanes<const N: usize>(jd: &[Matrix6<f64>; N]) -> [f64; N] {
+    kappa_columns(std::array::from_fn(|k| {
+        std::array::from_fn(|i| std::array::from_fn(|m| jd[m][(i, k)]))
+    }))
+}
+
+/// [`kappa_of`] of `N` matrices at once, in lockstep, given by columns: `c[k][i][m]` is row
+/// `i` of column `k` of matrix `m` (the layout of [`lanes::PoseLanes::jd`]). The same
+/// operations run on each matrix, so the results are bit for bit those of [`kappa_of`], but
+/// the `N` independent rotation chains fill the processor's pipelines (and its vector lanes)
+/// where one chain would wait on its divisions and square roots. A pair that is already
+/// orthogonal to rounding is rotated by the identity (`cos = 1`, `sin = 0`, which leaves every
+/// number unchanged), and the sweeps go on until no matrix rotates.
 // Index loops over lanes read more plainly than iterator chains here.
 #[allow(clippy::needless_range_loop)]
 #[inline(always)]
-fn kappa_lanes<const N: usize>(jd: &[Matrix6<f64>; N]) -> [f64; N] {
-    // c[k][i][m]: column k, row i, matrix m.
-    let mut c = [[[0.0f64; N]; 6]; 6];
-    for k in 0..6 {
-        for i in 0..6 {
-            for m in 0..N {
-                c[k][i][m] = jd[m][(i, k)];
-            }
-        }
-    }
+fn kappa_columns<const N: usize>(mut c: [[[f64; N]; 6]; 6]) -> [f64; N] {
     let dot = |x: &[[f64; N]; 6], y: &[[f64; N]; 6]| -> [f64; N] {
         std::array::from_fn(|m| {
             (x[0][m] * y[0][m] + x[1][m] * y[1][m])
@@ -528,8 +534,7 @@ fn kappa_lanes<const N: usize>(jd: &[Matrix6<f64>; N]) -> [f64; N] {
                 let mut skip = [false; N];
                 let mut any = false;
                 for m in 0..N {
-                    let (a, b) = (norm2[p][m], norm2[q][m]);
-                    skip[m] = g[m].abs() <= f64::EPSILON * (a * b).sqrt() || g[m] == 0.0;
+                    skip[m] = orthogonal(g[m], norm2[p][m], norm2[q][m]);
                     any |= !skip[m];
                 }
                 if !any {
@@ -542,15 +547,10 @@ fn kappa_lanes<const N: usize>(jd: &[Matrix6<f64>; N]) -> [f64; N] {
                 // Branch-free over the lanes (so they vectorise): a lane that does not rotate
                 // takes t = 0, that is cos = 1 and sin = 0 exactly.
                 for m in 0..N {
-                    let (a, b) = (norm2[p][m], norm2[q][m]);
-                    let gm = g[m];
-                    let d = b - a;
-                    let two_g = if d >= 0.0 { 2.0 * gm } else { -2.0 * gm };
-                    let t = two_g / (d.abs() + (d * d + 4.0 * gm * gm).sqrt());
-                    let t = if skip[m] { 0.0 } else { t };
-                    cs[m] = 1.0 / (1.0 + t * t).sqrt();
-                    sn[m] = cs[m] * t;
-                    tg[m] = t * gm;
+                    let (c1, s1, t1) = rotation(g[m], norm2[p][m], norm2[q][m]);
+                    cs[m] = if skip[m] { 1.0 } else { c1 };
+                    sn[m] = if skip[m] { 0.0 } else { s1 };
+                    tg[m] = if skip[m] { 0.0 } else { t1 };
                 }
                 let (lo, hi) = c.split_at_mut(q);
                 let (cp, cq) = (&mut lo[p], &mut hi[0]);
@@ -781,27 +781,20 @@ impl<'a> Checker<'a> {
 
     /// Every margin of the pose `x = [px, py, pz, roll, pitch, yaw]`.
     pub fn check(&self, x: &Vector6<f64>) -> PoseCheck {
-        let mut c = EMPTY_CHECK;
-        let mut jd = Matrix6::zeros();
-        let best = self.check_but_kappa(x, &mut c, &mut jd);
-        self.set_kappa(&mut c, best, kappa_of(&jd));
-        c
+        let mut c = [EMPTY_CHECK];
+        self.check_lanes(&[*x], &mut c);
+        c[0]
     }
 
-    /// [`Checker::check`] of `N` poses into `c`, their κ computed together ([`kappa_lanes`]):
-    /// the same numbers, faster. `jd` is room for the Jacobians.
+    /// [`Checker::check`] of `N` poses into `c`: their geometry and κ computed together
+    /// ([`lanes`], [`kappa_columns`]), the same numbers as one at a time, faster.
     #[inline(always)]
-    fn check_lanes<const N: usize>(
-        &self,
-        x: &[Vector6<f64>; N],
-        c: &mut [PoseCheck; N],
-        jd: &mut [Matrix6<f64>; N],
-    ) {
-        let best: [_; N] =
-            std::array::from_fn(|m| self.check_but_kappa(&x[m], &mut c[m], &mut jd[m]));
-        let kappa: [f64; N] = kappa_lanes(jd);
+    fn check_lanes<const N: usize>(&self, x: &[Vector6<f64>; N], c: &mut [PoseCheck; N]) {
+        let g = self.pose_lanes(x, true);
+        let kappa: [f64; N] = kappa_columns(g.jd);
         for m in 0..N {
-            self.set_kappa(&mut c[m], best[m], kappa[m]);
+            let best = self.margins_of(&g, m, &mut c[m]);
+            self.set_kappa(&mut c[m], best, kappa[m]);
         }
     }
 
@@ -820,25 +813,22 @@ impl<'a> Checker<'a> {
         (c.relative_margin, c.binding, c.binding_leg, c.binding_leg2) = best;
     }
 
-    /// Every margin but κ's into `c` (every field set), the scaled Jacobian into `jd`; returns
-    /// the smallest relative margin so far.
+    /// Every margin but κ's of lane `m` of `g` into `c` (every field but κ's set); returns the
+    /// smallest relative margin so far.
     #[inline]
-    fn check_but_kappa(
+    fn margins_of<const N: usize>(
         &self,
-        x: &Vector6<f64>,
+        g: &lanes::PoseLanes<N>,
+        m: usize,
         c: &mut PoseCheck,
-        jd: &mut Matrix6<f64>,
     ) -> (f64, Limit, usize, usize) {
-        let (l, n, len, pose) = self.legs(x);
         let p = self.platform;
         let (lo, hi) = (p.legs.stroke_min, p.legs.stroke_max);
-        *c = EMPTY_CHECK;
-        c.lengths = len;
         let mut best = (f64::INFINITY, Limit::Stroke, 1, 0);
-        let s: [Vector3<f64>; 6] = std::array::from_fn(|i| pose.rotation * self.platform_axes[i]);
-        let angles = joint_angles(&n, &self.base_axes, &s);
         for i in 0..6 {
-            c.stroke_margin[i] = (len[i] - lo).min(hi - len[i]);
+            let len = g.len[i][m];
+            c.lengths[i] = len;
+            c.stroke_margin[i] = (len - lo).min(hi - len);
             offer(
                 &mut best,
                 c.stroke_margin[i] / self.half_stroke,
@@ -846,67 +836,65 @@ impl<'a> Checker<'a> {
                 i + 1,
                 0,
             );
-            c.base_angle[i] = angles[i];
-            if let Some(m) = self.base_max {
-                c.base_margin[i] = m - c.base_angle[i];
-                offer(&mut best, c.base_margin[i] / m, Limit::BaseAngle, i + 1, 0);
-            }
-            c.platform_angle[i] = angles[6 + i];
-            if let Some(m) = self.platform_max {
-                c.platform_margin[i] = m - c.platform_angle[i];
-                offer(
-                    &mut best,
-                    c.platform_margin[i] / m,
-                    Limit::PlatformAngle,
-                    i + 1,
-                    0,
-                );
-            }
+            c.base_angle[i] = g.angles[i][m];
+            c.base_margin[i] = match self.base_max {
+                Some(max) => {
+                    let margin = max - c.base_angle[i];
+                    offer(&mut best, margin / max, Limit::BaseAngle, i + 1, 0);
+                    margin
+                }
+                None => f64::INFINITY,
+            };
+            c.platform_angle[i] = g.angles[6 + i][m];
+            c.platform_margin[i] = match self.platform_max {
+                Some(max) => {
+                    let margin = max - c.platform_angle[i];
+                    offer(&mut best, margin / max, Limit::PlatformAngle, i + 1, 0);
+                    margin
+                }
+                None => f64::INFINITY,
+            };
         }
+        (c.clearance, c.pair) = (f64::INFINITY, (0, 0));
         if let Some(r) = self.leg_radius {
-            let (clear, a, b) = self.min_clearance(&l, r);
-            c.clearance = clear;
-            c.pair = (a, b);
+            let (clear, a, b) = self.min_clearance(&g.legs_of(m), r);
+            (c.clearance, c.pair) = (clear, (a, b));
             offer(
                 &mut best,
-                c.clearance / self.half_stroke,
+                clear / self.half_stroke,
                 Limit::Interference,
-                c.pair.0,
-                c.pair.1,
+                a,
+                b,
             );
         }
-        *jd = self.scaled_jacobian(&pose, &n);
         best
     }
 
     /// Whether the pose is reachable and which limit binds. κ is computed exactly only when
     /// it could bind: an LDLᵀ test on the Gram matrix (`kappa_certainly_below`) settles the rest.
     pub fn summary(&self, x: &Vector6<f64>) -> Summary {
-        let (l, n, len, pose) = self.legs(x);
+        let g = self.pose_lanes(
+            &[*x],
+            self.base_max.is_some() || self.platform_max.is_some(),
+        );
         let p = self.platform;
         let (lo, hi) = (p.legs.stroke_min, p.legs.stroke_max);
         let mut best = (f64::INFINITY, Limit::Stroke, 1, 0);
-        let angles = if self.base_max.is_some() || self.platform_max.is_some() {
-            let s: [Vector3<f64>; 6] =
-                std::array::from_fn(|i| pose.rotation * self.platform_axes[i]);
-            joint_angles(&n, &self.base_axes, &s)
-        } else {
-            [0.0; 12]
-        };
         for i in 0..6 {
-            let m = (len[i] - lo).min(hi - len[i]);
+            let len = g.len[i][0];
+            let m = (len - lo).min(hi - len);
             offer(&mut best, m / self.half_stroke, Limit::Stroke, i + 1, 0);
             if let Some(m) = self.base_max {
-                let a = angles[i];
+                let a = g.angles[i][0];
                 offer(&mut best, (m - a) / m, Limit::BaseAngle, i + 1, 0);
             }
             if let Some(m) = self.platform_max {
-                let a = angles[6 + i];
+                let a = g.angles[6 + i][0];
                 offer(&mut best, (m - a) / m, Limit::PlatformAngle, i + 1, 0);
             }
         }
         if let Some(r) = self.leg_radius {
-            let clear = self.min_clearance(&l, r);
+            let clear = self.min_clearance(&g.legs_of(0), r);
             offer(
                 &mut best,
                 clear.0 / self.half_stroke,
@@ -915,7 +903,7 @@ impl<'a> Checker<'a> {
                 clear.2,
             );
         }
-        let jd = self.scaled_jacobian(&pose, &n);
+        let jd = g.jacobian_of(0);
         // κ cannot bind when κ ≤ min(κmax, κmax^(1 − best)); certify that without the spectrum.
         let k_eff = self
             .kappa_max
@@ -1005,9 +993,15 @@ impl<'a> Checker<'a> {
         Ok(())
     }
 
+    avx_dispatch! {
+        /// [`Checker::check_chunk_portable`], in its AVX build where the CPU has AVX.
+        fn check_chunk(&self, x: &[f64], out: CheckColumns<'_>) => check_chunk_avx / check_chunk_portable;
+    }
+
     /// The rows of one chunk of [`Checker::check_columns_into`], [`KAPPA_LANES`] poses at a
     /// time (the last group repeats its last pose and drops the copies).
-    fn check_chunk(&self, x: &[f64], out: CheckColumns<'_>) {
+    #[inline(always)]
+    fn check_chunk_portable(&self, x: &[f64], out: CheckColumns<'_>) {
         const W: usize = CHECK_FLOAT_COLUMNS;
         let rows = x.len() / 6;
         let pose = |k: usize| Vector6::from_column_slice(&x[6 * k..6 * k + 6]);
@@ -1031,12 +1025,11 @@ impl<'a> Checker<'a> {
             out.reachable[k] = c.reachable();
         };
         let mut checks = [EMPTY_CHECK; KAPPA_LANES];
-        let mut jd = [Matrix6::zeros(); KAPPA_LANES];
         let mut k = 0;
         while k < rows {
             let group: [Vector6<f64>; KAPPA_LANES] =
                 std::array::from_fn(|m| pose((k + m).min(rows - 1)));
-            self.check_lanes(&group, &mut checks, &mut jd);
+            self.check_lanes(&group, &mut checks);
             let take = KAPPA_LANES.min(rows - k);
             for c in &checks[..take] {
                 write(k, c);
@@ -1164,6 +1157,63 @@ mod tests {
         let mut rank5 = Matrix6::identity();
         rank5[(5, 5)] = 0.0;
         assert!(kappa_of(&rank5).is_infinite());
+    }
+
+    /// The rows of a chunk, `check_chunk`'s two builds and one pose at a time.
+    fn chunk_rows(ch: &Checker, flat: &[f64], avx: bool) -> (Vec<f64>, Vec<i64>, Vec<bool>) {
+        let n = flat.len() / 6;
+        let (mut values, mut pair, mut binding, mut legs, mut reachable) = (
+            vec![0.0; n * CHECK_FLOAT_COLUMNS],
+            vec![0i64; 2 * n],
+            vec![0i64; n],
+            vec![0i64; 2 * n],
+            vec![false; n],
+        );
+        let out = CheckColumns {
+            values: &mut values,
+            pair: &mut pair,
+            binding: &mut binding,
+            binding_legs: &mut legs,
+            reachable: &mut reachable,
+        };
+        if avx {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: only called when the CPU has AVX.
+            unsafe {
+                ch.check_chunk_avx(flat, out)
+            };
+        } else {
+            ch.check_chunk_portable(flat, out);
+        }
+        pair.extend(binding);
+        pair.extend(legs);
+        (values, pair, reachable)
+    }
+
+    #[test]
+    fn the_avx_build_of_a_chunk_gives_the_same_bits() {
+        let p = limited();
+        let ch = Checker::new(&p, 8.0).unwrap();
+        // 61 poses: seven groups of eight and a short one.
+        let flat: Vec<f64> = poses(61, 1.0)
+            .iter()
+            .flat_map(|x| x.iter().copied())
+            .collect();
+        let portable = chunk_rows(&ch, &flat, false);
+        for (k, x) in flat.chunks_exact(6).enumerate() {
+            let c = ch.check(&Vector6::from_column_slice(x));
+            let row = &portable.0[k * CHECK_FLOAT_COLUMNS..(k + 1) * CHECK_FLOAT_COLUMNS];
+            assert_eq!(&row[..6], &c.lengths);
+            assert_eq!(&row[12..18], &c.base_angle);
+            assert_eq!(
+                [row[36], row[37], row[39]],
+                [c.clearance, c.kappa, c.relative_margin]
+            );
+        }
+        #[cfg(target_arch = "x86_64")]
+        if crate::lu6::has_avx() {
+            assert_eq!(chunk_rows(&ch, &flat, true), portable);
+        }
     }
 
     #[test]
