@@ -6,7 +6,8 @@
 
 use nalgebra::{Matrix6, Vector3, Vector6};
 
-use super::{angle, Checker};
+use super::segment::{segment_distance, segment_distances};
+use super::{angle, Checker, PAIRS, PAIR_ORDER};
 use crate::rotation::rotation_zyx;
 
 /// `N` numbers, one per pose.
@@ -128,15 +129,71 @@ impl Checker<'_> {
         }
         out
     }
+
+    /// The smallest leg–leg clearance of each lane of `g` (legs as capsules of radius `r`)
+    /// and its pair of legs (1-based; `(∞, 0, 0)` only when no distance is a number). The six
+    /// pairs of neighbouring legs, which hold the smallest clearance, are measured in every lane
+    /// at once; any other pair is measured only when its legs' bounding boxes are nearer than
+    /// the smallest distance so far (with a relative margin of 1e-12), as the box distance
+    /// bounds the segment distance from below. The result is that of a plain scan of all 15
+    /// pairs, ties going to the first pair in the order of [`PAIRS`].
+    // Index loops over legs, components and lanes read more plainly than iterator chains.
+    #[allow(clippy::needless_range_loop)]
+    #[inline(always)]
+    pub(super) fn clearances<const N: usize>(
+        &self,
+        g: &PoseLanes<N>,
+        r: f64,
+    ) -> [(f64, usize, usize); N] {
+        let b = &self.platform.base_joints;
+        let base: [[Lane<N>; 3]; 6] = std::array::from_fn(|i| splat(&b[i]));
+        let top: [[Lane<N>; 3]; 6] = std::array::from_fn(|i| {
+            std::array::from_fn(|k| std::array::from_fn(|m| b[i][k] + g.l[i][k][m]))
+        });
+        // (clearance, index into PAIRS) of each lane.
+        let mut best = [(f64::INFINITY, usize::MAX); N];
+        let offer = |best: &mut (f64, usize), clear: f64, k: usize| {
+            if clear < best.0 || (clear == best.0 && k < best.1) {
+                *best = (clear, k);
+            }
+        };
+        let (neighbours, others) = PAIR_ORDER.split_at(6);
+        for &k in neighbours {
+            let (i, j) = PAIRS[k];
+            let (d, _, _) = segment_distances(&base[i], &top[i], &base[j], &top[j]);
+            for m in 0..N {
+                offer(&mut best[m], d[m] - 2.0 * r, k);
+            }
+        }
+        for m in 0..N {
+            let end = |i: usize| Vector3::new(top[i][0][m], top[i][1][m], top[i][2][m]);
+            let ends: [Vector3<f64>; 6] = std::array::from_fn(end);
+            let lo: [Vector3<f64>; 6] = std::array::from_fn(|i| b[i].inf(&ends[i]));
+            let hi: [Vector3<f64>; 6] = std::array::from_fn(|i| b[i].sup(&ends[i]));
+            for &k in others {
+                // The squared distance beyond which a pair cannot hold the minimum.
+                let reach = (best[m].0 + 2.0 * r).max(0.0) * (1.0 + 1e-12);
+                let (i, j) = PAIRS[k];
+                let mut gap2 = 0.0;
+                for a in 0..3 {
+                    let gap = (lo[j][a] - hi[i][a]).max(lo[i][a] - hi[j][a]).max(0.0);
+                    gap2 += gap * gap;
+                }
+                if gap2 > reach * reach {
+                    continue;
+                }
+                let (d, _, _) = segment_distance(&b[i], &ends[i], &b[j], &ends[j]);
+                offer(&mut best[m], d - 2.0 * r, k);
+            }
+        }
+        best.map(|(clear, k)| match PAIRS.get(k) {
+            Some(&(i, j)) => (clear, i + 1, j + 1),
+            None => (f64::INFINITY, 0, 0),
+        })
+    }
 }
 
 impl<const N: usize> PoseLanes<N> {
-    /// Leg vectors of lane `m`.
-    #[inline(always)]
-    pub(super) fn legs_of(&self, m: usize) -> [Vector3<f64>; 6] {
-        std::array::from_fn(|i| Vector3::new(self.l[i][0][m], self.l[i][1][m], self.l[i][2][m]))
-    }
-
     /// The scaled Jacobian of lane `m` as a matrix.
     #[inline(always)]
     pub(super) fn jacobian_of(&self, m: usize) -> Matrix6<f64> {

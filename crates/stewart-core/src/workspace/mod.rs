@@ -24,7 +24,6 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Error, Result};
 use crate::kinematics::Pose;
 use crate::platform::Platform;
-use segment::segment_distance;
 
 /// The optional limits of the parameter file beyond the stroke: joint bending and leg radius.
 /// `None` means no limit.
@@ -727,54 +726,6 @@ impl<'a> Checker<'a> {
         jd
     }
 
-    /// The smallest leg–leg clearance `d − 2r` over the 15 pairs and its pair of legs (1 to
-    /// 6): the first pair in [`PAIRS`] order on a tie, as a plain scan of the pairs finds.
-    ///
-    /// Only the minimum must be exact. A pair whose legs' bounding boxes are further apart
-    /// than the smallest distance found so far cannot hold it (the box distance is a lower
-    /// bound of the segment distance), so its exact distance is skipped. The comparison
-    /// keeps a relative margin of 1e-12, far above the rounding of either distance, so a
-    /// skipped pair is always strictly further.
-    #[inline]
-    fn min_clearance(&self, l: &[Vector3<f64>; 6], r: f64) -> (f64, usize, usize) {
-        let b = &self.platform.base_joints;
-        let mut top = [Vector3::zeros(); 6];
-        let mut lo = [Vector3::zeros(); 6];
-        let mut hi = [Vector3::zeros(); 6];
-        for i in 0..6 {
-            top[i] = b[i] + l[i];
-            lo[i] = b[i].inf(&top[i]);
-            hi[i] = b[i].sup(&top[i]);
-        }
-        // (clearance, index into PAIRS); reach2: the squared distance beyond which a pair
-        // cannot hold the minimum (+∞ until a first distance is known).
-        let mut best = (f64::INFINITY, usize::MAX);
-        let mut reach2 = f64::INFINITY;
-        for &k in PAIR_ORDER.iter() {
-            let (i, j) = PAIRS[k];
-            let mut gap2 = 0.0;
-            for a in 0..3 {
-                let g = (lo[j][a] - hi[i][a]).max(lo[i][a] - hi[j][a]).max(0.0);
-                gap2 += g * g;
-            }
-            if gap2 > reach2 {
-                continue;
-            }
-            let (d, _, _) = segment_distance(&b[i], &top[i], &b[j], &top[j]);
-            let clear = d - 2.0 * r;
-            if clear < best.0 || (clear == best.0 && k < best.1) {
-                best = (clear, k);
-                let reach = (best.0 + 2.0 * r).max(0.0) * (1.0 + 1e-12);
-                reach2 = reach * reach;
-            }
-        }
-        match PAIRS.get(best.1) {
-            Some(&(i, j)) => (best.0, i + 1, j + 1),
-            // Only when every distance is NaN; a plain scan keeps no pair then either.
-            None => (f64::INFINITY, 0, 0),
-        }
-    }
-
     fn kappa_relative(&self, kappa: f64) -> f64 {
         (self.ln_kappa_max - kappa.ln()) / self.ln_kappa_max
     }
@@ -791,9 +742,10 @@ impl<'a> Checker<'a> {
     #[inline(always)]
     fn check_lanes<const N: usize>(&self, x: &[Vector6<f64>; N], c: &mut [PoseCheck; N]) {
         let g = self.pose_lanes(x, true);
+        let clear = self.leg_radius.map(|r| self.clearances(&g, r));
         let kappa: [f64; N] = kappa_columns(g.jd);
         for m in 0..N {
-            let best = self.margins_of(&g, m, &mut c[m]);
+            let best = self.margins_of(&g, m, clear.map(|c| c[m]), &mut c[m]);
             self.set_kappa(&mut c[m], best, kappa[m]);
         }
     }
@@ -820,6 +772,7 @@ impl<'a> Checker<'a> {
         &self,
         g: &lanes::PoseLanes<N>,
         m: usize,
+        clearance: Option<(f64, usize, usize)>,
         c: &mut PoseCheck,
     ) -> (f64, Limit, usize, usize) {
         let p = self.platform;
@@ -856,8 +809,7 @@ impl<'a> Checker<'a> {
             };
         }
         (c.clearance, c.pair) = (f64::INFINITY, (0, 0));
-        if let Some(r) = self.leg_radius {
-            let (clear, a, b) = self.min_clearance(&g.legs_of(m), r);
+        if let Some((clear, a, b)) = clearance {
             (c.clearance, c.pair) = (clear, (a, b));
             offer(
                 &mut best,
@@ -894,7 +846,7 @@ impl<'a> Checker<'a> {
             }
         }
         if let Some(r) = self.leg_radius {
-            let clear = self.min_clearance(&g.legs_of(0), r);
+            let clear = self.clearances(&g, r)[0];
             offer(
                 &mut best,
                 clear.0 / self.half_stroke,
@@ -1494,3 +1446,4 @@ mod tests {
         assert!(before.reachable());
     }
 }
+

@@ -10,7 +10,7 @@ use nalgebra::Vector3;
 /// found by minimising over `s` for the unconstrained `t` and clamping, then re-solving the
 /// other parameter against the clamped one (each one-dimensional problem is exact), with the
 /// zero-length and parallel cases taken apart explicitly so that no division by a vanishing
-/// determinant happens.
+/// determinant is used. This is [`segment_distances`] of one pair.
 #[inline]
 pub fn segment_distance(
     p0: &Vector3<f64>,
@@ -18,45 +18,81 @@ pub fn segment_distance(
     q0: &Vector3<f64>,
     q1: &Vector3<f64>,
 ) -> (f64, f64, f64) {
-    let d1 = p1 - p0;
-    let d2 = q1 - q0;
-    let r = p0 - q0;
-    let a = d1.norm_squared();
-    let e = d2.norm_squared();
-    let f = d2.dot(&r);
-    // Lengths below this (squared, relative to the segments' scale) count as points.
-    let tiny = 1e-300_f64.max(f64::EPSILON * f64::EPSILON * (a + e + r.norm_squared()));
-    let (s, t) = if a <= tiny && e <= tiny {
-        (0.0, 0.0)
-    } else if a <= tiny {
-        (0.0, (f / e).clamp(0.0, 1.0))
-    } else {
-        let c = d1.dot(&r);
-        if e <= tiny {
-            ((-c / a).clamp(0.0, 1.0), 0.0)
-        } else {
-            let b = d1.dot(&d2);
-            let det = a * e - b * b;
-            // Parallel (or nearly): any s gives the same line distance; start from s = 0 and
-            // let the clamping of t and the re-solve of s find the closest pair.
-            let mut s = if det > f64::EPSILON * a * e {
-                ((b * f - c * e) / det).clamp(0.0, 1.0)
-            } else {
-                0.0
-            };
-            let mut t = (b * s + f) / e;
-            if t < 0.0 {
-                t = 0.0;
-                s = (-c / a).clamp(0.0, 1.0);
-            } else if t > 1.0 {
-                t = 1.0;
-                s = ((b - c) / a).clamp(0.0, 1.0);
-            }
-            (s, t)
-        }
+    let lane = |v: &Vector3<f64>| [[v[0]], [v[1]], [v[2]]];
+    let (d, s, t) = segment_distances(&lane(p0), &lane(p1), &lane(q0), &lane(q1));
+    (d[0], s[0], t[0])
+}
+
+/// `(a₀b₀ + a₁b₁) + a₂b₂`, lane by lane.
+#[inline(always)]
+fn dot<const N: usize>(a: &[[f64; N]; 3], b: &[[f64; N]; 3]) -> [f64; N] {
+    std::array::from_fn(|m| (a[0][m] * b[0][m] + a[1][m] * b[1][m]) + a[2][m] * b[2][m])
+}
+
+/// [`segment_distance`] of `N` pairs of segments at once, given by components (`p0[k][m]`:
+/// component `k` of `p0` of pair `m`). Every case is computed in every lane and the right one
+/// selected, without branches, so that the lanes run as vector instructions; a quotient that
+/// a case does not use (a division by a vanishing length or determinant) is discarded.
+// Index loops over lanes read more plainly than iterator chains here.
+#[allow(clippy::needless_range_loop)]
+#[inline(always)]
+pub fn segment_distances<const N: usize>(
+    p0: &[[f64; N]; 3],
+    p1: &[[f64; N]; 3],
+    q0: &[[f64; N]; 3],
+    q1: &[[f64; N]; 3],
+) -> ([f64; N], [f64; N], [f64; N]) {
+    let sub = |x: &[[f64; N]; 3], y: &[[f64; N]; 3]| -> [[f64; N]; 3] {
+        std::array::from_fn(|k| std::array::from_fn(|m| x[k][m] - y[k][m]))
     };
-    let gap = (p0 + d1 * s) - (q0 + d2 * t);
-    (gap.norm(), s, t)
+    let d1 = sub(p1, p0);
+    let d2 = sub(q1, q0);
+    let r = sub(p0, q0);
+    let (a, e, f) = (dot(&d1, &d1), dot(&d2, &d2), dot(&d2, &r));
+    let (c, b, rr) = (dot(&d1, &r), dot(&d1, &d2), dot(&r, &r));
+    let mut s = [0.0; N];
+    let mut t = [0.0; N];
+    for m in 0..N {
+        let (a, e, f, c, b) = (a[m], e[m], f[m], c[m], b[m]);
+        // Lengths below this (squared, relative to the segments' scale) count as points.
+        let tiny = 1e-300_f64.max(f64::EPSILON * f64::EPSILON * (a + e + rr[m]));
+        let det = a * e - b * b;
+        // Parallel (or nearly): any s gives the same line distance; start from s = 0 and let
+        // the clamping of t and the re-solve of s find the closest pair.
+        let s0 = if det > f64::EPSILON * a * e {
+            ((b * f - c * e) / det).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let t0 = (b * s0 + f) / e;
+        let below = (-c / a).clamp(0.0, 1.0);
+        let above = ((b - c) / a).clamp(0.0, 1.0);
+        let (sg, tg) = if t0 < 0.0 {
+            (below, 0.0)
+        } else if t0 > 1.0 {
+            (above, 1.0)
+        } else {
+            (s0, t0)
+        };
+        let point_p = a <= tiny;
+        let point_q = e <= tiny;
+        (s[m], t[m]) = if point_p && point_q {
+            (0.0, 0.0)
+        } else if point_p {
+            (0.0, (f / e).clamp(0.0, 1.0))
+        } else if point_q {
+            (below, 0.0)
+        } else {
+            (sg, tg)
+        };
+    }
+    let mut d = [0.0; N];
+    for m in 0..N {
+        let g: [f64; 3] =
+            std::array::from_fn(|k| (p0[k][m] + d1[k][m] * s[m]) - (q0[k][m] + d2[k][m] * t[m]));
+        d[m] = ((g[0] * g[0] + g[1] * g[1]) + g[2] * g[2]).sqrt();
+    }
+    (d, s, t)
 }
 
 #[cfg(test)]
