@@ -390,8 +390,8 @@ fn offer(best: &mut (f64, Limit, usize, usize), rel: f64, limit: Limit, leg: usi
     }
 }
 
-/// Poses whose κ [`Checker::check_columns_into`] computes together ([`kappa_columns`]).
-const KAPPA_LANES: usize = 8;
+/// Poses checked together, lane by lane ([`lanes`], [`kappa_columns`]).
+pub(crate) const LANES: usize = 8;
 
 /// The pairs of columns of one Jacobi sweep, in five rounds of three disjoint pairs (a
 /// round-robin tournament): the three rotations of a round touch different columns, so they do
@@ -825,57 +825,65 @@ impl<'a> Checker<'a> {
     /// Whether the pose is reachable and which limit binds. κ is computed exactly only when
     /// it could bind: an LDLᵀ test on the Gram matrix (`kappa_certainly_below`) settles the rest.
     pub fn summary(&self, x: &Vector6<f64>) -> Summary {
-        let g = self.pose_lanes(
-            &[*x],
-            self.base_max.is_some() || self.platform_max.is_some(),
-        );
+        self.summary_lanes(&[*x])[0]
+    }
+
+    /// [`Checker::summary`] of `N` poses, their geometry and leg clearances computed together
+    /// ([`lanes`]): the same results as one at a time.
+    #[inline(always)]
+    pub(crate) fn summary_lanes<const N: usize>(&self, x: &[Vector6<f64>; N]) -> [Summary; N] {
+        let g = self.pose_lanes(x, self.base_max.is_some() || self.platform_max.is_some());
+        let clear = self.leg_radius.map(|r| self.clearances(&g, r));
         let p = self.platform;
         let (lo, hi) = (p.legs.stroke_min, p.legs.stroke_max);
-        let mut best = (f64::INFINITY, Limit::Stroke, 1, 0);
-        for i in 0..6 {
-            let len = g.len[i][0];
-            let m = (len - lo).min(hi - len);
-            offer(&mut best, m / self.half_stroke, Limit::Stroke, i + 1, 0);
-            if let Some(m) = self.base_max {
-                let a = g.angles[i][0];
-                offer(&mut best, (m - a) / m, Limit::BaseAngle, i + 1, 0);
+        std::array::from_fn(|m| {
+            let mut best = (f64::INFINITY, Limit::Stroke, 1, 0);
+            for i in 0..6 {
+                let len = g.len[i][m];
+                let margin = (len - lo).min(hi - len);
+                offer(
+                    &mut best,
+                    margin / self.half_stroke,
+                    Limit::Stroke,
+                    i + 1,
+                    0,
+                );
+                if let Some(max) = self.base_max {
+                    let a = g.angles[i][m];
+                    offer(&mut best, (max - a) / max, Limit::BaseAngle, i + 1, 0);
+                }
+                if let Some(max) = self.platform_max {
+                    let a = g.angles[6 + i][m];
+                    offer(&mut best, (max - a) / max, Limit::PlatformAngle, i + 1, 0);
+                }
             }
-            if let Some(m) = self.platform_max {
-                let a = g.angles[6 + i][0];
-                offer(&mut best, (m - a) / m, Limit::PlatformAngle, i + 1, 0);
+            if let Some(c) = clear {
+                let (d, a, b) = c[m];
+                offer(&mut best, d / self.half_stroke, Limit::Interference, a, b);
             }
-        }
-        if let Some(r) = self.leg_radius {
-            let clear = self.clearances(&g, r)[0];
-            offer(
-                &mut best,
-                clear.0 / self.half_stroke,
-                Limit::Interference,
-                clear.1,
-                clear.2,
-            );
-        }
-        let jd = g.jacobian_of(0);
-        // κ cannot bind when κ ≤ min(κmax, κmax^(1 − best)); certify that without the spectrum.
-        let k_eff = self
-            .kappa_max
-            .min((self.ln_kappa_max * (1.0 - best.0)).exp());
-        if !kappa_certainly_below(&jd, k_eff) {
-            offer(
-                &mut best,
-                self.kappa_relative(kappa_of(&jd)),
-                Limit::Conditioning,
-                0,
-                0,
-            );
-        }
-        Summary {
-            reachable: best.0 >= 0.0,
-            binding: best.1,
-            leg: best.2,
-            leg2: best.3,
-            relative_margin: best.0,
-        }
+            let jd = g.jacobian_of(m);
+            // κ cannot bind when κ ≤ min(κmax, κmax^(1 − best)); certify that without the
+            // spectrum.
+            let k_eff = self
+                .kappa_max
+                .min((self.ln_kappa_max * (1.0 - best.0)).exp());
+            if !kappa_certainly_below(&jd, k_eff) {
+                offer(
+                    &mut best,
+                    self.kappa_relative(kappa_of(&jd)),
+                    Limit::Conditioning,
+                    0,
+                    0,
+                );
+            }
+            Summary {
+                reachable: best.0 >= 0.0,
+                binding: best.1,
+                leg: best.2,
+                leg2: best.3,
+                relative_margin: best.0,
+            }
+        })
     }
 
     /// Writes [`CHECK_COLUMNS`] numbers per pose: lengths (6), stroke margins (6), base angles
@@ -883,25 +891,28 @@ impl<'a> Checker<'a> {
     /// (2), κ, κ margin, binding code, binding leg, second leg, relative margin, reachable
     /// (0/1). `poses` holds N rows of six, `out` N rows of [`CHECK_COLUMNS`]; parallel.
     pub fn check_into(&self, poses: &[f64], out: &mut [f64]) -> Result<()> {
-        self.batch(poses, out, CHECK_COLUMNS, |x, row| {
-            let c = self.check(x);
-            let put = |row: &mut [f64], at: usize, v: &[f64; 6]| row[at..at + 6].copy_from_slice(v);
-            put(row, 0, &c.lengths);
-            put(row, 6, &c.stroke_margin);
-            put(row, 12, &c.base_angle);
-            put(row, 18, &c.base_margin);
-            put(row, 24, &c.platform_angle);
-            put(row, 30, &c.platform_margin);
-            row[36] = c.clearance;
-            row[37] = c.pair.0 as f64;
-            row[38] = c.pair.1 as f64;
-            row[39] = c.kappa;
-            row[40] = c.kappa_margin;
-            row[41] = c.binding as u8 as f64;
-            row[42] = c.binding_leg as f64;
-            row[43] = c.binding_leg2 as f64;
-            row[44] = c.relative_margin;
-            row[45] = f64::from(u8::from(c.reachable()));
+        self.batch(poses, out, CHECK_COLUMNS, |x, rows| {
+            for (x, row) in x.chunks_exact(6).zip(rows.chunks_exact_mut(CHECK_COLUMNS)) {
+                let c = self.check(&Vector6::from_column_slice(x));
+                let put =
+                    |row: &mut [f64], at: usize, v: &[f64; 6]| row[at..at + 6].copy_from_slice(v);
+                put(row, 0, &c.lengths);
+                put(row, 6, &c.stroke_margin);
+                put(row, 12, &c.base_angle);
+                put(row, 18, &c.base_margin);
+                put(row, 24, &c.platform_angle);
+                put(row, 30, &c.platform_margin);
+                row[36] = c.clearance;
+                row[37] = c.pair.0 as f64;
+                row[38] = c.pair.1 as f64;
+                row[39] = c.kappa;
+                row[40] = c.kappa_margin;
+                row[41] = c.binding as u8 as f64;
+                row[42] = c.binding_leg as f64;
+                row[43] = c.binding_leg2 as f64;
+                row[44] = c.relative_margin;
+                row[45] = f64::from(u8::from(c.reachable()));
+            }
         })
     }
 
@@ -950,7 +961,7 @@ impl<'a> Checker<'a> {
         fn check_chunk(&self, x: &[f64], out: CheckColumns<'_>) => check_chunk_avx / check_chunk_portable;
     }
 
-    /// The rows of one chunk of [`Checker::check_columns_into`], [`KAPPA_LANES`] poses at a
+    /// The rows of one chunk of [`Checker::check_columns_into`], [`LANES`] poses at a
     /// time (the last group repeats its last pose and drops the copies).
     #[inline(always)]
     fn check_chunk_portable(&self, x: &[f64], out: CheckColumns<'_>) {
@@ -976,13 +987,12 @@ impl<'a> Checker<'a> {
             out.binding_legs[2 * k + 1] = c.binding_leg2 as i64;
             out.reachable[k] = c.reachable();
         };
-        let mut checks = [EMPTY_CHECK; KAPPA_LANES];
+        let mut checks = [EMPTY_CHECK; LANES];
         let mut k = 0;
         while k < rows {
-            let group: [Vector6<f64>; KAPPA_LANES] =
-                std::array::from_fn(|m| pose((k + m).min(rows - 1)));
+            let group: [Vector6<f64>; LANES] = std::array::from_fn(|m| pose((k + m).min(rows - 1)));
             self.check_lanes(&group, &mut checks);
-            let take = KAPPA_LANES.min(rows - k);
+            let take = LANES.min(rows - k);
             for c in &checks[..take] {
                 write(k, c);
                 k += 1;
@@ -993,14 +1003,39 @@ impl<'a> Checker<'a> {
     /// Writes [`SUMMARY_COLUMNS`] numbers per pose: reachable (0/1), binding code, binding
     /// leg, second leg, relative margin. Parallel.
     pub fn summary_into(&self, poses: &[f64], out: &mut [f64]) -> Result<()> {
-        self.batch(poses, out, SUMMARY_COLUMNS, |x, row| {
-            maps::write_summary(&self.summary(x), row);
+        self.batch(poses, out, SUMMARY_COLUMNS, |x, rows| {
+            self.summary_chunk(x, rows)
         })
     }
 
+    avx_dispatch! {
+        /// [`Checker::summary_chunk_portable`], in its AVX build where the CPU has AVX.
+        fn summary_chunk(&self, x: &[f64], out: &mut [f64]) => summary_chunk_avx / summary_chunk_portable;
+    }
+
+    /// The summaries of the poses `x` (rows of six) into the rows of `out`, [`LANES`] at a
+    /// time (the last group repeats its last pose and drops the copies).
+    #[inline(always)]
+    fn summary_chunk_portable(&self, x: &[f64], out: &mut [f64]) {
+        let rows = x.len() / 6;
+        let mut k = 0;
+        while k < rows {
+            let group: [Vector6<f64>; LANES] = std::array::from_fn(|m| {
+                let j = (k + m).min(rows - 1);
+                Vector6::from_column_slice(&x[6 * j..6 * j + 6])
+            });
+            for s in &self.summary_lanes(&group)[..LANES.min(rows - k)] {
+                maps::write_summary(s, &mut out[k * SUMMARY_COLUMNS..(k + 1) * SUMMARY_COLUMNS]);
+                k += 1;
+            }
+        }
+    }
+
+    /// Runs `f(poses, rows)` on chunks of the poses (rows of six) and of `out` (rows of
+    /// `width`), in parallel.
     fn batch<F>(&self, poses: &[f64], out: &mut [f64], width: usize, f: F) -> Result<()>
     where
-        F: Fn(&Vector6<f64>, &mut [f64]) + Sync,
+        F: Fn(&[f64], &mut [f64]) + Sync,
     {
         if out.len() != poses.len() / 6 * width {
             return Err(Error::input(
@@ -1012,11 +1047,7 @@ impl<'a> Checker<'a> {
         const CHUNK: usize = 256;
         out.par_chunks_mut(width * CHUNK)
             .zip(poses.par_chunks(6 * CHUNK))
-            .for_each(|(o, p)| {
-                for (row, x) in o.chunks_exact_mut(width).zip(p.chunks_exact(6)) {
-                    f(&Vector6::from_column_slice(x), row);
-                }
-            });
+            .for_each(|(o, p)| f(p, o));
         Ok(())
     }
 }
@@ -1143,7 +1174,7 @@ mod tests {
     }
 
     #[test]
-    fn the_avx_build_of_a_chunk_gives_the_same_bits() {
+    fn the_avx_builds_of_the_chunks_give_the_same_bits() {
         let p = limited();
         let ch = Checker::new(&p, 8.0).unwrap();
         // 61 poses: seven groups of eight and a short one.
@@ -1165,6 +1196,21 @@ mod tests {
         #[cfg(target_arch = "x86_64")]
         if crate::lu6::has_avx() {
             assert_eq!(chunk_rows(&ch, &flat, true), portable);
+        }
+        // The summaries likewise: one pose at a time, and both builds of a chunk.
+        let mut rows = vec![0.0; 61 * SUMMARY_COLUMNS];
+        ch.summary_chunk_portable(&flat, &mut rows);
+        for (x, row) in flat.chunks_exact(6).zip(rows.chunks_exact(SUMMARY_COLUMNS)) {
+            let mut one = [0.0; SUMMARY_COLUMNS];
+            maps::write_summary(&ch.summary(&Vector6::from_column_slice(x)), &mut one);
+            assert_eq!(row, one);
+        }
+        #[cfg(target_arch = "x86_64")]
+        if crate::lu6::has_avx() {
+            let mut avx = vec![0.0; 61 * SUMMARY_COLUMNS];
+            // SAFETY: the CPU has AVX (checked above).
+            unsafe { ch.summary_chunk_avx(&flat, &mut avx) };
+            assert_eq!(avx, rows);
         }
     }
 
@@ -1446,4 +1492,3 @@ mod tests {
         assert!(before.reachable());
     }
 }
-
