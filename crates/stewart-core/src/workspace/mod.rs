@@ -404,6 +404,30 @@ const SWEEP: [[(usize, usize); 3]; 5] = [
     [(0, 5), (1, 2), (3, 4)],
 ];
 
+/// `a b + c`: fused (one rounding) when `FMA`, else a product and a sum.
+#[inline(always)]
+fn fmadd<const FMA: bool>(a: f64, b: f64, c: f64) -> f64 {
+    if FMA {
+        a.mul_add(b, c)
+    } else {
+        a * b + c
+    }
+}
+
+/// Whether the processor has fused multiply-adds (with AVX2), for the build of the pose checks
+/// that uses them.
+#[inline]
+fn has_fma() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
 #[inline(always)]
 fn dot6(a: &[f64; 6], b: &[f64; 6]) -> f64 {
     (a[0] * b[0] + a[1] * b[1]) + (a[2] * b[2] + a[3] * b[3]) + (a[4] * b[4] + a[5] * b[5])
@@ -496,7 +520,7 @@ fn kappa_of(jd: &Matrix6<f64>) -> f64 {
 /// [`kappa_columns`] of `N` matrices.
 #[cfg(test)]
 fn kappa_lanes<const N: usize>(jd: &[Matrix6<f64>; N]) -> [f64; N] {
-    kappa_columns(std::array::from_fn(|k| {
+    kappa_columns::<N, false>(std::array::from_fn(|k| {
         std::array::from_fn(|i| std::array::from_fn(|m| jd[m][(i, k)]))
     }))
 }
@@ -508,15 +532,19 @@ fn kappa_lanes<const N: usize>(jd: &[Matrix6<f64>; N]) -> [f64; N] {
 /// where one chain would wait on its divisions and square roots. A pair that is already
 /// orthogonal to rounding is rotated by the identity (`cos = 1`, `sin = 0`, which leaves every
 /// number unchanged), and the sweeps go on until no matrix rotates.
+///
+/// With `FMA` the dot products and the column updates use fused multiply-adds: a third fewer
+/// floating-point operations, which bound this loop, and results that differ from the plain
+/// build's (and [`kappa_of`]'s) in the last bits only.
 // Index loops over lanes read more plainly than iterator chains here.
 #[allow(clippy::needless_range_loop)]
 #[inline(always)]
-fn kappa_columns<const N: usize>(mut c: [[[f64; N]; 6]; 6]) -> [f64; N] {
+fn kappa_columns<const N: usize, const FMA: bool>(mut c: [[[f64; N]; 6]; 6]) -> [f64; N] {
     let dot = |x: &[[f64; N]; 6], y: &[[f64; N]; 6]| -> [f64; N] {
         std::array::from_fn(|m| {
-            (x[0][m] * y[0][m] + x[1][m] * y[1][m])
-                + (x[2][m] * y[2][m] + x[3][m] * y[3][m])
-                + (x[4][m] * y[4][m] + x[5][m] * y[5][m])
+            (fmadd::<FMA>(x[1][m], y[1][m], x[0][m] * y[0][m])
+                + fmadd::<FMA>(x[3][m], y[3][m], x[2][m] * y[2][m]))
+                + fmadd::<FMA>(x[5][m], y[5][m], x[4][m] * y[4][m])
         })
     };
     let mut norm2 = [[0.0f64; N]; 6];
@@ -556,8 +584,8 @@ fn kappa_columns<const N: usize>(mut c: [[[f64; N]; 6]; 6]) -> [f64; N] {
                 for i in 0..6 {
                     for m in 0..N {
                         let (x, y) = (cp[i][m], cq[i][m]);
-                        cp[i][m] = cs[m] * x - sn[m] * y;
-                        cq[i][m] = sn[m] * x + cs[m] * y;
+                        cp[i][m] = fmadd::<FMA>(cs[m], x, -(sn[m] * y));
+                        cq[i][m] = fmadd::<FMA>(sn[m], x, cs[m] * y);
                     }
                 }
                 for m in 0..N {
@@ -733,17 +761,35 @@ impl<'a> Checker<'a> {
     /// Every margin of the pose `x = [px, py, pz, roll, pitch, yaw]`.
     pub fn check(&self, x: &Vector6<f64>) -> PoseCheck {
         let mut c = [EMPTY_CHECK];
-        self.check_lanes(&[*x], &mut c);
+        #[cfg(target_arch = "x86_64")]
+        if has_fma() {
+            // SAFETY: the CPU has AVX2 and FMA (checked at run time).
+            unsafe { self.check_one_fma(x, &mut c) };
+            return c[0];
+        }
+        self.check_lanes::<1, false>(&[*x], &mut c);
         c[0]
+    }
+
+    /// [`Checker::check`] in the build with fused multiply-adds, the build that batches use on
+    /// this processor too, so that a pose alone and in a batch give the same bits.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn check_one_fma(&self, x: &Vector6<f64>, c: &mut [PoseCheck; 1]) {
+        self.check_lanes::<1, true>(&[*x], c)
     }
 
     /// [`Checker::check`] of `N` poses into `c`: their geometry and κ computed together
     /// ([`lanes`], [`kappa_columns`]), the same numbers as one at a time, faster.
     #[inline(always)]
-    fn check_lanes<const N: usize>(&self, x: &[Vector6<f64>; N], c: &mut [PoseCheck; N]) {
+    fn check_lanes<const N: usize, const FMA: bool>(
+        &self,
+        x: &[Vector6<f64>; N],
+        c: &mut [PoseCheck; N],
+    ) {
         let g = self.pose_lanes(x, true);
         let clear = self.leg_radius.map(|r| self.clearances(&g, r));
-        let kappa: [f64; N] = kappa_columns(g.jd);
+        let kappa: [f64; N] = kappa_columns::<N, FMA>(g.jd);
         for m in 0..N {
             let best = self.margins_of(&g, m, clear.map(|c| c[m]), &mut c[m]);
             self.set_kappa(&mut c[m], best, kappa[m]);
@@ -956,15 +1002,27 @@ impl<'a> Checker<'a> {
         Ok(())
     }
 
-    avx_dispatch! {
-        /// [`Checker::check_chunk_portable`], in its AVX build where the CPU has AVX.
-        fn check_chunk(&self, x: &[f64], out: CheckColumns<'_>) => check_chunk_avx / check_chunk_portable;
+    /// [`Checker::check_chunk_portable`], built for AVX2 with fused multiply-adds where the
+    /// processor has them (every x86-64 processor since 2013), plain otherwise.
+    fn check_chunk(&self, x: &[f64], out: CheckColumns<'_>) {
+        #[cfg(target_arch = "x86_64")]
+        if has_fma() {
+            // SAFETY: the CPU has AVX2 and FMA (checked at run time).
+            return unsafe { self.check_chunk_fma(x, out) };
+        }
+        self.check_chunk_portable::<false>(x, out)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn check_chunk_fma(&self, x: &[f64], out: CheckColumns<'_>) {
+        self.check_chunk_portable::<true>(x, out)
     }
 
     /// The rows of one chunk of [`Checker::check_columns_into`], [`LANES`] poses at a
     /// time (the last group repeats its last pose and drops the copies).
     #[inline(always)]
-    fn check_chunk_portable(&self, x: &[f64], out: CheckColumns<'_>) {
+    fn check_chunk_portable<const FMA: bool>(&self, x: &[f64], out: CheckColumns<'_>) {
         const W: usize = CHECK_FLOAT_COLUMNS;
         let rows = x.len() / 6;
         let pose = |k: usize| Vector6::from_column_slice(&x[6 * k..6 * k + 6]);
@@ -991,7 +1049,7 @@ impl<'a> Checker<'a> {
         let mut k = 0;
         while k < rows {
             let group: [Vector6<f64>; LANES] = std::array::from_fn(|m| pose((k + m).min(rows - 1)));
-            self.check_lanes(&group, &mut checks);
+            self.check_lanes::<LANES, FMA>(&group, &mut checks);
             let take = LANES.min(rows - k);
             for c in &checks[..take] {
                 write(k, c);
@@ -1142,8 +1200,9 @@ mod tests {
         assert!(kappa_of(&rank5).is_infinite());
     }
 
-    /// The rows of a chunk, `check_chunk`'s two builds and one pose at a time.
-    fn chunk_rows(ch: &Checker, flat: &[f64], avx: bool) -> (Vec<f64>, Vec<i64>, Vec<bool>) {
+    /// The rows of a chunk: 0 the plain build, 1 the fused one (its `mul_add`s give the same
+    /// bits with or without the hardware instruction), 2 the one this processor runs.
+    fn chunk_rows(ch: &Checker, flat: &[f64], build: u8) -> (Vec<f64>, Vec<i64>, Vec<bool>) {
         let n = flat.len() / 6;
         let (mut values, mut pair, mut binding, mut legs, mut reachable) = (
             vec![0.0; n * CHECK_FLOAT_COLUMNS],
@@ -1159,14 +1218,10 @@ mod tests {
             binding_legs: &mut legs,
             reachable: &mut reachable,
         };
-        if avx {
-            #[cfg(target_arch = "x86_64")]
-            // SAFETY: only called when the CPU has AVX.
-            unsafe {
-                ch.check_chunk_avx(flat, out)
-            };
-        } else {
-            ch.check_chunk_portable(flat, out);
+        match build {
+            0 => ch.check_chunk_portable::<false>(flat, out),
+            1 => ch.check_chunk_portable::<true>(flat, out),
+            _ => ch.check_chunk(flat, out),
         }
         pair.extend(binding);
         pair.extend(legs);
@@ -1174,7 +1229,7 @@ mod tests {
     }
 
     #[test]
-    fn the_avx_builds_of_the_chunks_give_the_same_bits() {
+    fn the_builds_of_the_chunks_agree_and_one_pose_matches_its_batch() {
         let p = limited();
         let ch = Checker::new(&p, 8.0).unwrap();
         // 61 poses: seven groups of eight and a short one.
@@ -1182,10 +1237,11 @@ mod tests {
             .iter()
             .flat_map(|x| x.iter().copied())
             .collect();
-        let portable = chunk_rows(&ch, &flat, false);
+        let run = chunk_rows(&ch, &flat, 2);
+        // One pose alone gives the bits of its batch.
         for (k, x) in flat.chunks_exact(6).enumerate() {
             let c = ch.check(&Vector6::from_column_slice(x));
-            let row = &portable.0[k * CHECK_FLOAT_COLUMNS..(k + 1) * CHECK_FLOAT_COLUMNS];
+            let row = &run.0[k * CHECK_FLOAT_COLUMNS..(k + 1) * CHECK_FLOAT_COLUMNS];
             assert_eq!(&row[..6], &c.lengths);
             assert_eq!(&row[12..18], &c.base_angle);
             assert_eq!(
@@ -1193,9 +1249,31 @@ mod tests {
                 [c.clearance, c.kappa, c.relative_margin]
             );
         }
-        #[cfg(target_arch = "x86_64")]
-        if crate::lu6::has_avx() {
-            assert_eq!(chunk_rows(&ch, &flat, true), portable);
+        let (plain, fused) = (chunk_rows(&ch, &flat, 0), chunk_rows(&ch, &flat, 1));
+        assert_eq!(
+            run,
+            if has_fma() {
+                fused.clone()
+            } else {
+                plain.clone()
+            }
+        );
+        // The fused build differs in κ's last bits only: every other number is the same.
+        assert_eq!((&plain.1, &plain.2), (&fused.1, &fused.2));
+        for (a, b) in plain
+            .0
+            .chunks_exact(CHECK_FLOAT_COLUMNS)
+            .zip(fused.0.chunks_exact(CHECK_FLOAT_COLUMNS))
+        {
+            assert_eq!(&a[..37], &b[..37]);
+            assert!(
+                (a[37] - b[37]).abs() <= 1e-14 * a[37],
+                "{} vs {}",
+                a[37],
+                b[37]
+            );
+            assert!((a[38] - b[38]).abs() <= 1e-14 * a[37]);
+            assert!((a[39] - b[39]).abs() <= 1e-13);
         }
         // The summaries likewise: one pose at a time, and both builds of a chunk.
         let mut rows = vec![0.0; 61 * SUMMARY_COLUMNS];
@@ -1215,7 +1293,7 @@ mod tests {
     }
 
     #[test]
-    fn kappa_in_lanes_is_kappa_of_each_bit_for_bit() {
+    fn kappa_in_lanes_is_kappa_of_each_bit_for_bit_and_fused_to_rounding() {
         let mut next = crate::test_states::symmetric(17u64);
         let mut rank5 = Matrix6::identity();
         rank5[(2, 2)] = 0.0;
@@ -1232,12 +1310,21 @@ mod tests {
                 }
             });
             let lanes = kappa_lanes(&m);
+            let fused = kappa_columns::<8, true>(std::array::from_fn(|k| {
+                std::array::from_fn(|i| std::array::from_fn(|l| m[l][(i, k)]))
+            }));
             for l in 0..8 {
                 let one = kappa_of(&m[l]);
                 assert!(
                     lanes[l] == one || (lanes[l].is_infinite() && one.is_infinite()),
                     "{k} {l}: {} vs {one}",
                     lanes[l]
+                );
+                assert!(
+                    (fused[l] - one).abs() <= 1e-12 * one
+                        || (fused[l].is_infinite() && one.is_infinite()),
+                    "{k} {l}: fused {} vs {one}",
+                    fused[l]
                 );
             }
         }
