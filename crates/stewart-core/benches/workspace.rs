@@ -4,9 +4,7 @@
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use stewart_core::workspace::{
-    with_threads, CheckColumns, Grid, GridAxis, CHECK_FLOAT_COLUMNS, SUMMARY_COLUMNS,
-};
+use stewart_core::workspace::{with_threads, CheckTable, Grid, GridAxis, SUMMARY_COLUMNS};
 use stewart_core::Checker;
 
 mod common;
@@ -17,9 +15,7 @@ fn workspace(c: &mut Criterion) {
     let checker = Checker::new(&p, 1e3).unwrap();
     let n = 1_000_000;
     let x = poses(&p, n);
-    let mut values = vec![0.0; n * CHECK_FLOAT_COLUMNS];
-    let (mut pair, mut binding, mut legs) = (vec![0i64; 2 * n], vec![0i64; n], vec![0i64; 2 * n]);
-    let mut flags = vec![false; n];
+    let mut table = CheckTable::zeros(n);
     let mut summary = vec![0.0; n * SUMMARY_COLUMNS];
     let mut g = c.benchmark_group("workspace");
     g.sample_size(10);
@@ -29,14 +25,7 @@ fn workspace(c: &mut Criterion) {
             |b| {
                 b.iter(|| {
                     with_threads(Some(threads), || {
-                        let out = CheckColumns {
-                            values: &mut values,
-                            pair: &mut pair,
-                            binding: &mut binding,
-                            binding_legs: &mut legs,
-                            reachable: &mut flags,
-                        };
-                        checker.check_columns_into(black_box(&x), out)
+                        checker.check_columns_into(black_box(&x), table.columns())
                     })
                     .unwrap()
                     .unwrap()

@@ -10,7 +10,7 @@
 //! The difference of the two totals over 10 000 is the cost of one pose (`full`: every margin,
 //! as `Platform.check_poses` computes them; `summary`: reachable and binding only, as the maps).
 
-use stewart_core::workspace::{with_threads, CheckColumns, CHECK_FLOAT_COLUMNS, SUMMARY_COLUMNS};
+use stewart_core::workspace::{with_threads, CheckTable, SUMMARY_COLUMNS};
 use stewart_core::Checker;
 
 #[path = "../benches/common/mod.rs"]
@@ -24,22 +24,11 @@ fn main() {
     let checker = Checker::new(&p, 1e3).expect("valid kappa_max");
     let x = common::workspace_poses(&p, n);
     // `full` runs what `Platform.check_poses` runs: every margin into the column outputs.
-    let mut values = vec![0.0; if full { n * CHECK_FLOAT_COLUMNS } else { 0 }];
-    let mut pair = vec![0i64; if full { 2 * n } else { 0 }];
-    let mut binding = vec![0i64; if full { n } else { 0 }];
-    let mut legs = vec![0i64; if full { 2 * n } else { 0 }];
-    let mut flags = vec![false; if full { n } else { 0 }];
+    let mut table = CheckTable::zeros(if full { n } else { 0 });
     let mut out = vec![0.0; if full { 0 } else { n * SUMMARY_COLUMNS }];
     with_threads(Some(1), || {
         if full {
-            let cols = CheckColumns {
-                values: &mut values,
-                pair: &mut pair,
-                binding: &mut binding,
-                binding_legs: &mut legs,
-                reachable: &mut flags,
-            };
-            checker.check_columns_into(&x, cols)
+            checker.check_columns_into(&x, table.columns())
         } else {
             checker.summary_into(&x, &mut out)
         }
@@ -47,7 +36,7 @@ fn main() {
     .expect("one thread")
     .expect("finite poses");
     let reachable = if full {
-        flags.iter().filter(|r| **r).count()
+        table.reachable.iter().filter(|r| **r).count()
     } else {
         out.chunks_exact(SUMMARY_COLUMNS)
             .filter(|r| r[0] == 1.0)

@@ -8,7 +8,7 @@ use numpy::{IntoPyArray, PyArray2, PyArrayDyn, PyArrayMethods, PyUntypedArrayMet
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use stewart_core::workspace::{
-    check_memory, with_threads, CheckColumns, Grid, GridAxis, RayHit, WorkspaceKind,
+    check_memory, with_threads, CheckTable, Grid, GridAxis, RayHit, WorkspaceKind,
     CHECK_FLOAT_COLUMNS, SUMMARY_COLUMNS,
 };
 use stewart_core::{Checker, Platform};
@@ -61,19 +61,9 @@ pub fn check_poses<'py>(
         }
     };
     check_memory("poses", n, CHECK_BYTES, max_memory).py_err(py)?;
-    let mut values = vec![0.0f64; n * CHECK_FLOAT_COLUMNS];
-    let mut pair = vec![0i64; 2 * n];
-    let mut binding = vec![0i64; n];
-    let mut legs = vec![0i64; 2 * n];
-    let mut reachable = vec![false; n];
+    let mut table = CheckTable::zeros(n);
     {
-        let out = CheckColumns {
-            values: &mut values,
-            pair: &mut pair,
-            binding: &mut binding,
-            binding_legs: &mut legs,
-            reachable: &mut reachable,
-        };
+        let out = table.columns();
         // In place only when the rows lie one after the other (C order); `as_slice` would also
         // take a Fortran-ordered array, whose flat order is not rows of six.
         let array = poses
@@ -97,6 +87,13 @@ pub fn check_poses<'py>(
         .py_err(py)?
         .py_err(py)?;
     }
+    let CheckTable {
+        values,
+        pair,
+        binding,
+        binding_legs: legs,
+        reachable,
+    } = table;
     let rows = |v: Vec<i64>| Array2::from_shape_vec((n, 2), v).expect("two columns");
     let values = Array2::from_shape_vec((n, CHECK_FLOAT_COLUMNS), values).expect("rows");
     py.import("stewart.workspace")?

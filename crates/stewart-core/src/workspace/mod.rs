@@ -341,6 +341,46 @@ pub struct CheckColumns<'a> {
     pub reachable: &'a mut [bool],
 }
 
+/// Owned outputs of [`Checker::check_columns_into`] for N poses (zeroed), lent out as
+/// [`CheckColumns`] by [`CheckTable::columns`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct CheckTable {
+    /// See [`CheckColumns::values`].
+    pub values: Vec<f64>,
+    /// See [`CheckColumns::pair`].
+    pub pair: Vec<i64>,
+    /// See [`CheckColumns::binding`].
+    pub binding: Vec<i64>,
+    /// See [`CheckColumns::binding_legs`].
+    pub binding_legs: Vec<i64>,
+    /// See [`CheckColumns::reachable`].
+    pub reachable: Vec<bool>,
+}
+
+impl CheckTable {
+    /// Room for the checks of `n` poses.
+    pub fn zeros(n: usize) -> Self {
+        CheckTable {
+            values: vec![0.0; n * CHECK_FLOAT_COLUMNS],
+            pair: vec![0; 2 * n],
+            binding: vec![0; n],
+            binding_legs: vec![0; 2 * n],
+            reachable: vec![false; n],
+        }
+    }
+
+    /// The outputs to write into.
+    pub fn columns(&mut self) -> CheckColumns<'_> {
+        CheckColumns {
+            values: &mut self.values,
+            pair: &mut self.pair,
+            binding: &mut self.binding,
+            binding_legs: &mut self.binding_legs,
+            reachable: &mut self.reachable,
+        }
+    }
+}
+
 /// The limits of a platform resolved for fast checking (default axes computed once).
 #[derive(Debug, Clone)]
 pub struct Checker<'a> {
@@ -1202,30 +1242,14 @@ mod tests {
 
     /// The rows of a chunk: 0 the plain build, 1 the fused one (its `mul_add`s give the same
     /// bits with or without the hardware instruction), 2 the one this processor runs.
-    fn chunk_rows(ch: &Checker, flat: &[f64], build: u8) -> (Vec<f64>, Vec<i64>, Vec<bool>) {
-        let n = flat.len() / 6;
-        let (mut values, mut pair, mut binding, mut legs, mut reachable) = (
-            vec![0.0; n * CHECK_FLOAT_COLUMNS],
-            vec![0i64; 2 * n],
-            vec![0i64; n],
-            vec![0i64; 2 * n],
-            vec![false; n],
-        );
-        let out = CheckColumns {
-            values: &mut values,
-            pair: &mut pair,
-            binding: &mut binding,
-            binding_legs: &mut legs,
-            reachable: &mut reachable,
-        };
+    fn chunk_rows(ch: &Checker, flat: &[f64], build: u8) -> CheckTable {
+        let mut t = CheckTable::zeros(flat.len() / 6);
         match build {
-            0 => ch.check_chunk_portable::<false>(flat, out),
-            1 => ch.check_chunk_portable::<true>(flat, out),
-            _ => ch.check_chunk(flat, out),
+            0 => ch.check_chunk_portable::<false>(flat, t.columns()),
+            1 => ch.check_chunk_portable::<true>(flat, t.columns()),
+            _ => ch.check_chunk(flat, t.columns()),
         }
-        pair.extend(binding);
-        pair.extend(legs);
-        (values, pair, reachable)
+        t
     }
 
     #[test]
@@ -1241,7 +1265,7 @@ mod tests {
         // One pose alone gives the bits of its batch.
         for (k, x) in flat.chunks_exact(6).enumerate() {
             let c = ch.check(&Vector6::from_column_slice(x));
-            let row = &run.0[k * CHECK_FLOAT_COLUMNS..(k + 1) * CHECK_FLOAT_COLUMNS];
+            let row = &run.values[k * CHECK_FLOAT_COLUMNS..(k + 1) * CHECK_FLOAT_COLUMNS];
             assert_eq!(&row[..6], &c.lengths);
             assert_eq!(&row[12..18], &c.base_angle);
             assert_eq!(
@@ -1259,11 +1283,15 @@ mod tests {
             }
         );
         // The fused build differs in κ's last bits only: every other number is the same.
-        assert_eq!((&plain.1, &plain.2), (&fused.1, &fused.2));
+        let ints = |t: &CheckTable| (t.pair.clone(), t.binding.clone(), t.binding_legs.clone());
+        assert_eq!(
+            (ints(&plain), &plain.reachable),
+            (ints(&fused), &fused.reachable)
+        );
         for (a, b) in plain
-            .0
+            .values
             .chunks_exact(CHECK_FLOAT_COLUMNS)
-            .zip(fused.0.chunks_exact(CHECK_FLOAT_COLUMNS))
+            .zip(fused.values.chunks_exact(CHECK_FLOAT_COLUMNS))
         {
             assert_eq!(&a[..37], &b[..37]);
             assert!(
@@ -1446,22 +1474,15 @@ mod tests {
             assert_eq!(row[45] == 1.0, c.reachable());
         }
         // The column outputs hold the same numbers as the table.
-        let n = xs.len();
-        let (mut values, mut pair, mut binding, mut legs, mut reachable) = (
-            vec![0.0; n * CHECK_FLOAT_COLUMNS],
-            vec![0i64; 2 * n],
-            vec![0i64; n],
-            vec![0i64; 2 * n],
-            vec![false; n],
-        );
-        let cols = CheckColumns {
-            values: &mut values,
-            pair: &mut pair,
-            binding: &mut binding,
-            binding_legs: &mut legs,
-            reachable: &mut reachable,
-        };
-        ch.check_columns_into(&flat, cols).unwrap();
+        let mut t = CheckTable::zeros(xs.len());
+        ch.check_columns_into(&flat, t.columns()).unwrap();
+        let CheckTable {
+            mut values,
+            mut pair,
+            mut binding,
+            binding_legs: mut legs,
+            mut reachable,
+        } = t;
         for (k, row) in out.chunks_exact(CHECK_COLUMNS).enumerate() {
             let v = &values[k * CHECK_FLOAT_COLUMNS..(k + 1) * CHECK_FLOAT_COLUMNS];
             assert_eq!(&v[..37], &row[..37]);
