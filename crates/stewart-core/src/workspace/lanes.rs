@@ -26,13 +26,7 @@ pub(super) struct PoseLanes<const N: usize> {
     pub jd: [[Lane<N>; 6]; 6],
 }
 
-/// `(a₀b₀ + a₁b₁) + a₂b₂`, lane by lane.
-#[inline(always)]
-fn dot3<const N: usize>(a: &[Lane<N>; 3], b: &[f64; 3]) -> Lane<N> {
-    std::array::from_fn(|m| (a[0][m] * b[0] + a[1][m] * b[1]) + a[2][m] * b[2])
-}
-
-/// `|a × b|` for lanes `a` and a fixed `b`.
+/// `|a × b|`, lane by lane.
 #[inline(always)]
 fn cross_norm<const N: usize>(a: &[Lane<N>; 3], b: &[Lane<N>; 3]) -> Lane<N> {
     std::array::from_fn(|m| {
@@ -119,10 +113,9 @@ impl Checker<'_> {
             if with_angles {
                 // The angle between the leg and each joint's neutral axis: atan2(|n × a|, n · a).
                 let a = splat::<N>(&self.base_axes[i]);
-                let sa = rotate(&self.platform_axes[i]);
-                let base_x = dot3(&n, &[a[0][0], a[1][0], a[2][0]]);
-                out.angles[i] = angle::angles(&cross_norm(&n, &a), &base_x);
-                out.angles[6 + i] = angle::angles(&cross_norm(&n, &sa), &dot_lanes(&n, &sa));
+                let sp = rotate(&self.platform_axes[i]);
+                out.angles[i] = angle::angles(&cross_norm(&n, &a), &dot_lanes(&n, &a));
+                out.angles[6 + i] = angle::angles(&cross_norm(&n, &sp), &dot_lanes(&n, &sp));
             }
             out.l[i] = l;
             out.len[i] = len;
