@@ -1,7 +1,7 @@
 //! Run-time choice of the AVX build of a hot kernel.
 //!
 //! A kernel's body is written once, as an `#[inline(always)]` function `…_portable`.
-//! [`avx_dispatch!`] defines around it the kernel itself, which runs the body compiled for
+//! `avx_dispatch!` defines around it the kernel itself, which runs the body compiled for
 //! AVX when the CPU has it (checked once, cached by `std`) and the portable build otherwise,
 //! and that AVX build, `…_avx`. AVX only widens the instructions and gives them three
 //! operands; without FMA every result is bit for bit the portable one (the tests of each

@@ -1,7 +1,7 @@
 //! The integrator: the plant's state derivative and one control period of RK4 substeps
 //! (docs/equations.md §6). The quaternion is normalised after each full step, not inside the stages.
 //!
-//! The scheme is one function, [`rk4_period`], from a start state, the drive and the command
+//! The scheme is one function, `rk4_period`, from a start state, the drive and the command
 //! to the state one period later; another scheme (e.g. multirate with the electrical states
 //! at the drive rate) is another such function chosen by the plant.
 

@@ -414,7 +414,7 @@ const PAIRS: [(usize, usize); 15] = [
     (4, 5),
 ];
 
-/// The indices into [`PAIRS`] in the order [`Checker::min_clearance`] visits them: first the
+/// The indices into [`PAIRS`] in the order [`Checker::clearances`] visits them: first the
 /// pairs of neighbouring legs (which share a corner of the base or of the platform on a
 /// hexapod, and so hold the smallest clearance), then the rest, which a bound mostly settles.
 const PAIR_ORDER: [usize; 15] = [0, 5, 9, 12, 14, 4, 1, 2, 3, 6, 7, 8, 10, 11, 13];
