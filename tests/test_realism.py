@@ -164,7 +164,6 @@ def test_the_power_balance_with_friction_closes():
     assert r.completed
     # dE/dt = q̇ᵀ u − c_v |q̇|² − q̇ᵀ f(q̇), integrated by the trapezoid rule over the ticks.
     qd = r.qd
-    power = np.einsum("ij,ij->i", qd, r.force) - 0.3 * np.einsum("ij,ij->i", qd, qd)
     friction = np.einsum("ij,ij->i", qd, FRICTION.friction_forces(qd))
     # The held u_k acts over [t_k, t_k+1): pair it with the rates at both ends.
     p_in = np.einsum("ij,ij->i", qd[1:], r.force[:-1]) + np.einsum(
@@ -178,7 +177,6 @@ def test_the_power_balance_with_friction_closes():
     assert abs(residual.sum()) < 0.02 * lost.sum(), (residual.sum(), lost.sum())
     # Without the friction term the balance is off by the friction's work.
     assert abs((residual - lost).sum()) > 0.5 * lost.sum()
-    del power
 
 
 def test_pd_plus_lyapunov_never_increases_when_it_cancels_the_friction_it_knows():
