@@ -4,7 +4,7 @@
 use nalgebra::{Vector3, Vector6};
 use rayon::prelude::*;
 
-use super::{Checker, Limit, PoseCheck, Summary, LANES, SUMMARY_COLUMNS};
+use super::{Checker, Limit, PoseCheck, Summary, SUMMARY_COLUMNS};
 use crate::error::{Error, Result};
 use crate::trajectory::Trajectory;
 
@@ -258,20 +258,11 @@ impl Checker<'_> {
             => grid_chunk_avx / grid_chunk_portable;
     }
 
-    /// The summaries of the grid's points from index `first` on into the rows of `out`,
-    /// [`LANES`] points at a time (the last group repeats its last point and drops the copies).
+    /// The summaries of the grid's points from index `first` on into the rows of `out`
+    /// ([`Checker::summary_rows`]).
     #[inline(always)]
     fn grid_chunk_portable(&self, grid: &Grid, first: usize, out: &mut [f64]) {
-        let rows = out.len() / SUMMARY_COLUMNS;
-        let mut k = 0;
-        while k < rows {
-            let x: [Vector6<f64>; LANES] =
-                std::array::from_fn(|m| grid.pose(first + (k + m).min(rows - 1)));
-            for s in &self.summary_lanes(&x)[..LANES.min(rows - k)] {
-                write_summary(s, &mut out[k * SUMMARY_COLUMNS..(k + 1) * SUMMARY_COLUMNS]);
-                k += 1;
-            }
-        }
+        self.summary_rows(|j| grid.pose(first + j), out);
     }
 
     /// Whether every orientation of `orientations` is reachable at each position of `grid`

@@ -431,7 +431,7 @@ fn offer(best: &mut (f64, Limit, usize, usize), rel: f64, limit: Limit, leg: usi
 }
 
 /// Poses checked together, lane by lane ([`lanes`], [`kappa_columns`]).
-pub(crate) const LANES: usize = 8;
+pub(super) const LANES: usize = 8;
 
 /// The pairs of columns of one Jacobi sweep, in five rounds of three disjoint pairs (a
 /// round-robin tournament): the three rotations of a round touch different columns, so they do
@@ -1115,13 +1115,17 @@ impl<'a> Checker<'a> {
     /// time (the last group repeats its last pose and drops the copies).
     #[inline(always)]
     fn summary_chunk_portable(&self, x: &[f64], out: &mut [f64]) {
-        let rows = x.len() / 6;
+        self.summary_rows(|j| Vector6::from_column_slice(&x[6 * j..6 * j + 6]), out);
+    }
+
+    /// The summaries of the poses `pose(0)`, `pose(1)`, … into the rows of `out`, [`LANES`]
+    /// at a time (the last group repeats its last pose and drops the copies).
+    #[inline(always)]
+    pub(crate) fn summary_rows(&self, pose: impl Fn(usize) -> Vector6<f64>, out: &mut [f64]) {
+        let rows = out.len() / SUMMARY_COLUMNS;
         let mut k = 0;
         while k < rows {
-            let group: [Vector6<f64>; LANES] = std::array::from_fn(|m| {
-                let j = (k + m).min(rows - 1);
-                Vector6::from_column_slice(&x[6 * j..6 * j + 6])
-            });
+            let group: [Vector6<f64>; LANES] = std::array::from_fn(|m| pose((k + m).min(rows - 1)));
             for s in &self.summary_lanes(&group)[..LANES.min(rows - k)] {
                 maps::write_summary(s, &mut out[k * SUMMARY_COLUMNS..(k + 1) * SUMMARY_COLUMNS]);
                 k += 1;
