@@ -545,6 +545,7 @@ class Plant:
         command_delay: int = 0,
         motor_scheme: str = "multirate",
         mechanical_substeps: int | None = None,
+        integrator: str = "rk4",
     ) -> Plant: ...
     def reset(self, pose: ArrayLike | None = None, twist: ArrayLike | None = None) -> Measurement:
         """Puts the plant at ``pose`` (default home) with ``twist`` (default rest) at time 0."""
@@ -570,6 +571,9 @@ class Plant:
     @property
     def substeps(self) -> int:
         """RK4 substeps per control period."""
+    @property
+    def integrator(self) -> str:
+        """The Runge–Kutta method of the mechanics: ``"rk4"`` (default) or ``"rk3"``."""
     @property
     def control_rate(self) -> float:
         """Control rate (Hz): each ``step`` advances ``1 / control_rate`` seconds."""
@@ -641,6 +645,7 @@ def simulate(
     summary_window: tuple[float, float] | None = None,
     motor_scheme: str = "multirate",
     mechanical_substeps: int | None = None,
+    integrator: str = "rk4",
 ) -> tuple[dict[str, _Array], tuple[str, float, Event | None, str], dict[str, Any]]:
     """Runs the closed loop in Rust with the GIL released.
 

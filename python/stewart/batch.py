@@ -48,6 +48,7 @@ class Case:
     command_delay: int = 0
     motor_scheme: Literal["multirate", "reference"] = "multirate"
     mechanical_substeps: int | None = None
+    integrator: Literal["rk4", "rk3"] = "rk4"
     record: Literal["full", "summary"] = "summary"
     record_every: int = 1
     summary_window: tuple[float, float] | None = None

@@ -86,8 +86,8 @@ class SimulationResult:
     :class:`stewart.events.Event`) or ``"interrupted"``. ``metadata`` says what was run:
     ``stewart_version``, ``controller`` (``kind``, ``gains``, ``force_limit``), ``platform``
     (the parameter file as a dict), ``actuator``, ``trajectory`` (its ``description``),
-    ``control_rate`` (Hz), ``substeps``, ``duration`` (s), ``sensors`` and, for a scenario,
-    ``scenario``; every value is plain JSON.
+    ``control_rate`` (Hz), ``substeps``, ``integrator``, ``duration`` (s), ``sensors`` and,
+    for a scenario, ``scenario``; every value is plain JSON.
     In a batch ``status`` may also be ``"failed"`` (the case could not run: ``stop_reason``
     says why) or ``"not_run"`` (the batch was cancelled first). ``summary`` holds the metrics
     of :data:`SUMMARY`; ``arrays`` is empty for a run recorded with ``record="summary"``.
@@ -299,12 +299,19 @@ def load(path: str | Path) -> SimulationResult:
         ) from exc
 
 
+_JSON_SCALARS = (float, int, str, bool, type(None))
+
+
 def plain(value: Any) -> Any:
     """``value`` as plain JSON values: arrays and tuples become lists, NumPy scalars floats."""
+    if isinstance(value, _JSON_SCALARS):
+        return value
+    if isinstance(value, np.ndarray):
+        # A numeric array's ``tolist`` already holds Python scalars; only object arrays can
+        # hold something that needs converting.
+        return plain(value.tolist()) if value.dtype == object else value.tolist()
     if isinstance(value, Mapping):
         return {str(k): plain(v) for k, v in value.items()}
-    if isinstance(value, np.ndarray):
-        return plain(value.tolist())
     if isinstance(value, (list, tuple)):
         return [plain(v) for v in value]
     if isinstance(value, np.generic):
@@ -321,6 +328,7 @@ def run_metadata(
     substeps: int,
     duration: float | None = None,
     sensors: _core.Sensors | None = None,
+    integrator: str = "rk4",
 ) -> dict[str, Any]:
     """What a result saves about its run (see :class:`SimulationResult`), as plain JSON."""
     from stewart import __version__
@@ -334,11 +342,12 @@ def run_metadata(
             "gains": controller.gains,
             "force_limit": controller.force_limit,
         },
-        "platform": platform.to_dict(),
+        "platform": None,  # filled below
         "actuator": platform.actuator_kind,
         "trajectory": None if trajectory is None else trajectory.description,
         "control_rate": float(control_rate),
         "substeps": int(substeps),
+        "integrator": str(integrator),
         "duration": None if duration is None else float(duration),
     }
     if sensors is None:
@@ -350,6 +359,8 @@ def run_metadata(
         for name in ("quantization", "length_noise", "rate_noise", "seed", "estimate_pose")
     }
     out: dict[str, Any] = plain(meta)
+    # The parameter file's dict is plain JSON already (decoded from the core's JSON).
+    out["platform"] = platform.to_dict()
     return out
 
 
@@ -469,6 +480,7 @@ class Recorder:
             substeps=self.plant.substeps,
             duration=max(len(t) - 1, 0) / self.plant.control_rate,
             sensors=self.plant.sensors,
+            integrator=self.plant.integrator,
         )
         meta.update(plain(self.extra))
         return SimulationResult(arrays=arrays, status=status, metadata=meta)

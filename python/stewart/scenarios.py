@@ -7,7 +7,8 @@ may be given absolutely or as offsets from the platform's home pose (m, rad)::
     [scenario]        name, description, duration (s, required), control_rate (Hz, 1000),
                       substeps, kappa_max (1e3), current_bandwidth (rad/s), continuous_control,
                       command_delay (control ticks, 0),
-                      motor_scheme ("multirate" or "reference", DC motors only)
+                      motor_scheme ("multirate" or "reference", DC motors only),
+                      integrator ("rk4" or "rk3", ideal actuators only)
     [platform]        file = "params.toml" (relative to the scenario file), or the tables of the
                       parameter file inline (gravity, geometry, platform, legs, actuator; a
                       missing actuator table means ideal actuators, as in a parameter file), or
@@ -107,6 +108,7 @@ _SCENARIO_KEYS = (
     "continuous_control",
     "command_delay",
     "motor_scheme",
+    "integrator",
 )
 _PLATFORM_TABLES = ("gravity", "geometry", "platform", "legs", "actuator")
 _PLATFORM_FLAGS = ("ideal_actuators", "massless_legs")
@@ -188,6 +190,7 @@ class Scenario:
     current_bandwidth: float | None = None
     continuous_control: bool = False
     motor_scheme: str = "multirate"
+    integrator: str = "rk4"
     disturbance: _core.Disturbance | None = None
     sensors: _core.Sensors | None = None
     initial_pose: np.ndarray | None = None
@@ -266,6 +269,7 @@ class Scenario:
             record_every=record_every,
             summary_window=summary_window,
             motor_scheme=self.motor_scheme,  # type: ignore[arg-type]
+            integrator=self.integrator,  # type: ignore[arg-type]
         )
         result.metadata["scenario"] = self.name
         return result
@@ -442,6 +446,12 @@ class _Parser:
             )
         return scheme
 
+    def integrator(self, head: Mapping[str, Any]) -> str:
+        method = self.string(head, "scenario", "integrator", "rk4")
+        if method not in ("rk4", "rk3"):
+            raise self.fail("scenario.integrator", f"expected 'rk4' or 'rk3', got {method!r}")
+        return method
+
     def string(self, table: Mapping[str, Any], section: str, key: str, default: str) -> str:
         value = table.get(key, default)
         if not isinstance(value, str):
@@ -546,6 +556,7 @@ class _Parser:
             current_bandwidth=bandwidth,
             continuous_control=self.boolean(head, "scenario", "continuous_control"),
             motor_scheme=self.motor_scheme(head),
+            integrator=self.integrator(head),
             disturbance=disturbance,
             sensors=sensors,
             initial_pose=initial_pose,

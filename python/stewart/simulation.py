@@ -38,6 +38,7 @@ def simulate(
     summary_window: tuple[float, float] | None = None,
     motor_scheme: Literal["multirate", "reference"] = "multirate",
     mechanical_substeps: int | None = None,
+    integrator: Literal["rk4", "rk3"] = "rk4",
 ) -> SimulationResult:
     """Runs ``controller`` against the plant along ``trajectory`` for ``duration`` seconds.
 
@@ -49,6 +50,9 @@ def simulate(
     armature currents at the drive rate (``substeps`` per period, each solved exactly) and
     the mechanics by ``mechanical_substeps`` RK4 steps per period (default 1);
     ``"reference"`` integrates everything by RK4 at every substep (docs/performance.md).
+    ``integrator="rk3"`` integrates ideal actuators by Ralston's third-order method instead
+    of RK4: three model evaluations a step instead of four, for runs that need less accuracy
+    (Case 2 at 1 kHz: 2.6e-8 m of path error instead of 3.8e-11 m; docs/performance.md).
 
     ``initial_pose``/``initial_twist`` default to the trajectory's start (at rest when only
     the pose is given). ``disturbance`` acts on the plant only; ``sensors`` adds
@@ -120,6 +124,7 @@ def simulate(
         summary_window=summary_window,
         motor_scheme=motor_scheme,
         mechanical_substeps=mechanical_substeps,
+        integrator=integrator,
     )
     result = make_result(
         arrays,
@@ -134,6 +139,7 @@ def simulate(
             substeps=_core.Plant(platform, control_rate=rate, substeps=substeps).substeps,
             duration=float(duration),
             sensors=sensors,
+            integrator=integrator,
         ),
     )
     if status == "stopped" and on_event == "raise":

@@ -7,6 +7,8 @@
 //! valgrind --tool=callgrind --callgrind-out-file=cg.2000 target/release/examples/open_loop_count 2000 1
 //! ```
 //!
+//! A third argument, `rk4` (default) or `rk3`, picks the integrator of the open-loop runs.
+//!
 //! Both first record 2000 ticks of PD+ forces (ideal actuators), so the difference of the two
 //! totals divided by 1000 is one open-loop tick of `simulate` at the given RK4 substeps
 //! (default 1): the trajectory sample and joint reference, the table's row, the summary
@@ -16,7 +18,7 @@ use std::process::ExitCode;
 
 use nalgebra::Vector6;
 use stewart_core::{
-    simulate, simulate_recorded, OpenLoop, PdPlus, PlantOptions, Platform, RecordMode,
+    simulate, simulate_recorded, Integrator, OpenLoop, PdPlus, PlantOptions, Platform, RecordMode,
     RecordOptions, RunStatus, SimOptions, Trajectory,
 };
 
@@ -25,20 +27,23 @@ const RECORDED: usize = 2000;
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().collect();
     let parse = |i: usize, default: usize| args.get(i).map_or(Ok(default), |s| s.parse());
-    let (Ok(ticks), Ok(substeps)) = (parse(1, 1000), parse(2, 1)) else {
-        eprintln!("usage: open_loop_count [N <= {RECORDED}] [substeps]");
+    let usage = format!("usage: open_loop_count [N <= {RECORDED}] [substeps] [rk4|rk3]");
+    let method = Integrator::from_name(args.get(3).map_or("rk4", String::as_str));
+    let (Ok(ticks), Ok(substeps), Ok(method)) = (parse(1, 1000), parse(2, 1), method) else {
+        eprintln!("{usage}");
         return ExitCode::FAILURE;
     };
     if ticks == 0 || ticks > RECORDED || substeps == 0 {
-        eprintln!("usage: open_loop_count [N <= {RECORDED}] [substeps]");
+        eprintln!("{usage}");
         return ExitCode::FAILURE;
     }
     let platform = Platform::default().with_ideal_actuators();
     let trajectory = Trajectory::case2_printed(&platform.home_pose);
-    let run = |duration: f64, substeps: usize| SimOptions {
+    let run = |duration: f64, substeps: usize, integrator: Integrator| SimOptions {
         duration,
         plant: PlantOptions {
             substeps: Some(substeps),
+            integrator,
             ..PlantOptions::default()
         },
         ..SimOptions::default()
@@ -48,7 +53,7 @@ fn main() -> ExitCode {
         &platform,
         &trajectory,
         &mut pd,
-        &run(RECORDED as f64 * 1e-3, 1),
+        &run(RECORDED as f64 * 1e-3, 1, Integrator::Rk4),
         &mut |_| false,
         0,
     )
@@ -62,13 +67,16 @@ fn main() -> ExitCode {
         &platform,
         &trajectory,
         &mut law,
-        &run(ticks as f64 * 1e-3, substeps),
+        &run(ticks as f64 * 1e-3, substeps, method),
         &record,
         &mut |_| false,
         0,
     )
     .unwrap();
     assert_eq!(r.status, Some(RunStatus::Completed));
-    println!("{ticks} open-loop ticks, {substeps} substep(s)");
+    println!(
+        "{ticks} open-loop ticks, {substeps} substep(s) of {}",
+        method.name()
+    );
     ExitCode::SUCCESS
 }

@@ -93,6 +93,13 @@ pub trait Controller: Send + std::fmt::Debug {
         Ok(())
     }
 
+    /// Whether the law reads the joint-space terms of its input's model (`M_q`, `G_q`, the
+    /// factorisation of `J`). A law that does not (an open-loop table) lets the loop skip
+    /// them; its input's model then holds only the task-space terms at the pose.
+    fn uses_joint_terms(&self) -> bool {
+        true
+    }
+
     /// The command: the law's forces clamped to the force limit.
     fn command(&mut self, input: &ControlInput) -> Vector6<f64> {
         let u = self.force(input);

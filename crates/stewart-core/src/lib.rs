@@ -39,8 +39,8 @@ pub use dynamics::{Energy, JointDynamics, PoseDynamics};
 pub use error::{Error, FkFailure, Result};
 pub use kinematics::{FkOptions, FkSolution, FkStatus, Legs, Pose, StrokeViolation};
 pub use plant::{
-    CommandKind, Disturbance, Event, Measurement, MotorScheme, Plant, PlantOptions, PlantState,
-    SensorOptions,
+    CommandKind, Disturbance, Event, Integrator, Measurement, MotorScheme, Plant, PlantOptions,
+    PlantState, SensorOptions,
 };
 pub use platform::{Actuator, DcMotorParams, LegParams, Platform};
 pub use simulator::{control_step, control_with, simulate, RunStatus, SimOptions, SimResult};

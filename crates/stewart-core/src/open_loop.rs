@@ -108,6 +108,10 @@ impl Controller for OpenLoop {
     fn force_limit(&self) -> Option<f64> {
         None
     }
+    /// A table reads no model.
+    fn uses_joint_terms(&self) -> bool {
+        false
+    }
     fn reset(&mut self) {
         self.next = 0;
     }

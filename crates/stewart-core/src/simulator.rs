@@ -382,11 +382,12 @@ pub fn simulate_recorded(
     let rows = ticks / every + 1;
     let mut status = RunStatus::Completed;
     let estimating = options.plant.sensors.estimate_pose;
+    let joint_terms = controller.uses_joint_terms();
     for k in 0..n {
         let t = k as f64 * tc;
         let desired = trajectory.sample(t);
         let task = desired.to_task();
-        let reference = control_platform.joint_reference(&desired)?;
+        let reference = control_platform.joint_reference_of_task(&task)?;
         if let Some(what) = [
             ("q", &reference.q),
             ("qd", &reference.qd),
@@ -423,7 +424,7 @@ pub fn simulate_recorded(
         };
         // Without pose estimation the controller's model is at the true pose: it is built
         // once, and the recorded energy and the next RK4 stage take it too.
-        let (u, lyap) = match plant.model_at(&meas) {
+        let (u, lyap) = match plant.model_at_for(&meas, joint_terms) {
             Ok(model) => control_with(control_platform, controller, &meas, &reference, model),
             Err(e) => {
                 status = stop(e);

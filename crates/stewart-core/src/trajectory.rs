@@ -639,7 +639,12 @@ impl PoseSample {
 impl Platform {
     /// Desired leg lengths, rates and accelerations for a pose-space sample (docs/equations.md §5).
     pub fn joint_reference(&self, sample: &PoseSample) -> Result<JointReference> {
-        let task = sample.to_task();
+        self.joint_reference_of_task(&sample.to_task())
+    }
+
+    /// [`Platform::joint_reference`] of a sample already in task-space form
+    /// ([`PoseSample::to_task`]).
+    pub fn joint_reference_of_task(&self, task: &TaskReference) -> Result<JointReference> {
         let mut legs = Legs {
             r: [Vector3::zeros(); 6],
             n: [Vector3::zeros(); 6],

@@ -70,38 +70,39 @@ pub fn summary_dict<'py>(py: Python<'py>, s: &Summary) -> PyResult<Bound<'py, Py
 }
 
 /// The record's arrays as NumPy arrays: every per-tick column of `r` (empty with
-/// `record="summary"`), without the contacts. Shared by `simulate`, the batch and the HIL
-/// session, so that the three name and shape their arrays alike.
-pub fn record_dict<'py>(py: Python<'py>, r: &SimResult) -> PyResult<Bound<'py, PyDict>> {
+/// `record="summary"`), without the contacts. The columns move into the arrays (no copy) and
+/// `r` keeps empty ones. Shared by `simulate`, the batch and the HIL session, so that the
+/// three name and shape their arrays alike.
+pub fn record_dict<'py>(py: Python<'py>, r: &mut SimResult) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    d.set_item("time", PyArray1::from_slice(py, &r.time))?;
+    d.set_item("time", PyArray1::from_vec(py, std::mem::take(&mut r.time)))?;
     for (name, rows) in [
-        ("pose", &r.pose),
-        ("twist", &r.twist),
-        ("pose_desired", &r.pose_desired),
-        ("pose_measured", &r.pose_measured),
-        ("q_desired", &r.q_desired),
-        ("qd_desired", &r.qd_desired),
-        ("qdd_desired", &r.qdd_desired),
-        ("q", &r.q),
-        ("qd", &r.qd),
-        ("q_measured", &r.q_measured),
-        ("qd_measured", &r.qd_measured),
-        ("force", &r.force),
-        ("current", &r.current),
-        ("voltage", &r.voltage),
-        ("disturbance", &r.disturbance),
+        ("pose", &mut r.pose),
+        ("twist", &mut r.twist),
+        ("pose_desired", &mut r.pose_desired),
+        ("pose_measured", &mut r.pose_measured),
+        ("q_desired", &mut r.q_desired),
+        ("qd_desired", &mut r.qd_desired),
+        ("qdd_desired", &mut r.qdd_desired),
+        ("q", &mut r.q),
+        ("qd", &mut r.qd),
+        ("q_measured", &mut r.q_measured),
+        ("qd_measured", &mut r.qd_measured),
+        ("force", &mut r.force),
+        ("current", &mut r.current),
+        ("voltage", &mut r.voltage),
+        ("disturbance", &mut r.disturbance),
     ] {
-        d.set_item(name, py_rows(py, rows))?;
+        d.set_item(name, rows_into_py(py, std::mem::take(rows)))?;
     }
     for (name, v) in [
-        ("position_error", &r.position_error),
-        ("orientation_error", &r.orientation_error),
-        ("energy", &r.energy),
-        ("actuator_energy", &r.actuator_energy),
-        ("lyapunov", &r.lyapunov),
+        ("position_error", &mut r.position_error),
+        ("orientation_error", &mut r.orientation_error),
+        ("energy", &mut r.energy),
+        ("actuator_energy", &mut r.actuator_energy),
+        ("lyapunov", &mut r.lyapunov),
     ] {
-        d.set_item(name, PyArray1::from_slice(py, v))?;
+        d.set_item(name, PyArray1::from_vec(py, std::mem::take(v)))?;
     }
     Ok(d)
 }
@@ -133,11 +134,11 @@ pub fn run_outcome<'py>(
 /// and its contacts, how it ended, and the summary metrics.
 pub fn result_to_py<'py>(
     py: Python<'py>,
-    r: SimResult,
+    mut r: SimResult,
     duration: f64,
 ) -> PyResult<(Bound<'py, PyDict>, RunOutcome<'py>, Bound<'py, PyDict>)> {
     let summary = summary_dict(py, &r.summary)?;
-    let d = record_dict(py, &r)?;
+    let d = record_dict(py, &mut r)?;
     d.set_item("contacts", crate::sim::contact_events(py, &r.contacts)?)?;
     let status = run_outcome(py, r.status.as_ref(), duration, String::new())?;
     Ok((d, status, summary))
@@ -162,6 +163,7 @@ const CASE_KEYS: &[&str] = &[
     "command_delay",
     "motor_scheme",
     "mechanical_substeps",
+    "integrator",
     "record",
     "record_every",
     "summary_window",
@@ -294,6 +296,7 @@ fn case_from_dict(py: Python<'_>, i: usize, d: &Bound<'_, PyDict>) -> PyResult<(
         py,
         get("motor_scheme")?.as_ref(),
         get("mechanical_substeps")?.as_ref(),
+        get("integrator")?.as_ref(),
     )
     .map_err(|e| prefixed_pyerr(py, &format!("cases[{i}]"), e))?;
     let record: String = number(py, get("record")?, &name("record"), "full".to_string())?;
@@ -314,7 +317,7 @@ fn case_from_dict(py: Python<'_>, i: usize, d: &Bound<'_, PyDict>) -> PyResult<(
         kappa_check_every,
         current_bandwidth,
         command_delay.as_ref(),
-        (&scheme.0, scheme.1),
+        &scheme,
     )
     .map_err(|e| prefixed_pyerr(py, &prefix, e))?;
     let case = Case {

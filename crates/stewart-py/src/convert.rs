@@ -399,6 +399,26 @@ pub fn py_rows<'py>(py: Python<'py>, rows: &[Vector6<f64>]) -> Bound<'py, PyArra
         .into_pyarray(py)
 }
 
+// `rows_into_py` reinterprets a `Vec<Vector6<f64>>` as six times as many `f64`.
+const _: () = assert!(
+    std::mem::size_of::<Vector6<f64>>() == 6 * std::mem::size_of::<f64>()
+        && std::mem::align_of::<Vector6<f64>>() == std::mem::align_of::<f64>()
+);
+
+/// Rows as an `(N, 6)` array that takes over their allocation (no copy).
+pub fn rows_into_py(py: Python<'_>, rows: Vec<Vector6<f64>>) -> Bound<'_, PyArray2<f64>> {
+    let n = rows.len();
+    let mut rows = std::mem::ManuallyDrop::new(rows);
+    let (ptr, len, cap) = (rows.as_mut_ptr(), rows.len(), rows.capacity());
+    // SAFETY: `Vector6<f64>` is `repr(C)` storage of six `f64` with the alignment of `f64`
+    // (asserted above), so the allocation of `cap` rows is one of `6 cap` floats with the
+    // same layout, and its first `6 len` are initialised; `rows` is not dropped.
+    let flat = unsafe { Vec::from_raw_parts(ptr.cast::<f64>(), len * 6, cap * 6) };
+    Array2::from_shape_vec((n, 6), flat)
+        .expect("rows of six")
+        .into_pyarray(py)
+}
+
 /// One row as `(6,)` or many as `(N, 6)`.
 pub fn py_batch<'py>(py: Python<'py>, rows: &[Vector6<f64>], batched: bool) -> Bound<'py, PyAny> {
     if batched {

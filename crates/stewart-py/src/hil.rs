@@ -223,8 +223,8 @@ impl PyHilServer {
         let Some(handle) = self.handle.take() else {
             return Ok(None);
         };
-        let s = py.detach(move || handle.stop());
-        let d = crate::batch::record_dict(py, &s.record)?;
+        let mut s = py.detach(move || handle.stop());
+        let d = crate::batch::record_dict(py, &mut s.record)?;
         let h = &s.hil;
         d.set_item("command", py_rows(py, &h.command))?;
         d.set_item("command_seq", PyArray1::from_slice(py, &h.command_seq))?;

@@ -235,12 +235,22 @@ impl PySensors {
     }
 }
 
-/// The DC-motor scheme's name and mechanical substeps from Python arguments.
+/// How the plant integrates, from Python arguments: the DC-motor scheme's name, the
+/// mechanical substeps and the Runge–Kutta method of ideal actuators.
+pub(crate) struct Scheme {
+    pub(crate) motor: String,
+    pub(crate) mechanical_substeps: Option<usize>,
+    pub(crate) integrator: stewart_core::Integrator,
+}
+
+/// [`Scheme`] from the keyword arguments `motor_scheme`, `mechanical_substeps` and
+/// `integrator`.
 pub(crate) fn scheme_options(
     py: Python<'_>,
     motor_scheme: Option<&Bound<'_, PyAny>>,
     mechanical_substeps: Option<&Bound<'_, PyAny>>,
-) -> PyResult<(String, Option<usize>)> {
+    integrator: Option<&Bound<'_, PyAny>>,
+) -> PyResult<Scheme> {
     let name = match motor_scheme {
         Some(x) if !x.is_none() => x.extract::<String>().map_err(|_| {
             input_error(
@@ -252,7 +262,27 @@ pub(crate) fn scheme_options(
         _ => "multirate".to_string(),
     };
     let m = opt_count(mechanical_substeps, "mechanical_substeps", 0)?.map(|n| n as usize);
-    Ok((name, m))
+    let integrator = match integrator {
+        Some(x) if !x.is_none() => {
+            let name = x.extract::<String>().map_err(|_| {
+                input_error(
+                    py,
+                    "integrator",
+                    format!(
+                        "expected \"rk4\" or \"rk3\", got {}",
+                        x.repr().map_or_else(|_| "?".into(), |r| r.to_string())
+                    ),
+                )
+            })?;
+            stewart_core::Integrator::from_name(&name).py_err(py)?
+        }
+        _ => stewart_core::Integrator::default(),
+    };
+    Ok(Scheme {
+        motor: name,
+        mechanical_substeps: m,
+        integrator,
+    })
 }
 
 fn command_kind(py: Python<'_>, s: &str) -> PyResult<CommandKind> {
@@ -280,9 +310,9 @@ pub(crate) fn plant_options(
     kappa_check_every: usize,
     current_bandwidth: Option<f64>,
     command_delay: Option<&Bound<'_, PyAny>>,
-    scheme: (&str, Option<usize>),
+    scheme: &Scheme,
 ) -> PyResult<PlantOptions> {
-    let motor_scheme = stewart_core::MotorScheme::from_name(scheme.0).py_err(py)?;
+    let motor_scheme = stewart_core::MotorScheme::from_name(&scheme.motor).py_err(py)?;
     if !(control_rate.is_finite() && control_rate > 0.0) {
         return Err(input_error(
             py,
@@ -303,7 +333,8 @@ pub(crate) fn plant_options(
         sensors: sensors.map(|x| x.inner.clone()).unwrap_or_default(),
         command_delay,
         motor_scheme,
-        mechanical_substeps: scheme.1,
+        mechanical_substeps: scheme.mechanical_substeps,
+        integrator: scheme.integrator,
     })
 }
 
@@ -381,8 +412,8 @@ impl PyPlantState {
 impl PyPlant {
     #[new]
     #[pyo3(
-        signature = (platform, command=None, control_rate=None, substeps=None, disturbance=None, sensors=None, kappa_max=None, kappa_check_every=None, current_bandwidth=None, *, model=None, command_delay=None, motor_scheme=None, mechanical_substeps=None),
-        text_signature = "(platform, command='force', control_rate=1000.0, substeps=None, disturbance=None, sensors=None, kappa_max=1000.0, kappa_check_every=1, current_bandwidth=None, *, model=None, command_delay=0, motor_scheme='multirate', mechanical_substeps=None)"
+        signature = (platform, command=None, control_rate=None, substeps=None, disturbance=None, sensors=None, kappa_max=None, kappa_check_every=None, current_bandwidth=None, *, model=None, command_delay=None, motor_scheme=None, mechanical_substeps=None, integrator=None),
+        text_signature = "(platform, command='force', control_rate=1000.0, substeps=None, disturbance=None, sensors=None, kappa_max=1000.0, kappa_check_every=1, current_bandwidth=None, *, model=None, command_delay=0, motor_scheme='multirate', mechanical_substeps=None, integrator='rk4')"
     )]
     #[allow(clippy::too_many_arguments)]
     fn new(
@@ -400,8 +431,9 @@ impl PyPlant {
         command_delay: Option<&Bound<'_, PyAny>>,
         motor_scheme: Option<&Bound<'_, PyAny>>,
         mechanical_substeps: Option<&Bound<'_, PyAny>>,
+        integrator: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
-        let scheme = scheme_options(py, motor_scheme, mechanical_substeps)?;
+        let scheme = scheme_options(py, motor_scheme, mechanical_substeps, integrator)?;
         let command = match command {
             Some(c) if !c.is_none() => c.extract::<String>().map_err(|_| {
                 input_error(
@@ -433,7 +465,7 @@ impl PyPlant {
             kappa_check_every,
             current_bandwidth,
             command_delay,
-            (&scheme.0, scheme.1),
+            &scheme,
         )?;
         let mut plant = Plant::new(platform.get().inner.clone(), opts).py_err(py)?;
         plant.set_model(model.map(|m| m.inner.clone())).py_err(py)?;
@@ -484,6 +516,12 @@ impl PyPlant {
     #[getter]
     fn substeps(&self) -> usize {
         self.inner.substeps()
+    }
+
+    /// The Runge–Kutta method of the mechanics: `"rk4"` (default) or `"rk3"`.
+    #[getter]
+    fn integrator(&self) -> &'static str {
+        self.inner.options().integrator.name()
     }
 
     /// Control rate (Hz): the plant advances `1 / control_rate` seconds per `step`.
@@ -627,8 +665,8 @@ impl PyPlant {
 /// `(kind, time, event, message)` and the summary metrics.
 #[pyfunction]
 #[pyo3(
-    signature = (platform, trajectory, controller, duration, control_rate=None, substeps=None, disturbance=None, sensors=None, initial_pose=None, initial_twist=None, kappa_max=None, kappa_check_every=None, current_bandwidth=None, continuous_control=None, check_signals=true, model=None, command_delay=None, record="full", record_every=1, summary_window=None, motor_scheme=None, mechanical_substeps=None),
-    text_signature = "(platform, trajectory, controller, duration, control_rate=1000.0, substeps=None, disturbance=None, sensors=None, initial_pose=None, initial_twist=None, kappa_max=1000.0, kappa_check_every=1, current_bandwidth=None, continuous_control=False, check_signals=True, model=None, command_delay=0, record='full', record_every=1, summary_window=None, motor_scheme='multirate', mechanical_substeps=None)"
+    signature = (platform, trajectory, controller, duration, control_rate=None, substeps=None, disturbance=None, sensors=None, initial_pose=None, initial_twist=None, kappa_max=None, kappa_check_every=None, current_bandwidth=None, continuous_control=None, check_signals=true, model=None, command_delay=None, record="full", record_every=1, summary_window=None, motor_scheme=None, mechanical_substeps=None, integrator=None),
+    text_signature = "(platform, trajectory, controller, duration, control_rate=1000.0, substeps=None, disturbance=None, sensors=None, initial_pose=None, initial_twist=None, kappa_max=1000.0, kappa_check_every=1, current_bandwidth=None, continuous_control=False, check_signals=True, model=None, command_delay=0, record='full', record_every=1, summary_window=None, motor_scheme='multirate', mechanical_substeps=None, integrator='rk4')"
 )]
 #[allow(clippy::too_many_arguments, clippy::type_complexity)]
 pub fn simulate<'py>(
@@ -655,8 +693,9 @@ pub fn simulate<'py>(
     summary_window: Option<(f64, f64)>,
     motor_scheme: Option<&Bound<'py, PyAny>>,
     mechanical_substeps: Option<&Bound<'py, PyAny>>,
+    integrator: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<(Bound<'py, PyDict>, RunOutcome<'py>, Bound<'py, PyDict>)> {
-    let scheme = scheme_options(py, motor_scheme, mechanical_substeps)?;
+    let scheme = scheme_options(py, motor_scheme, mechanical_substeps, integrator)?;
     let continuous_control = opt_flag(continuous_control, "continuous_control", false)?;
     let substeps = opt_count(substeps, "substeps", 1)?.map(|n| n as usize);
     let duration = real(duration, "duration")?;
@@ -679,7 +718,7 @@ pub fn simulate<'py>(
         kappa_check_every,
         current_bandwidth,
         command_delay,
-        (&scheme.0, scheme.1),
+        &scheme,
     )?;
     let options = SimOptions {
         plant,

@@ -205,6 +205,105 @@ fn rk4_portable(
     })
 }
 
+/// The explicit Runge–Kutta method of the mechanics with ideal actuators (DC motors always
+/// integrate by RK4, under either [`crate::MotorScheme`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Integrator {
+    /// Classical fourth-order Runge–Kutta (docs/equations.md §6): four model evaluations per
+    /// step. The default.
+    #[default]
+    Rk4,
+    /// Ralston's third-order method: three model evaluations per step, for runs that need
+    /// less accuracy than RK4 gives at the same step (docs/performance.md compares the two).
+    Rk3,
+}
+
+impl Integrator {
+    /// Its name in bindings and scenario files (`rk4`, `rk3`).
+    pub fn name(&self) -> &'static str {
+        match self {
+            Integrator::Rk4 => "rk4",
+            Integrator::Rk3 => "rk3",
+        }
+    }
+
+    /// The method of a name, or an error naming `integrator`.
+    pub fn from_name(name: &str) -> Result<Self> {
+        match name {
+            "rk4" => Ok(Integrator::Rk4),
+            "rk3" => Ok(Integrator::Rk3),
+            other => Err(Error::input(
+                "integrator",
+                format!("{other:?} is not one of \"rk4\", \"rk3\""),
+            )),
+        }
+    }
+
+    /// Model evaluations per step.
+    pub fn stages(&self) -> usize {
+        match self {
+            Integrator::Rk4 => 4,
+            Integrator::Rk3 => 3,
+        }
+    }
+}
+
+avx_dispatch! {
+    /// One step of Ralston's third-order method (`c = 0, ½, ¾`, `b = 2/9, 1/3, 4/9`), with
+    /// the arguments of [`rk4`].
+    #[allow(clippy::too_many_arguments)]
+    fn rk3(
+        platform: &Platform,
+        s: &Raw,
+        t: f64,
+        h: f64,
+        forces: &mut ForceLaw<'_>,
+        v: &Vector6<f64>,
+        first: Option<(&Pose, &PoseDynamics)>,
+        ws: &mut PoseDynamics,
+    ) -> Result<Raw>
+        => rk3_avx / rk3_portable;
+}
+
+/// The body of [`rk3`], inlined into both variants.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn rk3_portable(
+    platform: &Platform,
+    s: &Raw,
+    t: f64,
+    h: f64,
+    forces: &mut ForceLaw<'_>,
+    v: &Vector6<f64>,
+    first: Option<(&Pose, &PoseDynamics)>,
+    ws: &mut PoseDynamics,
+) -> Result<Raw> {
+    let mut stage = |tt: f64, x: &Raw, d: Option<(&Pose, &PoseDynamics)>| -> Result<Raw> {
+        match d {
+            Some((pose, d)) => {
+                let axial = forces(tt, pose, &x.t)?;
+                derivative(platform, x, d, &axial, v)
+            }
+            None => {
+                let pose = x.pose();
+                let axial = forces(tt, &pose, &x.t)?;
+                platform.pose_dynamics_into(&pose, ws)?;
+                derivative(platform, x, ws, &axial, v)
+            }
+        }
+    };
+    let k1 = stage(t, s, first)?;
+    let k2 = stage(t + 0.5 * h, &s.axpy(0.5 * h, &k1), None)?;
+    let k3 = stage(t + 0.75 * h, &s.axpy(0.75 * h, &k2), None)?;
+    let (b1, b2, b3) = (h * (2.0 / 9.0), h * (1.0 / 3.0), h * (4.0 / 9.0));
+    Ok(Raw {
+        p: s.p + k1.p * b1 + k2.p * b2 + k3.p * b3,
+        q: s.q + k1.q * b1 + k2.q * b2 + k3.q * b3,
+        t: s.t + k1.t * b1 + k2.t * b2 + k3.t * b3,
+        i: s.i + k1.i * b1 + k2.i * b2 + k3.i * b3,
+    })
+}
+
 /// What acts on the legs over a control period.
 pub(crate) enum Input<'a, 'b> {
     /// A command held over the period (ZOH), through the drive; the disturbance is held per
@@ -235,10 +334,15 @@ pub(crate) fn rk4_period(
     t0: f64,
     period: f64,
     substeps: usize,
+    method: Integrator,
     start: (&Pose, &PoseDynamics),
     ws: &mut PoseDynamics,
 ) -> Result<Period> {
     let h = period / substeps as f64;
+    let step = match method {
+        Integrator::Rk4 => rk4,
+        Integrator::Rk3 => rk3,
+    };
     let slack = crate::defaults::TIME_SLACK * period;
     let mut vsum = Vector6::zeros();
     let mut dsum = Vector6::zeros();
@@ -247,7 +351,7 @@ pub(crate) fn rk4_period(
         let ts = t0 + j as f64 * h;
         let first = (j == 0).then_some(start);
         let next = match &mut input {
-            Input::Continuous(forces) => rk4(
+            Input::Continuous(forces) => step(
                 platform,
                 &raw,
                 ts,
@@ -266,7 +370,7 @@ pub(crate) fn rk4_period(
                     vsum += v;
                     let held = drive.held_force(command, &d);
                     let mut held = |_: f64, _: &Pose, _: &Vector6<f64>| Ok(held);
-                    rk4(platform, &raw, ts, h, &mut held, &v, first, ws)
+                    step(platform, &raw, ts, h, &mut held, &v, first, ws)
                 })
             }
         }

@@ -15,7 +15,7 @@ use nalgebra::{UnitQuaternion, Vector3, Vector6};
 pub use crate::actuator::CommandKind;
 pub use disturbance::Disturbance;
 pub use events::Event;
-pub use integrator::ForceLaw;
+pub use integrator::{ForceLaw, Integrator};
 pub use sensors::{Measurement, RateSource, SensorOptions};
 
 use crate::actuator::{ActuatorModel, Drive};
@@ -61,6 +61,8 @@ pub struct PlantOptions {
     /// equals them (e.g. `substeps = 1`) the plant runs the reference scheme, which then
     /// costs the same.
     pub mechanical_substeps: Option<usize>,
+    /// The Runge–Kutta method of the mechanics with ideal actuators (default RK4).
+    pub integrator: Integrator,
 }
 
 /// How a plant with DC motors integrates a control period.
@@ -111,6 +113,7 @@ impl Default for PlantOptions {
             command_delay: 0,
             motor_scheme: MotorScheme::default(),
             mechanical_substeps: None,
+            integrator: Integrator::Rk4,
         }
     }
 }
@@ -268,6 +271,24 @@ impl Plant {
         } else {
             0
         };
+        if options.integrator != Integrator::Rk4 {
+            let name = options.integrator.name();
+            let why = if platform.actuator.has_states() {
+                Some("DC motors integrate by RK4 (motor_scheme multirate or reference)")
+            } else if platform.legs.end_stop.is_some() {
+                Some("the end stops' explicit-integration bound is RK4's")
+            } else if platform.dry_friction().is_active() {
+                Some("the dry friction's explicit-integration bound is RK4's")
+            } else {
+                None
+            };
+            if let Some(why) = why {
+                return Err(Error::input(
+                    "integrator",
+                    format!("{name:?} needs ideal actuators and smooth legs: {why}; use \"rk4\""),
+                ));
+            }
+        }
         if options.kappa_max.is_nan() || options.kappa_max <= 1.0 {
             return Err(Error::input(
                 "kappa_max",
@@ -519,7 +540,19 @@ impl Plant {
     /// [`Plant::model_for`] without a copy: the model is computed in place in the plant's
     /// own workspaces (the one at its state is shared with the next RK4 stage).
     pub fn model_at(&mut self, measurement: &Measurement) -> Result<&JointDynamics> {
-        Ok(if self.prepare_model(measurement)? {
+        self.model_at_for(measurement, true)
+    }
+
+    /// [`Plant::model_at`] for a law that may not read the joint-space terms
+    /// ([`Controller::uses_joint_terms`]): with `joint_terms` false and the true pose
+    /// measured, only the task-space terms at the state are brought up to date (the joint
+    /// ones are left as they were, for the law to ignore).
+    pub fn model_at_for(
+        &mut self,
+        measurement: &Measurement,
+        joint_terms: bool,
+    ) -> Result<&JointDynamics> {
+        Ok(if self.prepare_model(measurement, joint_terms)? {
             &self.at_state
         } else {
             &self.elsewhere
@@ -528,13 +561,17 @@ impl Plant {
 
     /// Computes the controller's model for `measurement`: `true` when it is the one at the
     /// state (`at_state`), `false` when it went into `elsewhere`.
-    fn prepare_model(&mut self, measurement: &Measurement) -> Result<bool> {
+    fn prepare_model(&mut self, measurement: &Measurement, joint_terms: bool) -> Result<bool> {
         if let Some(model) = &self.model {
             model.joint_dynamics_into(&measurement.pose, &mut self.elsewhere)?;
             return Ok(false);
         }
         if measurement.pose == self.pose {
-            self.ensure_state_terms(Terms::Joint)?;
+            self.ensure_state_terms(if joint_terms {
+                Terms::Joint
+            } else {
+                Terms::Pose
+            })?;
             Ok(true)
         } else {
             self.platform
@@ -551,7 +588,7 @@ impl Plant {
         measurement: &Measurement,
         reference: &JointReference,
     ) -> Result<(Vector6<f64>, f64)> {
-        let model = if self.prepare_model(measurement)? {
+        let model = if self.prepare_model(measurement, controller.uses_joint_terms())? {
             &*self.at_state
         } else {
             &*self.elsewhere
@@ -693,6 +730,7 @@ impl Plant {
                 t0,
                 tc,
                 self.substeps,
+                self.options.integrator,
                 (&self.pose, start),
                 stage,
             )?,
