@@ -62,6 +62,18 @@ pub struct Legs {
     pub jacobian: Matrix6<f64>,
 }
 
+/// A certified bound on the singular values of `J D` at one pose, for
+/// [`Platform::kappa_exceeds_bounded`] to decide nearby poses by a perturbation bound.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct KappaBound {
+    /// `J` at the pose (`D` is the check's, `1/ℓ` on the angular columns).
+    jacobian: Matrix6<f64>,
+    /// An upper bound on `σ_max(J D)`.
+    sigma_max: f64,
+    /// A lower bound on `σ_min(J D)`.
+    sigma_min: f64,
+}
+
 impl Legs {
     /// Leg rates `dL/dt = J t` for a twist `t = [v; w]`.
     pub fn rates(&self, twist: &Vector6<f64>) -> Vector6<f64> {
@@ -258,6 +270,66 @@ impl Platform {
         } else {
             None
         }
+    }
+
+    /// [`Platform::kappa_exceeds_scaled`], the same answer, with a bound carried from one
+    /// call to the next in `bound` (start it at `None`; keep one per sequence of poses).
+    ///
+    /// When a call finds `κ < K` certain for `K = limit/64`, or else `K = limit/2` (the Gram
+    /// test of [`Platform::kappa_clearly_within`]), it keeps `J` there with
+    /// `σ_min(JD) ≥ ‖JD‖_F (1 − 10⁻¹²)/K` and `σ_max(JD) ≤ ‖JD‖_F (1 + 10⁻¹²)`. A later
+    /// pose whose `JD'` is within `δ = ‖JD' − JD‖_F` has `σ_min' ≥ σ_min − δ` and
+    /// `σ_max' ≤ σ_max + δ` (Weyl), so `(σ_max + δ) < limit (σ_min − δ)` proves `κ' < limit`
+    /// at the cost of one difference and one norm (`δ` is rounded up by a relative and an
+    /// absolute 10⁻¹²). Otherwise the pose gets the full check, which also renews the bound.
+    pub fn kappa_exceeds_bounded(
+        &self,
+        legs: &Legs,
+        limit: f64,
+        inv_l: f64,
+        bound: &mut Option<KappaBound>,
+    ) -> Option<f64> {
+        if let Some(b) = bound {
+            // ‖(J − J₀) D‖_F² leg by leg (six independent lanes): the linear columns, then
+            // the angular ones scaled by 1/ℓ².
+            let (js, j0) = (legs.jacobian.as_slice(), b.jacobian.as_slice());
+            let (mut lin, mut ang) = ([0.0; 6], [0.0; 6]);
+            for c in 0..3 {
+                for i in 0..6 {
+                    let (dl, da) = (
+                        js[6 * c + i] - j0[6 * c + i],
+                        js[18 + 6 * c + i] - j0[18 + 6 * c + i],
+                    );
+                    lin[i] += dl * dl;
+                    ang[i] += da * da;
+                }
+            }
+            let d2: f64 = (0..6).map(|i| lin[i] + ang[i] * (inv_l * inv_l)).sum();
+            let delta = d2.sqrt() * (1.0 + 1e-12) + 1e-12 * b.sigma_max;
+            if b.sigma_max + delta < limit * (b.sigma_min - delta) {
+                return None;
+            }
+        }
+        // `κ < K` certain, K = limit/64 or else limit/2: σ_min(JD)² > ‖JD‖_F²/K² (the
+        // test's own margin covers the rounding of G and of its factorisation).
+        for k in [limit / 64.0, limit / 2.0] {
+            if self.kappa_clearly_within_scaled(legs, 2.0 * k, inv_l) {
+                let js = legs.jacobian.as_slice();
+                let f2: f64 = (0..36)
+                    .map(|i| js[i] * js[i] * if i < 18 { 1.0 } else { inv_l * inv_l })
+                    .sum();
+                let f = f2.sqrt();
+                *bound = Some(KappaBound {
+                    jacobian: legs.jacobian,
+                    sigma_max: f * (1.0 + 1e-12),
+                    sigma_min: f * (1.0 - 1e-12) / k,
+                });
+                return None;
+            }
+        }
+        *bound = None;
+        let kappa = self.condition_number_of(legs);
+        (kappa.is_nan() || kappa > limit).then_some(kappa)
     }
 
     /// Whether `κ = cond₂(JD) < limit/2` is certain from one Cholesky factorisation:
@@ -512,6 +584,77 @@ mod tests {
                 });
             }
         }
+    }
+
+    /// The bounded check gives the exact check's answer along random walks of poses whose
+    /// condition number crosses the limit, and at the default limit takes its shortcut on
+    /// most steps.
+    #[test]
+    fn the_bounded_condition_check_decides_as_the_exact_one() {
+        let p = Platform::default();
+        let inv_l = 1.0 / p.platform_radius();
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut uniform = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let (mut shortcuts, mut events, mut calls) = (0, 0, 0);
+        for limit in [4.6, 5.0, 6.0, 12.0, 1e3] {
+            for step in [1e-5, 1e-4, 1e-3, 1e-2] {
+                let mut bound = None;
+                let mut x = p.home_pose;
+                for _ in 0..300 {
+                    let dx =
+                        Vector6::from_fn(|k, _| uniform() * if k < 3 { step } else { 5.0 * step });
+                    x = p.home_pose + (x + dx - p.home_pose) * 0.999;
+                    let legs = p.inverse_kinematics(&Pose::from_vector(&x)).unwrap();
+                    let exact = p.condition_number_of(&legs);
+                    let before = bound;
+                    let got = p.kappa_exceeds_bounded(&legs, limit, inv_l, &mut bound);
+                    calls += 1;
+                    match got {
+                        Some(kappa) => {
+                            assert!(kappa > limit && kappa == exact, "{kappa} vs {exact}");
+                            events += 1;
+                        }
+                        None => assert!(exact <= limit, "κ = {exact} > {limit} missed"),
+                    }
+                    if limit == 1e3 && before.is_some() && before == bound {
+                        shortcuts += 1;
+                    }
+                }
+            }
+        }
+        // A sweep in yaw through the singular pose near 90°: κ rises through every limit and
+        // falls again, and the answers still agree step by step.
+        for limit in [100.0, 1e3] {
+            let mut bound = None;
+            let (mut over, mut cut) = (0, 0);
+            for k in 0..=5000 {
+                let mut x = p.home_pose;
+                x[5] = 1.3 + 1e-4 * k as f64;
+                let legs = p.inverse_kinematics(&Pose::from_vector(&x)).unwrap();
+                let exact = p.condition_number_of(&legs);
+                let before = bound;
+                let got = p.kappa_exceeds_bounded(&legs, limit, inv_l, &mut bound);
+                assert_eq!(got, (exact > limit).then_some(exact), "yaw {}", x[5]);
+                over += usize::from(got.is_some());
+                cut += usize::from(before.is_some() && before == bound);
+            }
+            assert!(
+                over > 0 && cut > 2500,
+                "limit {limit}: {over} over, {cut} shortcuts"
+            );
+        }
+        // At the default limit (the small ones are never certified by the bound) most steps
+        // take the shortcut.
+        let default_calls = calls / 5;
+        assert!(
+            events > 100 && shortcuts > default_calls / 2,
+            "{events} events, {shortcuts} shortcuts of {default_calls}"
+        );
     }
 
     #[test]

@@ -156,6 +156,9 @@ pub struct Plant {
     pose: Pose,
     /// `1/ℓ`, the platform radius's inverse, for the condition check.
     inv_radius: f64,
+    /// The condition check's bound near the last pose it certified (see
+    /// [`Platform::kappa_exceeds_bounded`]).
+    kappa_bound: Option<crate::kinematics::KappaBound>,
     tick: u64,
     /// The drive between command and actuators, with its state (the current loop).
     drive: Drive,
@@ -332,6 +335,7 @@ impl Plant {
             },
             pose: home,
             inv_radius,
+            kappa_bound: None,
             tick: 0,
             drive,
             sensors,
@@ -766,10 +770,12 @@ impl Plant {
             }));
         }
         if (self.tick + 1) % self.options.kappa_check_every as u64 == 0 {
-            if let Some(kappa) =
-                self.platform
-                    .kappa_exceeds_scaled(legs, self.options.kappa_max, self.inv_radius)
-            {
+            if let Some(kappa) = self.platform.kappa_exceeds_bounded(
+                legs,
+                self.options.kappa_max,
+                self.inv_radius,
+                &mut self.kappa_bound,
+            ) {
                 return Err(stop(Event::Singular {
                     kappa,
                     limit: self.options.kappa_max,
