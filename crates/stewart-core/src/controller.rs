@@ -93,10 +93,12 @@ pub trait Controller: Send + std::fmt::Debug {
         Ok(())
     }
 
-    /// Whether the law reads the joint-space terms of its input's model (`M_q`, `G_q`, the
-    /// factorisation of `J`). A law that does not (an open-loop table) lets the loop skip
-    /// them; its input's model then holds only the task-space terms at the pose.
-    fn uses_joint_terms(&self) -> bool {
+    /// Whether the law reads its input (measurement, reference, model) at all. A law that
+    /// does not (an open-loop table) lets the loop skip what only a law would read: the
+    /// model's joint-space terms (`M_q`, `G_q`, the factorisation of `J`), and, when they
+    /// are not recorded, the reference's rates and accelerations (its input then holds the
+    /// task-space terms at the pose, and zero reference rates).
+    fn reads_input(&self) -> bool {
         true
     }
 

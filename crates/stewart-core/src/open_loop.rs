@@ -108,8 +108,8 @@ impl Controller for OpenLoop {
     fn force_limit(&self) -> Option<f64> {
         None
     }
-    /// A table reads no model.
-    fn uses_joint_terms(&self) -> bool {
+    /// A table reads nothing of its input.
+    fn reads_input(&self) -> bool {
         false
     }
     fn reset(&mut self) {

@@ -382,12 +382,22 @@ pub fn simulate_recorded(
     let rows = ticks / every + 1;
     let mut status = RunStatus::Completed;
     let estimating = options.plant.sensors.estimate_pose;
-    let joint_terms = controller.uses_joint_terms();
+    let joint_terms = controller.reads_input();
+    // The reference's rates and accelerations serve the law and the record only.
+    let reference_rates = joint_terms || full;
     for k in 0..n {
         let t = k as f64 * tc;
         let desired = trajectory.sample(t);
         let task = desired.to_task();
-        let reference = control_platform.joint_reference_of_task(&task)?;
+        let reference = if reference_rates {
+            control_platform.joint_reference_of_task(&task)?
+        } else {
+            JointReference {
+                q: control_platform.inverse_kinematics(&task.pose)?.length,
+                qd: Vector6::zeros(),
+                qdd: Vector6::zeros(),
+            }
+        };
         if let Some(what) = [
             ("q", &reference.q),
             ("qd", &reference.qd),

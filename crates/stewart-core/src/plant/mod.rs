@@ -548,7 +548,7 @@ impl Plant {
     }
 
     /// [`Plant::model_at`] for a law that may not read the joint-space terms
-    /// ([`Controller::uses_joint_terms`]): with `joint_terms` false and the true pose
+    /// ([`Controller::reads_input`]): with `joint_terms` false and the true pose
     /// measured, only the task-space terms at the state are brought up to date (the joint
     /// ones are left as they were, for the law to ignore).
     pub fn model_at_for(
@@ -592,7 +592,7 @@ impl Plant {
         measurement: &Measurement,
         reference: &JointReference,
     ) -> Result<(Vector6<f64>, f64)> {
-        let model = if self.prepare_model(measurement, controller.uses_joint_terms())? {
+        let model = if self.prepare_model(measurement, controller.reads_input())? {
             &*self.at_state
         } else {
             &*self.elsewhere
