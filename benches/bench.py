@@ -685,8 +685,12 @@ def work_precision_targets(wp: dict) -> list[dict]:
     for fam, goal in TARGET_WP_EQUAL.items():
         at = row["methods"].get(fam, {})
         val = at.get("ratio_vs_stewart")
+        ours = "RK4" if row["ours"] == "stewart" else row["ours"].split()[1]
         if val is not None:
-            shown, met, note = f"{val:.0f}x", val >= goal, at["ratio_kind"]
+            shown, met, note = f"{val:.0f}x (ours: {ours})", val >= goal, at["ratio_kind"]
+            val4 = at.get("ratio_vs_stewart_rk4")
+            if ours != "RK4" and val4 is not None:
+                shown += f"; our RK4 alone: {val4:.0f}x"
         else:
             # Not reached at the steps run: the ratio exceeds that of MuJoCo's dearest run.
             above = at.get("ratio_above", float("nan"))

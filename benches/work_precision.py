@@ -4,9 +4,11 @@ The motion: Case 2's PD+ leg forces (Kp = 4000 N/m, Kd = 150 N·s/m, ideal actua
 1 kHz), recorded once by ``stewart.simulate`` and then applied open loop, each row held over
 its 1 ms tick, from Case 2's initial state. Every method integrates the same forced ODE:
 
-* ours: ``stewart.simulate`` with ``Controller.open_loop(forces)`` at 1, 2 and 4 RK4 substeps
-  per tick. Timed with ``record="summary"`` (the loop, the trajectory sampling and the summary
-  metrics, no rows); the path comes from an identical untimed run with ``record="full"``.
+* ours: ``stewart.simulate`` with ``Controller.open_loop(forces)`` at 1, 2 and 4 substeps per
+  tick of RK4 (the default integrator) and of RK3 (``integrator="rk3"``, Ralston's third-order
+  method, three model evaluations a step). Timed with ``record="summary"`` (the loop, the
+  trajectory sampling and the summary metrics, no rows); the path comes from an identical
+  untimed run with ``record="full"``.
 * MuJoCo: the verification model of ``tests/mujoco_model.py`` (free platform, 6 universal +
   slide legs, 6 ``connect`` loop closures, solver tolerance 1e-15, 200 iterations, connect
   ``solref`` two timesteps, the stiffest MuJoCo allows), its six slide motors (gear 1) driven by
@@ -25,8 +27,10 @@ which isolates its integrator.
 Cost is wall-clock seconds (one thread each) per simulated second (here the run is 1 s), the
 median of round-robin repeats in one process. The equal-accuracy cost of a method is its
 (cost, path error) curve interpolated in log-log at the target error; the ratio at equal
-accuracy is MuJoCo's cost over ours there. When our cheapest run (1 substep) is already below
-the target, our cost there is an upper bound and the ratio a lower bound (shown ``≥``).
+accuracy is MuJoCo's cost over ours there, ours being the cheaper of our two integrators at
+that accuracy (the ratio against our RK4 alone is given too). When our cheapest run (1 substep)
+is already below the target, our cost there is an upper bound and the ratio a lower bound
+(shown ``≥``).
 """
 
 from __future__ import annotations
@@ -69,6 +73,8 @@ STEPS_QUICK = {
     "implicitfast": [1e-3, 1e-4, 1e-5],
 }
 OUR_SUBSTEPS = (1, 2, 4)
+# Our integrators: family name in the figures, ``integrator=`` of simulate.
+OURS = {"stewart": "rk4", "stewart RK3": "rk3"}
 REFERENCE_LEVELS_FULL = (16, 32, 64)
 REFERENCE_LEVELS_QUICK = (16, 32)
 
@@ -121,9 +127,9 @@ def record_forces(plat: stewart.Platform, traj: stewart.Trajectory) -> np.ndarra
     return np.array(stewart.simulate(plat, traj, ctrl, DURATION).arrays["force"])
 
 
-def our_path(plat, traj, forces, substeps: int) -> Path_:
+def our_path(plat, traj, forces, substeps: int, integrator: str = "rk4") -> Path_:
     law = stewart.Controller.open_loop(forces)
-    r = stewart.simulate(plat, traj, law, DURATION, substeps=substeps)
+    r = stewart.simulate(plat, traj, law, DURATION, substeps=substeps, integrator=integrator)
     return Path_.from_poses(r.arrays["pose"])
 
 
@@ -228,11 +234,12 @@ def cost_at(points: list[tuple[float, float]], target: float) -> dict[str, Any]:
 
 
 def equal_accuracy(methods: list[dict], key: str) -> list[dict]:
-    """Per target error: every method's cost there and MuJoCo's over ours."""
+    """Per target error: every method's cost there and MuJoCo's over ours (the cheaper of our
+    integrators there, and our RK4 alone)."""
     out = []
     for target in TARGETS:
         row: dict[str, Any] = {"target_m": target, "error": key, "methods": {}}
-        for fam in ("stewart",) + tuple(STEPS_FULL):
+        for fam in tuple(OURS) + tuple(STEPS_FULL):
             pts = [(m["cost_s"], m[key]) for m in methods if m["family"] == fam]
             if pts:
                 at = cost_at(pts, target)
@@ -243,21 +250,25 @@ def equal_accuracy(methods: list[dict], key: str) -> list[dict]:
                     # dearest run.
                     at["cost_above_s"] = max(m["cost_s"] for m in fm)
                 row["methods"][fam] = at
-        ours = row["methods"]["stewart"]
+        reached = [f for f in OURS if row["methods"].get(f, {}).get("reached")]
+        best = min(reached, key=lambda f: row["methods"][f]["cost_s"]) if reached else "stewart"
+        row["ours"] = best
+        ours, rk4 = row["methods"][best], row["methods"]["stewart"]
         for fam, at in row["methods"].items():
-            if fam == "stewart":
+            if fam in OURS:
                 continue
             if not at["reached"] and ours["reached"]:
                 at["ratio_above"] = at["cost_above_s"] / ours["cost_s"]
-            if at["reached"] and ours["reached"]:
-                at["ratio_vs_stewart"] = at["cost_s"] / ours["cost_s"]
-                # Ours an upper bound: the ratio is a lower one, and the other way round.
-                at["ratio_kind"] = {
-                    ("upper", "interpolated"): "lower_bound",
-                    ("interpolated", "upper"): "upper_bound",
-                    ("upper", "upper"): "cheapest_runs",
-                    ("interpolated", "interpolated"): "interpolated",
-                }[(ours["bound"], at["bound"])]
+            for mine, suffix in ((ours, ""), (rk4, "_rk4")):
+                if at["reached"] and mine["reached"]:
+                    at["ratio_vs_stewart" + suffix] = at["cost_s"] / mine["cost_s"]
+                    # Ours an upper bound: the ratio is a lower one, and the other way round.
+                    at["ratio_kind" + suffix] = {
+                        ("upper", "interpolated"): "lower_bound",
+                        ("interpolated", "upper"): "upper_bound",
+                        ("upper", "upper"): "cheapest_runs",
+                        ("interpolated", "interpolated"): "interpolated",
+                    }[(mine["bound"], at["bound"])]
         out.append(row)
     return out
 
@@ -279,24 +290,38 @@ def run_group(bench_type, case_type, ratio, quick: bool) -> tuple[dict[str, Any]
     ref, conv = reference(plat, traj, forces, levels)
 
     cases, methods = [], []
-    for s in OUR_SUBSTEPS:
-        law = stewart.Controller.open_loop(forces)
+    for fam, integ in OURS.items():
+        for s in OUR_SUBSTEPS:
+            law = stewart.Controller.open_loop(forces)
 
-        def ours(law=law, s=s) -> None:
-            stewart.simulate(plat, traj, law, DURATION, substeps=s, record="summary")
+            def ours(law=law, s=s, integ=integ) -> None:
+                stewart.simulate(
+                    plat, traj, law, DURATION, substeps=s, record="summary", integrator=integ
+                )
 
-        m = {"family": "stewart", "integrator": "RK4", "step_s": PERIOD / s, "substeps": s}
-        m.update(our_path(plat, traj, forces, s).errors(ref))
-        methods.append(m)
-        cases.append(
-            case_type(f"stewart open loop, {s} substep(s)", ours, extra={"work_precision": m})
-        )
+            m = {
+                "family": fam,
+                "integrator": integ.upper(),
+                "step_s": PERIOD / s,
+                "substeps": s,
+            }
+            m.update(our_path(plat, traj, forces, s, integ).errors(ref))
+            methods.append(m)
+            name = f"stewart open loop{'' if integ == 'rk4' else ' RK3'}, {s} substep(s)"
+            cases.append(case_type(name, ours, extra={"work_precision": m}))
     pd = stewart.Controller.pd_plus([KP] * 6, [KD] * 6)
 
     def closed() -> None:
         stewart.simulate(plat, traj, pd, DURATION)
 
+    def closed_rk3() -> None:
+        stewart.simulate(plat, traj, pd, DURATION, integrator="rk3")
+
     cases.append(case_type("stewart.simulate Case 2 PD+ (closed loop, full record)", closed))
+    cases.append(
+        case_type("stewart.simulate Case 2 PD+ RK3 (closed loop, full record)", closed_rk3)
+    )
+    n_ours = len(cases)
     runs: list[MujocoRun] = []
     steps = STEPS_QUICK if quick else STEPS_FULL
     for integrator, dts in steps.items():
@@ -314,8 +339,8 @@ def run_group(bench_type, case_type, ratio, quick: bool) -> tuple[dict[str, Any]
             )
     cheap_bench = bench_type(5, 0.05) if quick else bench_type(15, 0.5)
     fine_bench = bench_type(3, 0.0)
-    mj = list(zip(cases[4:], runs, strict=True))
-    cheap = cases[:4] + [c for c, r in mj if r.nstep <= CHEAP_STEPS]
+    mj = list(zip(cases[n_ours:], runs, strict=True))
+    cheap = cases[:n_ours] + [c for c, r in mj if r.nstep <= CHEAP_STEPS]
     fine = [c for c, r in mj if r.nstep > CHEAP_STEPS]
     title = "5 work-precision: Case 2 PD+ forces replayed open loop, 1 s"
     recs = cheap_bench.group(f"{title} (ours, MuJoCo steps >= 0.25 ms)", cheap)
@@ -326,7 +351,7 @@ def run_group(bench_type, case_type, ratio, quick: bool) -> tuple[dict[str, Any]
     rk4 = [r for r in runs if r.integrator == "RK4"]
     own = rk4[-1].path()  # MuJoCo's own finest RK4 run
     own_conv = rk4[-2].path().errors(own)
-    for r, m in zip(runs, [m for m in methods if m["family"] != "stewart"], strict=True):
+    for r, m in zip(runs, [m for m in methods if m["family"] not in OURS], strict=True):
         p = r.path()
         m.update(p.errors(ref))
         m["vs_own_finest_rk4"] = p.errors(own)
@@ -338,15 +363,18 @@ def run_group(bench_type, case_type, ratio, quick: bool) -> tuple[dict[str, Any]
             rec.pop("work_precision")
     ours1 = recs[0]
     closed_rec = by_name["stewart.simulate Case 2 PD+ (closed loop, full record)"]
+    closed_rk3 = by_name["stewart.simulate Case 2 PD+ RK3 (closed loop, full record)"]
     same_step = {}
     for rec in recs:
         if rec["name"].startswith("MuJoCo") and " dt 1000 µs" in rec["name"]:
             integ = rec["name"].split()[1]
             a, b = np.asarray(rec["samples_s"]), np.asarray(ours1["samples_s"])
             c = np.asarray(closed_rec["samples_s"])
+            c3 = np.asarray(closed_rk3["samples_s"])
             same_step[integ] = {
                 "vs_open_loop_1_substep": float(np.median(a / b)),
                 "vs_case2_pd_plus_simulate": float(np.median(a / c)),
+                "vs_case2_pd_plus_simulate_rk3": float(np.median(a / c3)),
             }
             ratio(rec, ours1, "MuJoCo / stewart 1 substep")
     mj_own = {
@@ -363,6 +391,7 @@ def run_group(bench_type, case_type, ratio, quick: bool) -> tuple[dict[str, Any]
         "equal_accuracy_final": equal_accuracy(methods, "final_position_m"),
         "same_step_1ms": same_step,
         "closed_loop_case2_s": closed_rec["median_s"],
+        "closed_loop_case2_rk3_s": closed_rk3["median_s"],
         "settings": {
             "kp": KP,
             "kd": KD,
@@ -371,6 +400,7 @@ def run_group(bench_type, case_type, ratio, quick: bool) -> tuple[dict[str, Any]
             "our_substeps": list(OUR_SUBSTEPS),
             "mujoco_steps_s": steps,
             "mujoco_solver": "tolerance 1e-15, 200 iterations, connect solref = 2 timesteps",
+            "our_integrators": list(OURS.values()),
             "timed_ours": "stewart.simulate, Controller.open_loop, record='summary'",
             "timed_mujoco": "mujoco.rollout over 1 s (chunks of <= 1e5 steps) + tick copies",
         },
@@ -379,10 +409,10 @@ def run_group(bench_type, case_type, ratio, quick: bool) -> tuple[dict[str, Any]
     own_methods = [
         {**m, "path_position_max_m": m["vs_own_finest_rk4"]["path_position_max_m"]}
         for m in methods
-        if m["family"] != "stewart" and not (m["family"] == "RK4" and m["step_s"] == rk4[-1].dt)
+        if m["family"] not in OURS and not (m["family"] == "RK4" and m["step_s"] == rk4[-1].dt)
     ]
     out["mujoco_vs_own_equal_accuracy"] = equal_accuracy(
-        [m for m in methods if m["family"] == "stewart"] + own_methods, "path_position_max_m"
+        [m for m in methods if m["family"] in OURS] + own_methods, "path_position_max_m"
     )
     return out, cheap_bench.records + fine_bench.records
 
@@ -432,7 +462,8 @@ def table(wp: dict[str, Any]) -> str:
     )
     lines.append(
         f"- Case 2 with PD+ (closed loop, full record) through `stewart.simulate`:"
-        f" {_cost(wp['closed_loop_case2_s'])} per simulated second."
+        f" {_cost(wp['closed_loop_case2_s'])} per simulated second with RK4,"
+        f" {_cost(wp['closed_loop_case2_rk3_s'])} with RK3."
     )
     lines.append("")
     lines.append(
@@ -442,8 +473,8 @@ def table(wp: dict[str, Any]) -> str:
     lines.append("|---|---|---|---|---|---|---|")
     for m in wp["methods"]:
         name = (
-            f"stewart RK4, {m['substeps']} substep{'s' if m['substeps'] > 1 else ''}"
-            if m["family"] == "stewart"
+            f"stewart {m['integrator']}, {m['substeps']} substep{'s' if m['substeps'] > 1 else ''}"
+            if m["family"] in OURS
             else f"MuJoCo {m['integrator']}"
         )
         lines.append(
@@ -460,16 +491,21 @@ def table(wp: dict[str, Any]) -> str:
         ("MuJoCo against its own finest RK4", wp["mujoco_vs_own_equal_accuracy"]),
     ):
         for row in rows:
-            ours = row["methods"]["stewart"]
+            best = row["ours"]
+            ours = row["methods"][best]
+            rk4 = row["methods"]["stewart"]
+            integ = "RK4" if best == "stewart" else best.split()[1]
             head = f"- {label}, at {row['target_m']:g} m: stewart "
             head += (
-                ("≤ " if ours["bound"] == "upper" else "") + _cost(ours["cost_s"])
+                ("≤ " if ours["bound"] == "upper" else "") + _cost(ours["cost_s"]) + f" ({integ})"
                 if ours["reached"]
                 else "not reached"
             )
+            if best != "stewart" and rk4["reached"]:
+                head += f", RK4 {('≤ ' if rk4['bound'] == 'upper' else '')}{_cost(rk4['cost_s'])}"
             parts = []
             for fam, at in row["methods"].items():
-                if fam == "stewart":
+                if fam in OURS:
                     continue
                 if not at["reached"]:
                     above = f", so > {at['ratio_above']:.0f}x" if "ratio_above" in at else ""
@@ -481,8 +517,15 @@ def table(wp: dict[str, Any]) -> str:
                     kind = at["ratio_kind"]
                     ge = {"lower_bound": "≥ ", "upper_bound": "≤ "}.get(kind, "")
                     note = " (both at their cheapest run, 1 ms)" if kind == "cheapest_runs" else ""
+                    vs_rk4 = ""
+                    if best != "stewart" and "ratio_vs_stewart_rk4" in at:
+                        ge4 = {"lower_bound": "≥ ", "upper_bound": "≤ "}.get(
+                            at["ratio_kind_rk4"], ""
+                        )
+                        vs_rk4 = f" (against our RK4: {ge4}{at['ratio_vs_stewart_rk4']:.0f}x)"
                     parts.append(
                         f"{fam} {_cost(at['cost_s'])} = {ge}{at['ratio_vs_stewart']:.0f}x{note}"
+                        f"{vs_rk4}"
                     )
                 else:
                     parts.append(f"{fam} {_cost(at['cost_s'])}")
@@ -493,7 +536,8 @@ def table(wp: dict[str, Any]) -> str:
     for integ, r in wp["same_step_1ms"].items():
         lines.append(
             f"- {integ}: {r['vs_open_loop_1_substep']:.1f}x our open-loop run at 1 substep,"
-            f" {r['vs_case2_pd_plus_simulate']:.1f}x Case 2 PD+ simulate (full record)"
+            f" {r['vs_case2_pd_plus_simulate']:.1f}x Case 2 PD+ simulate (full record;"
+            f" {r['vs_case2_pd_plus_simulate_rk3']:.1f}x with RK3)"
         )
     return "\n".join(lines)
 

@@ -226,6 +226,7 @@ impl SimResult {
             pose,
             twist,
             pose_desired,
+            pose_measured,
             position_error,
             orientation_error,
             q_desired,
@@ -475,10 +476,16 @@ pub fn simulate_recorded(
             };
             r.grow(rows)?;
             r.time.push(t);
-            r.pose.push(pose.to_vector());
+            let pose_vector = pose.to_vector();
+            r.pose.push(pose_vector);
             r.twist.push(state.twist);
             r.pose_desired.push(desired.pose);
-            r.pose_measured.push(meas.pose.to_vector());
+            // The measured pose is the true one unless it is estimated.
+            r.pose_measured.push(if meas.pose == pose {
+                pose_vector
+            } else {
+                meas.pose.to_vector()
+            });
             r.position_error.push(position_error);
             r.orientation_error.push(orient_error);
             r.q_desired.push(reference.q);
