@@ -41,7 +41,8 @@ two cases of the same group. What each group times:
    per call, parsed model).
 
 5. Work-precision (``benches/work_precision.py``, whose docstring says what is timed): Case 2's
-   PD+ forces replayed open loop (``Controller.open_loop``), our RK4 at 1, 2, 4 substeps and
+   PD+ forces replayed open loop (``Controller.open_loop``), our RK4 and RK3 at 1, 2, 4
+   substeps and
    MuJoCo's RK4, Euler and implicitfast at timesteps from 1 ms down to 10 µs / 1 µs through
    ``mujoco.rollout``; errors against a converged reference (our RK4 at 64 substeps), cost
    per simulated second, the cost ratios at equal accuracy (1e-5 m, 1e-9 m) and at the same

@@ -16,8 +16,8 @@ use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use stewart_core::{
-    control_step, simulate, Controller, Measurement, PdPlus, Plant, PlantOptions, Platform,
-    SimOptions, Trajectory,
+    control_step, simulate, Controller, Integrator, Measurement, PdPlus, Plant, PlantOptions,
+    Platform, SimOptions, Trajectory,
 };
 
 use common::{case2_states, pd_plus, Cycle, PERIOD};
@@ -169,6 +169,13 @@ fn tick(c: &mut Criterion) {
             b.iter(|| l.tick())
         });
     }
+    // Ralston's third-order method instead of RK4 (ideal actuators only).
+    let rk3 = PlantOptions {
+        integrator: Integrator::Rk3,
+        ..PlantOptions::default()
+    };
+    let mut l = Loop::with_options(Platform::default().with_ideal_actuators(), rk3);
+    g.bench_function("pd_plus_tick_ideal_1_substep_rk3", |b| b.iter(|| l.tick()));
     g.finish();
 
     let mut g = c.benchmark_group("simulate");
