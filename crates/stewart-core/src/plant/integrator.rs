@@ -147,6 +147,33 @@ pub(crate) fn leg_forces(platform: &Platform, q: &Vector6<f64>, qd: &Vector6<f64
     platform.end_stop_forces(q, qd) - platform.friction_forces(qd)
 }
 
+/// One stage of a Runge–Kutta step: the derivative at `x` (time `tt`) under the stage's
+/// force, with the pose terms `d` given (the first stage) or computed into `ws`.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn stage_at(
+    platform: &Platform,
+    forces: &mut ForceLaw<'_>,
+    v: &Vector6<f64>,
+    ws: &mut PoseDynamics,
+    tt: f64,
+    x: &Raw,
+    d: Option<(&Pose, &PoseDynamics)>,
+) -> Result<Raw> {
+    match d {
+        Some((pose, d)) => {
+            let axial = forces(tt, pose, &x.t)?;
+            derivative(platform, x, d, &axial, v)
+        }
+        None => {
+            let pose = x.pose();
+            let axial = forces(tt, &pose, &x.t)?;
+            platform.pose_dynamics_into(&pose, ws)?;
+            derivative(platform, x, ws, &axial, v)
+        }
+    }
+}
+
 avx_dispatch! {
     /// One RK4 step of length `h` from time `t`; `forces(t, pose, twist)` gives the axial
     /// force added to the legs at each stage (the held command, or a continuous law).
@@ -179,19 +206,8 @@ fn rk4_portable(
     first: Option<(&Pose, &PoseDynamics)>,
     ws: &mut PoseDynamics,
 ) -> Result<Raw> {
-    let mut stage = |tt: f64, x: &Raw, d: Option<(&Pose, &PoseDynamics)>| -> Result<Raw> {
-        match d {
-            Some((pose, d)) => {
-                let axial = forces(tt, pose, &x.t)?;
-                derivative(platform, x, d, &axial, v)
-            }
-            None => {
-                let pose = x.pose();
-                let axial = forces(tt, &pose, &x.t)?;
-                platform.pose_dynamics_into(&pose, ws)?;
-                derivative(platform, x, ws, &axial, v)
-            }
-        }
+    let mut stage = |tt: f64, x: &Raw, d: Option<(&Pose, &PoseDynamics)>| {
+        stage_at(platform, forces, v, ws, tt, x, d)
     };
     let k1 = stage(t, s, first)?;
     let k2 = stage(t + 0.5 * h, &s.axpy(0.5 * h, &k1), None)?;
@@ -278,19 +294,8 @@ fn rk3_portable(
     first: Option<(&Pose, &PoseDynamics)>,
     ws: &mut PoseDynamics,
 ) -> Result<Raw> {
-    let mut stage = |tt: f64, x: &Raw, d: Option<(&Pose, &PoseDynamics)>| -> Result<Raw> {
-        match d {
-            Some((pose, d)) => {
-                let axial = forces(tt, pose, &x.t)?;
-                derivative(platform, x, d, &axial, v)
-            }
-            None => {
-                let pose = x.pose();
-                let axial = forces(tt, &pose, &x.t)?;
-                platform.pose_dynamics_into(&pose, ws)?;
-                derivative(platform, x, ws, &axial, v)
-            }
-        }
+    let mut stage = |tt: f64, x: &Raw, d: Option<(&Pose, &PoseDynamics)>| {
+        stage_at(platform, forces, v, ws, tt, x, d)
     };
     let k1 = stage(t, s, first)?;
     let k2 = stage(t + 0.5 * h, &s.axpy(0.5 * h, &k1), None)?;
