@@ -197,8 +197,7 @@ impl PoseDynamics {
         let (va, wa) = split(a);
         let (vb, wb) = split(b);
         let m = platform.mass;
-        let m2 = platform.legs.upper_mass;
-        let m2e2 = m2 * platform.legs.upper_com;
+        let m2e2 = platform.legs.upper_mass * platform.legs.upper_com;
         let rho = self.rho;
         let wab = wa.dot(&wb);
         // ½[w_a × (w_b × x) + w_b × (w_a × x)] = ½[w_a (w_b·x) + w_b (w_a·x)] − x (w_a·w_b)
@@ -208,29 +207,55 @@ impl PoseDynamics {
         let iwa = self.inertia_world * wa;
         let iwb = self.inertia_world * wb;
         let mut tau = (wa.cross(&iwb) + wb.cross(&iwa)) * 0.5 + rho.cross(&wwr) * m;
-        let mut jd = Vector6::zeros();
+        let [nx, ny, nz, rx, ry, rz] = &self.soa;
+        // Leg by leg, six-wide (one lane per leg, as in `velocity_terms`), then summed.
+        let mut jd = [0.0; 6];
+        let mut fl = [[0.0; 6]; 6];
+        let axial = &self.axial_mass;
         for i in 0..6 {
-            let n = self.legs.n[i];
-            let r = self.legs.r[i];
+            // ṡ_a = v_a + w_a × r, ṡ_b likewise
+            let sa = [
+                va[0] + (wa[1] * rz[i] - wa[2] * ry[i]),
+                va[1] + (wa[2] * rx[i] - wa[0] * rz[i]),
+                va[2] + (wa[0] * ry[i] - wa[1] * rx[i]),
+            ];
+            let sb = [
+                vb[0] + (wb[1] * rz[i] - wb[2] * ry[i]),
+                vb[1] + (wb[2] * rx[i] - wb[0] * rz[i]),
+                vb[2] + (wb[0] * ry[i] - wb[1] * rx[i]),
+            ];
+            let la = nx[i] * sa[0] + ny[i] * sa[1] + nz[i] * sa[2];
+            let lb = nx[i] * sb[0] + ny[i] * sb[1] + nz[i] * sb[2];
+            let pa = [sa[0] - nx[i] * la, sa[1] - ny[i] * la, sa[2] - nz[i] * la];
+            let pb = [sb[0] - nx[i] * lb, sb[1] - ny[i] * lb, sb[2] - nz[i] * lb];
+            let pp = pa[0] * pb[0] + pa[1] * pb[1] + pa[2] * pb[2];
+            // c = sym2(r) = ½[w_a (w_b·r) + w_b (w_a·r)] − r (w_a·w_b)
+            let wbr = wb[0] * rx[i] + wb[1] * ry[i] + wb[2] * rz[i];
+            let war = wa[0] * rx[i] + wa[1] * ry[i] + wa[2] * rz[i];
+            let c = [
+                (wa[0] * wbr + wb[0] * war) * 0.5 - rx[i] * wab,
+                (wa[1] * wbr + wb[1] * war) * 0.5 - ry[i] * wab,
+                (wa[2] * wbr + wb[2] * war) * 0.5 - rz[i] * wab,
+            ];
+            let nc = nx[i] * c[0] + ny[i] * c[1] + nz[i] * c[2];
             let inv = self.inv_len[i];
             let k_a = self.k_over_l2[i];
-            let sa = va + wa.cross(&r);
-            let sb = vb + wb.cross(&r);
-            let la = n.dot(&sa);
-            let lb = n.dot(&sb);
-            let pa = sa - n * la;
-            let pb = sb - n * lb;
-            let pp = pa.dot(&pb);
-            let c = sym2(&r);
-            let nc = n.dot(&c);
-            let fi = c * k_a
-                + n * ((m2 - k_a) * nc + m2e2 * pp * (inv * inv))
-                + (pa * lb + pb * la) * (0.5 * self.q_coef[i]);
-            f += fi;
-            tau += r.cross(&fi);
+            let along = axial[i] * nc + m2e2 * pp * (inv * inv);
+            let half_q = 0.5 * self.q_coef[i];
+            let fx = c[0] * k_a + nx[i] * along + (pa[0] * lb + pb[0] * la) * half_q;
+            let fy = c[1] * k_a + ny[i] * along + (pa[1] * lb + pb[1] * la) * half_q;
+            let fz = c[2] * k_a + nz[i] * along + (pa[2] * lb + pb[2] * la) * half_q;
+            fl[0][i] = fx;
+            fl[1][i] = fy;
+            fl[2][i] = fz;
+            fl[3][i] = ry[i] * fz - rz[i] * fy;
+            fl[4][i] = rz[i] * fx - rx[i] * fz;
+            fl[5][i] = rx[i] * fy - ry[i] * fx;
             jd[i] = nc + pp * inv;
         }
-        (join(&f, &tau), jd)
+        f += Vector3::new(sum6(&fl[0]), sum6(&fl[1]), sum6(&fl[2]));
+        tau += Vector3::new(sum6(&fl[3]), sum6(&fl[4]), sum6(&fl[5]));
+        (join(&f, &tau), Vector6::from(jd))
     }
 
     /// `(J̇ t)`: the velocity-product part of the leg accelerations (m/s²).
