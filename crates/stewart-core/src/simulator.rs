@@ -108,6 +108,19 @@ pub fn control_with(
     reference: &JointReference,
     model: &JointDynamics,
 ) -> (Vector6<f64>, f64) {
+    control_with_lyapunov(platform, controller, measurement, reference, model, true)
+}
+
+/// [`control_with`], the Lyapunov function evaluated only when `lyapunov` is set (NaN
+/// otherwise: a run that does not record it).
+pub fn control_with_lyapunov(
+    platform: &Platform,
+    controller: &mut dyn Controller,
+    measurement: &Measurement,
+    reference: &JointReference,
+    model: &JointDynamics,
+    lyapunov: bool,
+) -> (Vector6<f64>, f64) {
     let input = ControlInput {
         platform,
         model,
@@ -115,7 +128,11 @@ pub fn control_with(
         qd: measurement.qd,
         reference: *reference,
     };
-    let v = controller.lyapunov(&input);
+    let v = if lyapunov {
+        controller.lyapunov(&input)
+    } else {
+        f64::NAN
+    };
     let u = controller.command(&input);
     (u, v)
 }
@@ -436,7 +453,15 @@ pub fn simulate_recorded(
         // Without pose estimation the controller's model is at the true pose: it is built
         // once, and the recorded energy and the next RK4 stage take it too.
         let (u, lyap) = match plant.model_at_for(&meas, joint_terms) {
-            Ok(model) => control_with(control_platform, controller, &meas, &reference, model),
+            // The Lyapunov function is recorded only: a tick without a row skips it.
+            Ok(model) => control_with_lyapunov(
+                control_platform,
+                controller,
+                &meas,
+                &reference,
+                model,
+                full && k % every == 0,
+            ),
             Err(e) => {
                 status = stop(e);
                 break;
