@@ -254,14 +254,6 @@ impl Integrator {
             )),
         }
     }
-
-    /// Model evaluations per step.
-    pub fn stages(&self) -> usize {
-        match self {
-            Integrator::Rk4 => 4,
-            Integrator::Rk3 => 3,
-        }
-    }
 }
 
 avx_dispatch! {
