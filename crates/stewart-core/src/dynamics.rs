@@ -47,10 +47,6 @@ pub struct PoseDynamics {
     q_coef: [f64; 6],
     /// `m2 − a_i` (kg).
     axial_mass: [f64; 6],
-    /// The legs' `n` and `r` by component, leg by leg (`[n_x, n_y, n_z, r_x, r_y, r_z]`), so
-    /// that the loops over the legs run on six-wide arrays the compiler packs into vector
-    /// operations.
-    soa: [[f64; 6]; 6],
     /// `ρ = R c_p`, the platform's centre of mass relative to T's origin, in B (m).
     rho: Vector3<f64>,
     /// Platform inertia about its centre of mass, in B (kg·m²).
@@ -79,12 +75,7 @@ impl PoseDynamics {
     /// All terms zero: a workspace for [`Platform::pose_dynamics_into`], filled in place.
     pub fn zeroed() -> Self {
         PoseDynamics {
-            legs: Legs {
-                r: [Vector3::zeros(); 6],
-                n: [Vector3::zeros(); 6],
-                length: Vector6::zeros(),
-                jacobian: Matrix6::zeros(),
-            },
+            legs: Legs::zeroed(),
             mass_matrix: Matrix6::zeros(),
             gravity: Vector6::zeros(),
             k: [0.0; 6],
@@ -93,7 +84,6 @@ impl PoseDynamics {
             k_over_l2: [0.0; 6],
             q_coef: [0.0; 6],
             axial_mass: [0.0; 6],
-            soa: [[0.0; 6]; 6],
             rho: Vector3::zeros(),
             inertia_world: Matrix3::zeros(),
         }
@@ -124,7 +114,7 @@ impl PoseDynamics {
         let m2e2 = platform.legs.upper_mass * platform.legs.upper_com;
         let rho = self.rho;
         let ww = w.norm_squared();
-        let [nx, ny, nz, rx, ry, rz] = &self.soa;
+        let [nx, ny, nz, rx, ry, rz] = &self.legs.lanes;
         // Leg by leg, six-wide: each lane is one leg, no lane depends on another.
         let mut rates = [0.0; 6];
         let mut jdot = [0.0; 6];
@@ -207,7 +197,7 @@ impl PoseDynamics {
         let iwa = self.inertia_world * wa;
         let iwb = self.inertia_world * wb;
         let mut tau = (wa.cross(&iwb) + wb.cross(&iwa)) * 0.5 + rho.cross(&wwr) * m;
-        let [nx, ny, nz, rx, ry, rz] = &self.soa;
+        let [nx, ny, nz, rx, ry, rz] = &self.legs.lanes;
         // Leg by leg, six-wide (one lane per leg, as in `velocity_terms`), then summed.
         let mut jd = [0.0; 6];
         let mut fl = [[0.0; 6]; 6];
@@ -485,18 +475,11 @@ impl Platform {
         let (m1, e1, m2, e2) = (lp.lower_mass, lp.lower_com, lp.upper_mass, lp.upper_com);
         let base_k = m1 * e1 * e1 + lp.lower_inertia + lp.upper_inertia;
         let m1e1 = m1 * e1;
-        for i in 0..6 {
-            let (n, r) = (d.legs.n[i], d.legs.r[i]);
-            for k in 0..3 {
-                d.soa[k][i] = n[k];
-                d.soa[3 + k][i] = r[k];
-            }
-        }
         // Leg by leg, six-wide (one lane per leg): the scalars, the lanes of the sums of
         // a, a|r|², a r, a r rᵀ (xx, xy, xz, yy, yz, zz), of g_l and of r × g_l, where
         // g_l = −m2 (g·n) n − (μ/L) Π g = n ((μ/L − m2)(g·n)) − g μ/L,
         // μ = m1 e1 + m2 (L − e2) the first moment of the leg about its base joint.
-        let [nx, ny, nz, rx, ry, rz] = d.soa;
+        let [nx, ny, nz, rx, ry, rz] = &d.legs.lanes;
         let mut lanes = [[0.0; 6]; 17];
         for i in 0..6 {
             let len = d.legs.length[i];

@@ -60,6 +60,10 @@ pub struct Legs {
     pub length: Vector6<f64>,
     /// Jacobian `J` with rows `[n_iᵀ, (r_i × n_i)ᵀ]`: `dL/dt = J [v; w]`.
     pub jacobian: Matrix6<f64>,
+    /// `n` and `r` by component, leg by leg (`[n_x, n_y, n_z, r_x, r_y, r_z]`), as inverse
+    /// kinematics computes them: the dynamics' loops over the legs run on these six-wide
+    /// arrays, which the compiler packs into vector operations.
+    pub(crate) lanes: [[f64; 6]; 6],
 }
 
 /// A certified bound on the singular values of `J D` at one pose, for
@@ -75,6 +79,17 @@ pub struct KappaBound {
 }
 
 impl Legs {
+    /// All zero: a workspace for [`Platform::inverse_kinematics_into`], filled in place.
+    pub fn zeroed() -> Self {
+        Legs {
+            r: [Vector3::zeros(); 6],
+            n: [Vector3::zeros(); 6],
+            length: Vector6::zeros(),
+            jacobian: Matrix6::zeros(),
+            lanes: [[0.0; 6]; 6],
+        }
+    }
+
     /// Leg rates `dL/dt = J t` for a twist `t = [v; w]`.
     pub fn rates(&self, twist: &Vector6<f64>) -> Vector6<f64> {
         self.jacobian * twist
@@ -91,13 +106,28 @@ impl Legs {
     /// The velocity-product term `(J̇ t)_i = n_i·(w × (w × r_i)) + |Π_i ṡ_i|² / L_i` (§1.4).
     #[inline]
     pub fn jdot_t(&self, twist: &Vector6<f64>) -> Vector6<f64> {
-        let w = twist.fixed_rows::<3>(3).into_owned();
-        let sd = self.joint_velocities(twist);
-        Vector6::from_fn(|i, _| {
-            let n = self.n[i];
-            let s_perp = sd[i] - n * n.dot(&sd[i]);
-            n.dot(&w.cross(&w.cross(&self.r[i]))) + s_perp.norm_squared() / self.length[i]
-        })
+        let (v, w) = (&twist.as_slice()[..3], &twist.as_slice()[3..]);
+        let [nx, ny, nz, rx, ry, rz] = &self.lanes;
+        // Leg by leg, six-wide: ṡ = v + w × r, c = w × (w × r), s⊥ = ṡ − n (n·ṡ).
+        let mut out = [0.0; 6];
+        for i in 0..6 {
+            let (ax, ay, az) = (
+                w[1] * rz[i] - w[2] * ry[i],
+                w[2] * rx[i] - w[0] * rz[i],
+                w[0] * ry[i] - w[1] * rx[i],
+            );
+            let (sx, sy, sz) = (v[0] + ax, v[1] + ay, v[2] + az);
+            let (cx, cy, cz) = (
+                w[1] * az - w[2] * ay,
+                w[2] * ax - w[0] * az,
+                w[0] * ay - w[1] * ax,
+            );
+            let ns = nx[i] * sx + ny[i] * sy + nz[i] * sz;
+            let (px, py, pz) = (sx - nx[i] * ns, sy - ny[i] * ns, sz - nz[i] * ns);
+            out[i] = (nx[i] * cx + ny[i] * cy + nz[i] * cz)
+                + (px * px + py * py + pz * pz) / self.length[i];
+        }
+        Vector6::from(out)
     }
 
     /// Leg accelerations `L̈ = J ṫ + J̇ t` for a twist and its derivative `[v̇; ẇ]`.
@@ -178,12 +208,7 @@ impl Platform {
     /// Inverse kinematics (seed eq. 4): the legs at a pose. Fails only for a leg of zero length.
     #[inline]
     pub fn inverse_kinematics(&self, pose: &Pose) -> Result<Legs> {
-        let mut legs = Legs {
-            r: [Vector3::zeros(); 6],
-            n: [Vector3::zeros(); 6],
-            length: Vector6::zeros(),
-            jacobian: Matrix6::zeros(),
-        };
+        let mut legs = Legs::zeroed();
         self.inverse_kinematics_into(pose, &mut legs)?;
         Ok(legs)
     }
@@ -200,26 +225,47 @@ impl Platform {
     #[inline(always)]
     fn inverse_kinematics_into_portable(&self, pose: &Pose, legs: &mut Legs) -> Result<()> {
         let rot = &pose.rotation;
+        let c = &pose.position;
+        // Leg by leg, six-wide (one lane per leg, no lane depends on another), in the order
+        // of operations of `l = (c + R p) − b`, `n = l/|l|`, `m = r × n` on vectors.
+        let (mut r, mut n, mut len) = ([[0.0; 6]; 3], [[0.0; 6]; 3], [0.0; 6]);
         for i in 0..6 {
-            let r = rot * self.platform_joints[i];
-            let l = pose.position + r - self.base_joints[i];
-            let len = l.norm();
-            if len.is_nan() || len <= 1e-12 {
-                return Err(Error::input(
-                    "pose",
-                    format!("leg {} has zero or non-finite length ({len})", i + 1),
-                ));
-            }
-            let n = l / len;
-            let m = r.cross(&n);
-            legs.r[i] = r;
-            legs.n[i] = n;
-            legs.length[i] = len;
+            let (p, b) = (&self.platform_joints[i], &self.base_joints[i]);
             for k in 0..3 {
-                legs.jacobian[(i, k)] = n[k];
-                legs.jacobian[(i, 3 + k)] = m[k];
+                r[k][i] = rot[(k, 0)] * p[0] + rot[(k, 1)] * p[1] + rot[(k, 2)] * p[2];
+            }
+            let l = [
+                c[0] + r[0][i] - b[0],
+                c[1] + r[1][i] - b[1],
+                c[2] + r[2][i] - b[2],
+            ];
+            len[i] = (l[0] * l[0] + l[1] * l[1] + l[2] * l[2]).sqrt();
+            for k in 0..3 {
+                n[k][i] = l[k] / len[i];
             }
         }
+        if let Some(i) = (0..6).find(|&i| len[i].is_nan() || len[i] <= 1e-12) {
+            return Err(Error::input(
+                "pose",
+                format!("leg {} has zero or non-finite length ({})", i + 1, len[i]),
+            ));
+        }
+        // J is column-major: column k is js[6k..6k + 6], the lanes themselves.
+        let js = legs.jacobian.as_mut_slice();
+        for i in 0..6 {
+            let (rx, ry, rz) = (r[0][i], r[1][i], r[2][i]);
+            let (nx, ny, nz) = (n[0][i], n[1][i], n[2][i]);
+            js[i] = nx;
+            js[6 + i] = ny;
+            js[12 + i] = nz;
+            js[18 + i] = ry * nz - rz * ny;
+            js[24 + i] = rz * nx - rx * nz;
+            js[30 + i] = rx * ny - ry * nx;
+            legs.r[i] = Vector3::new(rx, ry, rz);
+            legs.n[i] = Vector3::new(nx, ny, nz);
+        }
+        legs.length = Vector6::from(len);
+        legs.lanes = [n[0], n[1], n[2], r[0], r[1], r[2]];
         Ok(())
     }
 

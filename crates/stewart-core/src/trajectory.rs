@@ -645,12 +645,7 @@ impl Platform {
     /// [`Platform::joint_reference`] of a sample already in task-space form
     /// ([`PoseSample::to_task`]).
     pub fn joint_reference_of_task(&self, task: &TaskReference) -> Result<JointReference> {
-        let mut legs = Legs {
-            r: [Vector3::zeros(); 6],
-            n: [Vector3::zeros(); 6],
-            length: Vector6::zeros(),
-            jacobian: nalgebra::Matrix6::zeros(),
-        };
+        let mut legs = Legs::zeroed();
         self.inverse_kinematics_into(&task.pose, &mut legs)?;
         Ok(JointReference {
             q: legs.length,
