@@ -13,6 +13,7 @@ use crate::error::{Error, Result};
 use crate::kinematics::{Legs, Pose};
 use crate::lu6::{dot6, Cholesky6, Lu6};
 use crate::platform::Platform;
+use crate::reduce::{dots6_columns, sums6, weighted_gram6_upper};
 
 fn split(t: &Vector6<f64>) -> (Vector3<f64>, Vector3<f64>) {
     (
@@ -53,11 +54,10 @@ pub struct PoseDynamics {
     inertia_world: Matrix3<f64>,
 }
 
-/// `Σ a_i` as two partial sums (even and odd legs) that the compiler packs into one two-wide
-/// vector operation.
+/// A six-wide lane, one value per leg.
 #[inline(always)]
-fn sum6(a: &[f64; 6]) -> f64 {
-    (a[0] + a[2] + a[4]) + (a[1] + a[3] + a[5])
+fn lane(f: impl Fn(usize) -> f64) -> [f64; 6] {
+    std::array::from_fn(f)
 }
 
 /// The twist-dependent terms of one evaluation (see [`PoseDynamics::velocity_terms`]).
@@ -157,7 +157,10 @@ impl PoseDynamics {
         let platform_part = [fp[0], fp[1], fp[2], tp[0], tp[1], tp[2]];
         VelocityTerms {
             rates: Vector6::from(rates),
-            bias: Vector6::from_fn(|k, _| platform_part[k] + sum6(&f[k])),
+            bias: {
+                let s = sums6(&f);
+                Vector6::from_fn(|k, _| platform_part[k] + s[k])
+            },
             jdot_t: Vector6::from(jdot),
         }
     }
@@ -243,8 +246,9 @@ impl PoseDynamics {
             fl[5][i] = rx[i] * fy - ry[i] * fx;
             jd[i] = nc + pp * inv;
         }
-        f += Vector3::new(sum6(&fl[0]), sum6(&fl[1]), sum6(&fl[2]));
-        tau += Vector3::new(sum6(&fl[3]), sum6(&fl[4]), sum6(&fl[5]));
+        let s = sums6(&fl);
+        f += Vector3::new(s[0], s[1], s[2]);
+        tau += Vector3::new(s[3], s[4], s[5]);
         (join(&f, &tau), Vector6::from(jd))
     }
 
@@ -480,47 +484,50 @@ impl Platform {
         // g_l = −m2 (g·n) n − (μ/L) Π g = n ((μ/L − m2)(g·n)) − g μ/L,
         // μ = m1 e1 + m2 (L − e2) the first moment of the leg about its base joint.
         let [nx, ny, nz, rx, ry, rz] = &d.legs.lanes;
-        let mut lanes = [[0.0; 6]; 17];
-        for i in 0..6 {
-            let len = d.legs.length[i];
-            let inv = 1.0 / len;
-            let arm = len - e2;
-            let k = base_k + m2 * arm * arm;
-            let kp = 2.0 * m2 * arm;
-            let a = k * (inv * inv);
-            d.k[i] = k;
-            d.kp[i] = kp;
-            d.inv_len[i] = inv;
-            d.k_over_l2[i] = a;
-            d.axial_mass[i] = m2 - a;
-            d.q_coef[i] = (kp * len - 2.0 * k) * (inv * inv * inv);
-            let (arx, ary, arz) = (a * rx[i], a * ry[i], a * rz[i]);
-            lanes[0][i] = a;
-            lanes[1][i] = arx * rx[i] + ary * ry[i] + arz * rz[i];
-            lanes[2][i] = arx;
-            lanes[3][i] = ary;
-            lanes[4][i] = arz;
-            lanes[5][i] = arx * rx[i];
-            lanes[6][i] = arx * ry[i];
-            lanes[7][i] = arx * rz[i];
-            lanes[8][i] = ary * ry[i];
-            lanes[9][i] = ary * rz[i];
-            lanes[10][i] = arz * rz[i];
-            let mu_l = (m1e1 + m2 * arm) * inv;
-            let gn = (mu_l - m2) * (g[0] * nx[i] + g[1] * ny[i] + g[2] * nz[i]);
-            let (gx, gy, gz) = (
-                nx[i] * gn - g[0] * mu_l,
-                ny[i] * gn - g[1] * mu_l,
-                nz[i] * gn - g[2] * mu_l,
-            );
-            lanes[11][i] = gx;
-            lanes[12][i] = gy;
-            lanes[13][i] = gz;
-            lanes[14][i] = ry[i] * gz - rz[i] * gy;
-            lanes[15][i] = rz[i] * gx - rx[i] * gz;
-            lanes[16][i] = rx[i] * gy - ry[i] * gx;
-        }
-        let sum: [f64; 17] = std::array::from_fn(|k| sum6(&lanes[k]));
+        let len = d.legs.length;
+        let inv = lane(|i| 1.0 / len[i]);
+        let arm = lane(|i| len[i] - e2);
+        let k = lane(|i| base_k + m2 * arm[i] * arm[i]);
+        let kp = lane(|i| 2.0 * m2 * arm[i]);
+        let a = lane(|i| k[i] * (inv[i] * inv[i]));
+        let (arx, ary, arz) = (
+            lane(|i| a[i] * rx[i]),
+            lane(|i| a[i] * ry[i]),
+            lane(|i| a[i] * rz[i]),
+        );
+        let mu_l = lane(|i| (m1e1 + m2 * arm[i]) * inv[i]);
+        let gn = lane(|i| (mu_l[i] - m2) * (g[0] * nx[i] + g[1] * ny[i] + g[2] * nz[i]));
+        let (gx, gy, gz) = (
+            lane(|i| nx[i] * gn[i] - g[0] * mu_l[i]),
+            lane(|i| ny[i] * gn[i] - g[1] * mu_l[i]),
+            lane(|i| nz[i] * gn[i] - g[2] * mu_l[i]),
+        );
+        let lanes = [
+            a,
+            lane(|i| arx[i] * rx[i] + ary[i] * ry[i] + arz[i] * rz[i]),
+            arx,
+            ary,
+            arz,
+            lane(|i| arx[i] * rx[i]),
+            lane(|i| arx[i] * ry[i]),
+            lane(|i| arx[i] * rz[i]),
+            lane(|i| ary[i] * ry[i]),
+            lane(|i| ary[i] * rz[i]),
+            lane(|i| arz[i] * rz[i]),
+            gx,
+            gy,
+            gz,
+            lane(|i| ry[i] * gz[i] - rz[i] * gy[i]),
+            lane(|i| rz[i] * gx[i] - rx[i] * gz[i]),
+            lane(|i| rx[i] * gy[i] - ry[i] * gx[i]),
+        ];
+        d.k = k;
+        d.kp = kp;
+        d.inv_len = inv;
+        d.k_over_l2 = a;
+        d.axial_mass = lane(|i| m2 - a[i]);
+        d.q_coef = lane(|i| (kp[i] * len[i] - 2.0 * k[i]) * (inv[i] * inv[i] * inv[i]));
+        let sum = sums6(&lanes);
         let (sum_a, sum_ar2) = (sum[0], sum[1]);
         let sum_ar = Vector3::new(sum[2], sum[3], sum[4]);
         let sum_arr = [sum[5], sum[6], sum[7], sum[8], sum[9], sum[10]];
@@ -529,18 +536,13 @@ impl Platform {
         let b = d.axial_mass;
         // Jᵀ diag(b) J, upper triangle. J is column-major: column c is js[6c..6c + 6].
         let js = d.legs.jacobian.as_slice();
-        let mut bj = [[0.0; 6]; 6];
-        for c in 0..6 {
-            for i in 0..6 {
-                bj[c][i] = b[i] * js[6 * c + i];
-            }
-        }
+        let js: &[f64; 36] = js.try_into().expect("a 6×6 matrix holds 36 entries");
         let mm = &mut d.mass_matrix;
-        for c in 0..6 {
-            for e in c..6 {
-                mm[(c, e)] = dot6(&bj[c], &js[6 * e..]);
-            }
-        }
+        let upper: &mut [f64; 36] = mm
+            .as_mut_slice()
+            .try_into()
+            .expect("a 6×6 matrix holds 36 entries");
+        weighted_gram6_upper(&b, js, upper);
         // Platform, M_p = [[m I, −m[ρ]×], [m[ρ]×, I_w − m[ρ]×[ρ]×]], and the legs' a SᵀS;
         // [ρ]×[ρ]× = ρ ρᵀ − |ρ|² I.
         let cpl = rho * m + sum_ar;
@@ -666,11 +668,14 @@ impl Platform {
         if j_r != 0.0 {
             leg -= vt.jdot_t * j_r;
         }
-        let js = d.legs.jacobian.as_slice();
-        let mut rhs = Vector6::zeros();
-        for c in 0..6 {
-            rhs[c] = dot6(&js[6 * c..], leg.as_slice()) - vt.bias[c] - d.gravity[c];
-        }
+        let js: &[f64; 36] = d
+            .legs
+            .jacobian
+            .as_slice()
+            .try_into()
+            .expect("a 6×6 matrix holds 36 entries");
+        let jt_leg = dots6_columns(js, &leg.into());
+        let rhs = Vector6::from_fn(|c, _| jt_leg[c] - vt.bias[c] - d.gravity[c]);
         m.solve(&rhs)
     }
 
@@ -724,7 +729,7 @@ impl Platform {
         let mut v = -self.mass * g.dot(&(pose.position + pose.rotation * self.com));
         for i in 0..6 {
             let b = self.base_joints[i];
-            let n = legs.n[i];
+            let n = legs.n(i);
             let c1 = b + n * lp.lower_com;
             let c2 = b + n * (legs.length[i] - lp.upper_com);
             v -= g.dot(&(c1 * lp.lower_mass + c2 * lp.upper_mass));

@@ -52,17 +52,13 @@ impl Pose {
 /// The legs at one pose: everything of docs/equations.md §1.2–1.3 that depends on the pose alone.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Legs {
-    /// `r_i = R p_i`, the platform joints relative to T's origin, in B, m.
-    pub r: [Vector3<f64>; 6],
-    /// Unit vectors `n_i` along the legs, base to platform.
-    pub n: [Vector3<f64>; 6],
     /// Leg lengths `L_i`, m.
     pub length: Vector6<f64>,
     /// Jacobian `J` with rows `[n_iᵀ, (r_i × n_i)ᵀ]`: `dL/dt = J [v; w]`.
     pub jacobian: Matrix6<f64>,
     /// `n` and `r` by component, leg by leg (`[n_x, n_y, n_z, r_x, r_y, r_z]`), as inverse
-    /// kinematics computes them: the dynamics' loops over the legs run on these six-wide
-    /// arrays, which the compiler packs into vector operations.
+    /// kinematics computes them (see [`Legs::n`], [`Legs::r`]): the dynamics' loops over the
+    /// legs run on these six-wide arrays, which the compiler packs into vector operations.
     pub(crate) lanes: [[f64; 6]; 6],
 }
 
@@ -82,12 +78,29 @@ impl Legs {
     /// All zero: a workspace for [`Platform::inverse_kinematics_into`], filled in place.
     pub fn zeroed() -> Self {
         Legs {
-            r: [Vector3::zeros(); 6],
-            n: [Vector3::zeros(); 6],
             length: Vector6::zeros(),
             jacobian: Matrix6::zeros(),
             lanes: [[0.0; 6]; 6],
         }
+    }
+
+    /// The unit vector `n_i` along leg `i` (0 to 5), base to platform, in B.
+    #[inline]
+    pub fn n(&self, i: usize) -> Vector3<f64> {
+        let l = &self.lanes;
+        Vector3::new(l[0][i], l[1][i], l[2][i])
+    }
+
+    /// `r_i = R p_i`, platform joint `i` (0 to 5) relative to T's origin, in B, m.
+    #[inline]
+    pub fn r(&self, i: usize) -> Vector3<f64> {
+        let l = &self.lanes;
+        Vector3::new(l[3][i], l[4][i], l[5][i])
+    }
+
+    /// The six unit vectors [`Legs::n`].
+    pub fn directions(&self) -> [Vector3<f64>; 6] {
+        std::array::from_fn(|i| self.n(i))
     }
 
     /// Leg rates `dL/dt = J t` for a twist `t = [v; w]`.
@@ -100,7 +113,7 @@ impl Legs {
     pub fn joint_velocities(&self, twist: &Vector6<f64>) -> [Vector3<f64>; 6] {
         let v = twist.fixed_rows::<3>(0).into_owned();
         let w = twist.fixed_rows::<3>(3).into_owned();
-        std::array::from_fn(|i| v + w.cross(&self.r[i]))
+        std::array::from_fn(|i| v + w.cross(&self.r(i)))
     }
 
     /// The velocity-product term `(J̇ t)_i = n_i·(w × (w × r_i)) + |Π_i ṡ_i|² / L_i` (§1.4).
@@ -261,8 +274,6 @@ impl Platform {
             js[18 + i] = ry * nz - rz * ny;
             js[24 + i] = rz * nx - rx * nz;
             js[30 + i] = rx * ny - ry * nx;
-            legs.r[i] = Vector3::new(rx, ry, rz);
-            legs.n[i] = Vector3::new(nx, ny, nz);
         }
         legs.length = Vector6::from(len);
         legs.lanes = [n[0], n[1], n[2], r[0], r[1], r[2]];

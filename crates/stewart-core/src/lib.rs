@@ -26,6 +26,7 @@ pub mod perturb;
 pub mod plant;
 pub mod platform;
 pub mod record;
+mod reduce;
 pub mod rotation;
 pub mod simulator;
 #[cfg(test)]
