@@ -11,9 +11,9 @@ use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 
 use crate::error::{Error, Result};
 use crate::kinematics::{Legs, Pose};
-use crate::lu6::{dot6, Cholesky6, Lu6};
+use crate::lu6::{Cholesky6, Lu6};
 use crate::platform::Platform;
-use crate::reduce::{dots6_columns, sums6, weighted_gram6_upper};
+use crate::reduce::{dots6_columns, entries, entries_mut, sums6, weighted_gram6_upper};
 
 fn split(t: &Vector6<f64>) -> (Vector3<f64>, Vector3<f64>) {
     (
@@ -535,14 +535,12 @@ impl Platform {
         let tg = Vector3::new(sum[14], sum[15], sum[16]) - rho.cross(&g) * m;
         let b = d.axial_mass;
         // Jᵀ diag(b) J, upper triangle. J is column-major: column c is js[6c..6c + 6].
-        let js = d.legs.jacobian.as_slice();
-        let js: &[f64; 36] = js.try_into().expect("a 6×6 matrix holds 36 entries");
+        weighted_gram6_upper(
+            &b,
+            entries(&d.legs.jacobian),
+            entries_mut(&mut d.mass_matrix),
+        );
         let mm = &mut d.mass_matrix;
-        let upper: &mut [f64; 36] = mm
-            .as_mut_slice()
-            .try_into()
-            .expect("a 6×6 matrix holds 36 entries");
-        weighted_gram6_upper(&b, js, upper);
         // Platform, M_p = [[m I, −m[ρ]×], [m[ρ]×, I_w − m[ρ]×[ρ]×]], and the legs' a SᵀS;
         // [ρ]×[ρ]× = ρ ρᵀ − |ρ|² I.
         let cpl = rho * m + sum_ar;
@@ -628,11 +626,13 @@ impl Platform {
         out: &mut Cholesky6,
     ) -> Result<()> {
         let ok = if j_r != 0.0 {
-            let js = d.legs.jacobian.as_slice();
+            // JᵀJ (unit weights leave every product as it is), upper triangle.
+            let mut gram = [0.0; 36];
+            weighted_gram6_upper(&[1.0; 6], entries(&d.legs.jacobian), &mut gram);
             let mut m = d.mass_matrix;
             for c in 0..6 {
                 for e in c..6 {
-                    m[(c, e)] += j_r * dot6(&js[6 * c..], &js[6 * e..]);
+                    m[(c, e)] += j_r * gram[6 * e + c];
                     if e != c {
                         m[(e, c)] = m[(c, e)];
                     }
@@ -668,13 +668,7 @@ impl Platform {
         if j_r != 0.0 {
             leg -= vt.jdot_t * j_r;
         }
-        let js: &[f64; 36] = d
-            .legs
-            .jacobian
-            .as_slice()
-            .try_into()
-            .expect("a 6×6 matrix holds 36 entries");
-        let jt_leg = dots6_columns(js, &leg.into());
+        let jt_leg = dots6_columns(entries(&d.legs.jacobian), &leg.into());
         let rhs = Vector6::from_fn(|c, _| jt_leg[c] - vt.bias[c] - d.gravity[c]);
         m.solve(&rhs)
     }

@@ -98,22 +98,9 @@ impl Legs {
         Vector3::new(l[3][i], l[4][i], l[5][i])
     }
 
-    /// The six unit vectors [`Legs::n`].
-    pub fn directions(&self) -> [Vector3<f64>; 6] {
-        std::array::from_fn(|i| self.n(i))
-    }
-
     /// Leg rates `dL/dt = J t` for a twist `t = [v; w]`.
     pub fn rates(&self, twist: &Vector6<f64>) -> Vector6<f64> {
         self.jacobian * twist
-    }
-
-    /// Velocities `ṡ_i = v + w × r_i` of the platform joints, in B.
-    #[inline]
-    pub fn joint_velocities(&self, twist: &Vector6<f64>) -> [Vector3<f64>; 6] {
-        let v = twist.fixed_rows::<3>(0).into_owned();
-        let w = twist.fixed_rows::<3>(3).into_owned();
-        std::array::from_fn(|i| v + w.cross(&self.r(i)))
     }
 
     /// The velocity-product term `(J̇ t)_i = n_i·(w × (w × r_i)) + |Π_i ṡ_i|² / L_i` (§1.4).

@@ -13,7 +13,25 @@ use std::arch::x86_64::{
     _mm256_mul_pd, _mm_add_pd, _mm_hadd_pd, _mm_loadu_pd, _mm_mul_pd, _mm_storeu_pd,
 };
 
-pub use crate::lu6::dot6;
+use nalgebra::Matrix6;
+
+use crate::lu6::dot6;
+
+/// The 36 entries of a 6×6 matrix, column-major (entry `(i, j)` at `6j + i`).
+#[inline(always)]
+pub fn entries(m: &Matrix6<f64>) -> &[f64; 36] {
+    m.as_slice()
+        .try_into()
+        .expect("a 6×6 matrix holds 36 entries")
+}
+
+/// [`entries`], writable.
+#[inline(always)]
+pub fn entries_mut(m: &mut Matrix6<f64>) -> &mut [f64; 36] {
+    m.as_mut_slice()
+        .try_into()
+        .expect("a 6×6 matrix holds 36 entries")
+}
 
 /// `Σ a_i` as two partial sums (even and odd legs), `((a₀ + a₂) + a₄) + ((a₁ + a₃) + a₅)`.
 #[inline(always)]
@@ -180,7 +198,8 @@ unsafe fn weighted_gram6_upper_avx(w: &[f64; 6], b: &[f64; 36], out: &mut [f64; 
             k += 2;
         }
         let (c, e) = PAIRS[20];
-        let [x, _] = finish(halves(c, e), halves(c, e));
+        let h = halves(c, e);
+        let [x, _] = finish(h, h);
         out[6 * e + c] = x;
     }
 }

@@ -554,7 +554,8 @@ impl PyPlatform {
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let x = vec6(pose, "pose")?;
         let legs = self.inner.inverse_kinematics(&pose_of(&x)).py_err(py)?;
-        Ok(joints(py, &legs.directions()))
+        let n: [Vector3<f64>; 6] = std::array::from_fn(|i| legs.n(i));
+        Ok(joints(py, &n))
     }
 
     /// The Jacobian `J` (6×6) with `dL/dt = J [v; w]`, at a pose or `(N, 6, 6)` at N poses.
