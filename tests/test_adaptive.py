@@ -6,7 +6,6 @@ the others: pickled mid-run it continues bit for bit, in cases and in scenario f
 from __future__ import annotations
 
 import pickle
-import sys
 
 import numpy as np
 import pytest
@@ -387,11 +386,7 @@ def test_a_scenario_runs_the_adaptive_law(tmp_path) -> None:
     ],
 )
 def test_a_scenario_names_a_bad_adaptive_parameter(key: str, value: str) -> None:
-    if sys.version_info >= (3, 11):
-        import tomllib
-    else:  # Python 3.10: the backport
-        import tomli as tomllib
-
+    from _toml import tomllib
     from stewart.scenarios import ScenarioError, parse_scenario
 
     data = tomllib.loads(SCENARIO.replace(f"\n{key} = ", f"\n{key} = {value}\n_old_{key} = "))

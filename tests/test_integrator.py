@@ -2,19 +2,13 @@
 third-order convergence on a forced motion, the option on Plant, simulate, the batch and
 scenarios, and the cases it is refused in, by name."""
 
-import sys
-
 import numpy as np
 import pytest
 
 import stewart
+from _toml import tomllib
 from conftest import hold_scenario
 from stewart.scenarios import ScenarioError, parse_scenario
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # Python 3.10: the backport
-    import tomli as tomllib
 
 IDEAL = stewart.Platform.default().with_ideal_actuators()
 CASE2 = stewart.Trajectory.case2_printed()

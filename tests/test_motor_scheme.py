@@ -2,19 +2,13 @@
 (full RK4 at every drive substep) on Case 2, the option on Plant, simulate and scenarios, and
 bad values refused by name."""
 
-import sys
-
 import numpy as np
 import pytest
 
 import stewart
+from _toml import tomllib
 from conftest import hold_scenario
 from stewart.scenarios import ScenarioError, parse_scenario
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # Python 3.10: the backport
-    import tomli as tomllib
 
 DC = stewart.Platform.default()
 CASE2 = stewart.Trajectory.case2_printed()

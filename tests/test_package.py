@@ -9,11 +9,7 @@ import pytest
 import stewart
 import stewart._core
 import stewart.cli
-
-try:
-    import tomllib
-except ModuleNotFoundError:  # Python 3.10: the backport, a dependency there
-    import tomli as tomllib
+from _toml import tomllib
 
 REPO = Path(__file__).resolve().parent.parent
 

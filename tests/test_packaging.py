@@ -16,11 +16,7 @@ from pathlib import Path
 import pytest
 
 import stewart
-
-try:
-    import tomllib
-except ModuleNotFoundError:  # Python 3.10: the backport, a dependency there
-    import tomli as tomllib
+from _toml import tomllib
 
 REPO = Path(__file__).resolve().parent.parent
 spec = importlib.util.spec_from_file_location(

@@ -14,11 +14,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 import stewart
-
-try:
-    import tomllib
-except ModuleNotFoundError:  # Python 3.10: the backport, a dependency there
-    import tomli as tomllib
+from _toml import tomllib
 
 Platform = stewart.Platform
 

@@ -8,13 +8,8 @@ import numpy as np
 import pytest
 
 import stewart
+from _toml import tomllib
 from conftest import hold_scenario, write_text
-
-try:
-    import tomllib
-except ModuleNotFoundError:  # Python 3.10
-    import tomli as tomllib
-
 from stewart.scenarios import (
     ScenarioError,
     ScenarioNotFoundError,
