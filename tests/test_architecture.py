@@ -24,7 +24,7 @@ _spec.loader.exec_module(arch)
 # and grows what the cycles hold; removing an edge can split one cycle into two, and a new
 # module can join a cycle that is already there, so either alone passes. When the figures
 # fall, lower them here and in ARCHITECTURE.md's "Counts".
-CEILING = {"core": (0, 0), "binding": (1, 7), "python": (1, 8)}
+CEILING = {"core": (0, 0), "binding": (0, 0), "python": (1, 8)}
 
 
 @pytest.fixture(scope="module")

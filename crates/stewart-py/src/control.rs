@@ -9,20 +9,10 @@ use stewart_core::law_entry;
 use stewart_core::registry::{to_bytes, Extended};
 use stewart_core::{AnyLaw, ControlInput, FkOptions, Measurement, Pose, Shape, SlotineLi, LAWS};
 
+use crate::classes::{PyController, PyJointReference, PyMeasurement, PyPlatform};
 use crate::convert::*;
 use crate::errors::IntoPy;
 use crate::params::{kwargs, no_trajectory, params_to_json, params_to_py};
-use crate::platform::PyPlatform;
-use crate::trajectory::PyJointReference;
-
-/// A joint-space control law from the core's registry (`Controller.laws()` lists them):
-/// PD with gravity compensation, PD+, Slotine–Li, computed torque (docs/equations.md §4) or
-/// an open-loop table. Gains are diagonal: a number for all legs or six values.
-#[pyclass(name = "Controller", module = "stewart._core")]
-#[derive(Clone)]
-pub struct PyController {
-    pub law: AnyLaw,
-}
 
 impl PyController {
     /// The registered law `kind` from Python keyword values, each converted by its shape.
@@ -37,13 +27,6 @@ impl PyController {
             law: entry.build(&params).py_err(py)?,
         })
     }
-}
-
-/// What the sensors report at a control tick.
-#[pyclass(name = "Measurement", module = "stewart._core", frozen)]
-pub struct PyMeasurement {
-    pub inner: Measurement,
-    pub platform: Py<PyPlatform>,
 }
 
 #[pymethods]

@@ -9,9 +9,9 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use stewart_core::cueing::{perception, Cueing, CueingParams};
 
+use crate::classes::PyPlatform;
 use crate::convert::{batch6, floats, input_error};
 use crate::errors::IntoPy;
-use crate::platform::PyPlatform;
 
 /// Rows of three from an `(N, 3)` array-like, finite.
 fn rows3(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<Vector3<f64>>> {

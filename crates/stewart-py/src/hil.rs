@@ -13,12 +13,10 @@ use stewart_core::hil::protocol::{self, Command, Hello, MeasurementPacket, Packe
 use stewart_core::hil::{HilError, Mode, SafeAction, Server, ServerConfig, ServerHandle};
 use stewart_core::{CommandKind, Measurement, Plant, Pose};
 
-use crate::control::PyMeasurement;
+use crate::classes::{PyMeasurement, PyPlatform, PyRunOptions, PyTrajectory};
 use crate::convert::*;
 use crate::errors::{raise, Exc, IntoPy};
-use crate::options::{pairs, resolve, PyRunOptions};
-use crate::platform::PyPlatform;
-use crate::trajectory::PyTrajectory;
+use crate::options::{pairs, resolve};
 
 fn kind_of(py: Python<'_>, s: &str) -> PyResult<CommandKind> {
     match s {
@@ -224,14 +222,14 @@ impl PyHilServer {
             return Ok(None);
         };
         let mut s = py.detach(move || handle.stop());
-        let d = crate::batch::record_dict(py, &mut s.record)?;
+        let d = crate::result::record_dict(py, &mut s.record)?;
         let h = &s.hil;
         d.set_item("command", py_rows(py, &h.command))?;
         d.set_item("command_seq", PyArray1::from_slice(py, &h.command_seq))?;
         d.set_item("watchdog", PyArray1::from_slice(py, &h.watchdog))?;
         d.set_item("wall_time", PyArray1::from_slice(py, &h.wall_time))?;
         d.set_item("latency", PyArray1::from_slice(py, &h.latency))?;
-        let status = crate::batch::run_outcome(
+        let status = crate::result::run_outcome(
             py,
             s.record.status.as_ref(),
             s.stats.plant_time,

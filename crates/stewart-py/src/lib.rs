@@ -4,6 +4,8 @@
 //! result back; the physics lives in `stewart-core`.
 
 mod batch;
+// The shared #[pyclass] structs (a leaf: no binding imports).
+mod classes;
 mod control;
 mod convert;
 // Motion cueing: washout, limiter, vestibular models.
@@ -18,6 +20,8 @@ mod options;
 mod params;
 mod platform;
 mod regressor;
+// A run's result as Python values (simulate, batch, HIL).
+mod result;
 mod sim;
 mod trajectory;
 mod vector;
@@ -62,16 +66,16 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     errors::init(m.py())?;
     add_defaults(m)?;
     m.add_function(wrap_pyfunction!(ping, m)?)?;
-    m.add_class::<platform::PyPlatform>()?;
-    m.add_class::<trajectory::PyTrajectory>()?;
-    m.add_class::<trajectory::PyJointReference>()?;
-    m.add_class::<control::PyController>()?;
-    m.add_class::<control::PyMeasurement>()?;
-    m.add_class::<options::PyRunOptions>()?;
+    m.add_class::<classes::PyPlatform>()?;
+    m.add_class::<classes::PyTrajectory>()?;
+    m.add_class::<classes::PyJointReference>()?;
+    m.add_class::<classes::PyController>()?;
+    m.add_class::<classes::PyMeasurement>()?;
+    m.add_class::<classes::PyRunOptions>()?;
     m.add_class::<sim::PyPlant>()?;
     m.add_class::<sim::PyPlantState>()?;
-    m.add_class::<sim::PyDisturbance>()?;
-    m.add_class::<sim::PySensors>()?;
+    m.add_class::<classes::PyDisturbance>()?;
+    m.add_class::<classes::PySensors>()?;
     m.add_class::<vector::PyPlantVector>()?;
     m.add_class::<vector::PyTaskVector>()?;
     m.add_function(wrap_pyfunction!(sim::simulate, m)?)?;

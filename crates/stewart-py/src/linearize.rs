@@ -9,10 +9,9 @@ use pyo3::types::PyDict;
 use stewart_core::actuator::DEFAULT_CURRENT_BANDWIDTH;
 use stewart_core::{linearize, Pose};
 
-use crate::control::PyController;
+use crate::classes::{PyController, PyPlatform};
 use crate::convert::*;
 use crate::errors::IntoPy;
-use crate::platform::PyPlatform;
 
 fn dmat<'py>(py: Python<'py>, m: &DMatrix<f64>) -> Bound<'py, PyArray2<f64>> {
     Array2::from_shape_fn((m.nrows(), m.ncols()), |(i, j)| m[(i, j)]).into_pyarray(py)

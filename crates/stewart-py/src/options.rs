@@ -18,25 +18,9 @@ use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 use stewart_core::RunOptions;
 use toml::{Table, Value};
 
+use crate::classes::{PyDisturbance, PyPlatform, PyRunOptions, PySensors};
 use crate::convert::input_error;
 use crate::errors::IntoPy;
-use crate::platform::PyPlatform;
-use crate::sim::{PyDisturbance, PySensors};
-
-/// Every option of a run, in one frozen object: `RunOptions(**options)` takes any subset of
-/// its fields by name (the rest at the core's defaults; `None` is a field's default) and
-/// checks them once, refusing an unknown name or a bad value by the option's name.
-#[pyclass(name = "RunOptions", module = "stewart._core", frozen)]
-#[derive(Clone)]
-pub struct PyRunOptions {
-    /// The options, checked.
-    pub inner: RunOptions,
-    /// The serde values as given, without `model`: [`PyRunOptions::replace`] starts from
-    /// these, so that a value is read from what was given, never from a reading of it.
-    given: Table,
-    /// The serde form of `inner` without `model`: what the attributes return.
-    canonical: Table,
-}
 
 /// The option names, in serde's (alphabetical) order: the keys of the defaults' JSON form,
 /// which (unlike TOML's) keeps a `None` as a key.

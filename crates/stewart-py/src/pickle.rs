@@ -10,12 +10,12 @@ use stewart_core::registry::from_bytes;
 use stewart_core::restore_law;
 use stewart_core::{Disturbance, JointReference, Measurement, SensorOptions, Trajectory};
 
-use crate::control::{PyController, PyMeasurement};
+use crate::classes::{
+    PyController, PyDisturbance, PyJointReference, PyMeasurement, PyPlatform, PySensors,
+    PyTrajectory,
+};
 use crate::convert::input_error;
 use crate::errors::IntoPy;
-use crate::platform::PyPlatform;
-use crate::sim::{PyDisturbance, PySensors};
-use crate::trajectory::{PyJointReference, PyTrajectory};
 
 /// `(restore, (kind, bytes[, extra]))` for `__reduce__`.
 pub fn reduce<'py>(

@@ -6,19 +6,9 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use stewart_core::{Design, FkOptions, FkStatus, ParameterWarning, Platform, Pose};
 
+use crate::classes::PyPlatform;
 use crate::convert::*;
 use crate::errors::{raise, Exc, IntoPy};
-
-/// A Stewart platform: geometry, bodies, legs, actuators and gravity (SI units).
-///
-/// Poses are `[px, py, pz, roll, pitch, yaw]` (m, rad) with `R = Rz(yaw) Ry(pitch) Rx(roll)`;
-/// twists `[v; w]` are the velocity of the platform frame's origin and the angular velocity,
-/// both in the base frame. Arrays of shape `(6,)` give one result; `(N, 6)` give N.
-#[pyclass(name = "Platform", module = "stewart._core", frozen)]
-#[derive(Clone)]
-pub struct PyPlatform {
-    pub inner: Platform,
-}
 
 fn pose_of(x: &Vector6<f64>) -> Pose {
     Pose::from_vector(x)
@@ -877,7 +867,7 @@ impl PyPlatform {
     fn check_trajectory<'py>(
         &self,
         py: Python<'py>,
-        trajectory: &crate::trajectory::PyTrajectory,
+        trajectory: &crate::classes::PyTrajectory,
         duration: f64,
         rate: f64,
         kappa_max: f64,

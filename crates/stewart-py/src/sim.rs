@@ -7,21 +7,14 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use stewart_core::{CommandKind, Disturbance, Plant, Pose, RateSource, SensorOptions};
 
-use crate::batch::{result_to_py, RunOutcome};
-use crate::control::{PyController, PyMeasurement};
+use crate::classes::{
+    PyController, PyDisturbance, PyJointReference, PyMeasurement, PyPlatform, PyRunOptions,
+    PySensors, PyTrajectory,
+};
 use crate::convert::*;
 use crate::errors::IntoPy;
-use crate::options::{pairs, resolve, PyRunOptions};
-use crate::platform::PyPlatform;
-use crate::trajectory::PyTrajectory;
-
-/// A joint-space disturbance added to the leg forces in the plant only (the controller's
-/// model never sees it).
-#[pyclass(name = "Disturbance", module = "stewart._core", frozen)]
-#[derive(Clone)]
-pub struct PyDisturbance {
-    pub inner: Disturbance,
-}
+use crate::options::{pairs, resolve};
+use crate::result::{contact_events, result_to_py, RunOutcome};
 
 #[pymethods]
 impl PyDisturbance {
@@ -85,17 +78,6 @@ impl PyDisturbance {
     fn __repr__(&self) -> String {
         disturbance_repr(&self.inner)
     }
-}
-
-/// Sensor models: quantization, seeded Gaussian noise and bias of the leg lengths and rates,
-/// pose estimation by forward kinematics of the measured lengths, and timing: a measurement
-/// `delay` (control ticks), `dropout` (probability per tick of repeating the previous
-/// measurement), and rates from a rate sensor (`rate_source="true"`) or from differences of
-/// the measured lengths (`"difference"`, optionally low-pass filtered at `rate_cutoff` Hz).
-#[pyclass(name = "Sensors", module = "stewart._core", frozen)]
-#[derive(Clone)]
-pub struct PySensors {
-    pub inner: SensorOptions,
 }
 
 #[pymethods]
@@ -482,7 +464,7 @@ impl PyPlant {
         measurement: &PyMeasurement,
         reference: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let r = crate::trajectory::PyJointReference::from_any(reference)?;
+        let r = PyJointReference::from_any(reference)?;
         let law = controller.law.controller_mut();
         law.check_next().py_err(py)?;
         let (u, _) = self.inner.control(law, &measurement.inner, &r).py_err(py)?;
@@ -505,7 +487,7 @@ impl PyPlant {
     ) -> PyResult<Bound<'py, PyDict>> {
         use stewart_core::record::{task_errors, Actual, Row};
         let u = vec6(command, "command")?;
-        let r = crate::trajectory::PyJointReference::from_any(reference)?;
+        let r = PyJointReference::from_any(reference)?;
         let actual = Actual::of(&self.inner).py_err(py)?;
         let sample = trajectory.map(|t| t.inner.sample(actual.time));
         let errors = sample
@@ -587,16 +569,6 @@ impl PyPlant {
         d.set_item("actuator", actuator)?;
         Ok(d)
     }
-}
-
-pub(crate) fn contact_events<'py>(
-    py: Python<'py>,
-    contacts: &[stewart_core::Contact],
-) -> PyResult<Vec<Bound<'py, PyAny>>> {
-    contacts
-        .iter()
-        .map(|c| crate::errors::event_object(py, c.time, &c.event()))
-        .collect()
 }
 
 impl PyPlant {

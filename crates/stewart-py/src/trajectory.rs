@@ -5,30 +5,11 @@ use numpy::PyArray1;
 use pyo3::prelude::*;
 use stewart_core::{HermiteTrajectory, JointReference, SampledTrajectory, Trajectory};
 
+use crate::classes::{PyJointReference, PyPlatform, PyTrajectory};
 use crate::convert::*;
 use crate::errors::IntoPy;
 use crate::params::{kwargs, params_to_json, params_to_py};
-use crate::platform::PyPlatform;
 use pyo3::types::{PyDict, PyList};
-
-/// A reference trajectory in pose space, exact in its first two derivatives.
-///
-/// Build one with `Trajectory.kane`, `Trajectory.hold`, `Trajectory.ramp_sine`,
-/// `Trajectory.per_axis_sine`, `Trajectory.sampled`, `Trajectory.hermite`,
-/// `Trajectory.from_function`, `Trajectory.case2_printed` or `Trajectory.case2_kane`, and
-/// combine them with `Trajectory.sum` (or `+`) and `Trajectory.sequence`.
-#[pyclass(name = "Trajectory", module = "stewart._core", frozen)]
-#[derive(Clone)]
-pub struct PyTrajectory {
-    pub inner: Trajectory,
-}
-
-/// Desired leg lengths `q` (m), rates `qd` (m/s) and accelerations `qdd` (m/s²).
-#[pyclass(name = "JointReference", module = "stewart._core", frozen)]
-#[derive(Clone)]
-pub struct PyJointReference {
-    pub inner: JointReference,
-}
 
 #[pymethods]
 impl PyJointReference {

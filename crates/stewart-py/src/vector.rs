@@ -9,12 +9,9 @@ use stewart_core::learning::{Randomization, Reference, Reward, Task, TaskOutputs
 use stewart_core::vector::{Member, Outputs};
 use stewart_core::{Plant, PlantVector, Platform, RunOptions, TaskVector, Trajectory};
 
-use crate::control::PyController;
+use crate::classes::{PyController, PyDisturbance, PyPlatform, PySensors, PyTrajectory};
 use crate::convert::*;
 use crate::errors::IntoPy;
-use crate::platform::PyPlatform;
-use crate::sim::{PyDisturbance, PySensors};
-use crate::trajectory::PyTrajectory;
 
 /// One item or a sequence of `n` of them, as a vector of `n`.
 fn per_plant<T: Clone>(

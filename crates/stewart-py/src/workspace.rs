@@ -13,10 +13,9 @@ use stewart_core::workspace::{
 };
 use stewart_core::{Checker, Platform};
 
+use crate::classes::{PyPlatform, PyTrajectory};
 use crate::convert::{batch6, floats, input_error, py6, vec6};
 use crate::errors::IntoPy;
-use crate::platform::PyPlatform;
-use crate::trajectory::PyTrajectory;
 
 fn checker<'a>(py: Python<'_>, p: &'a Platform, kappa_max: f64) -> PyResult<Checker<'a>> {
     Checker::new(p, kappa_max).py_err(py)
