@@ -20,11 +20,12 @@ _spec.loader.exec_module(arch)
 
 # The import cycles when this test last moved: (cycles, what they hold), the core counted by
 # module (a layer's child, e.g. `model::actuator`, so that splitting a module into files
-# changes nothing), the binding and the package by file. A change fails when it adds a cycle
+# changes nothing) and by file (no file of a module imports one that imports it back), the
+# binding and the package by file. A change fails when it adds a cycle
 # and grows what the cycles hold; removing an edge can split one cycle into two, and a new
 # module can join a cycle that is already there, so either alone passes. When the figures
 # fall, lower them here and in ARCHITECTURE.md's "Counts".
-CEILING = {"core": (0, 0), "binding": (0, 0), "python": (1, 8)}
+CEILING = {"core": (0, 0), "core files": (0, 0), "binding": (0, 0), "python": (1, 8)}
 
 
 @pytest.fixture(scope="module")

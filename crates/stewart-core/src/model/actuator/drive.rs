@@ -6,7 +6,8 @@
 
 use nalgebra::{DMatrix, Vector6};
 
-use super::{CommandKind, DcMotorParams};
+use super::motor::DcMotorParams;
+use super::types::CommandKind;
 use crate::error::{Error, Result};
 
 /// The drive between the plant's command and its actuators, with its own state (the current

@@ -2,7 +2,9 @@
 
 use nalgebra::Vector6;
 
-use super::{ActuatorModel, CommandKind, Drive, LinearBlock, Parameters, Table};
+use super::drive::Drive;
+use super::traits::{ActuatorModel, Parameters};
+use super::types::{CommandKind, LinearBlock, Table};
 use crate::error::{Error, Result};
 
 /// The ideal actuator: the commanded axial force acts directly; no states.

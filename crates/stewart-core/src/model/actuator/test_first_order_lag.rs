@@ -7,7 +7,9 @@ use nalgebra::Vector6;
 
 use nalgebra::DMatrix;
 
-use super::{ActuatorModel, CommandKind, Drive, LinearBlock, Parameters, Table};
+use super::drive::Drive;
+use super::traits::{ActuatorModel, Parameters};
+use super::types::{CommandKind, LinearBlock, Table};
 use crate::error::{Error, Result};
 
 /// A first-order lag from the commanded to the applied leg force, time constant `τ` (s).
