@@ -5,7 +5,7 @@
 For each seed, a true platform is drawn around Case 2's (every joint coordinate and leg offset
 uniform ±0.5 mm) and measured with 10 µm / 10 µrad pose noise and 1 µm leg quantization at 30
 poses selected among 1,000 random reachable ones, at 30 random reachable ones and at 30 random
-ones in a ±30 mm / ±7° box (``stewart.calibration_report.study``). Printed per seed and as
+ones in a ±30 mm / ±7° box (``stewart.report.calibration.study``). Printed per seed and as
 medians: the joint error RMS against the truth, the held-out position residual (predicted minus
 measured, per coordinate, 100 other random poses) over the noise, the selected poses'
 condition number over the median of 30 random sets of 30 candidates, and, for the first seed,
@@ -25,7 +25,7 @@ import time
 from pathlib import Path
 
 from stewart import calibration as cal
-from stewart import calibration_report as cr
+from stewart.report import calibration as cr
 
 TARGETS = {
     "heldout_over_noise": 2.0,

@@ -21,6 +21,10 @@ Standard library only. What is counted, and how:
   at any depth (inside functions and `if TYPE_CHECKING:` too: a deferred import hides a cycle,
   it does not remove it), goes to the imported module, or to the package's `__init__.py` for a
   name imported from the package itself.
+- **Python layers**: the imports of the package graph above that go against ``PY_LAYERS``
+  (API → figures → report → cli, a layer above the API being the subpackage of its name): a
+  module importing from a layer above its own, or any module importing from the package's
+  front (`__init__.py`, `__main__.py`).
 - **Run options**: the definitions (a Rust function signature, struct, array or string, a
   `#[pyo3(signature = …)]`; a Python function signature, class body or literal) that name at
   least ``OPTION_QUORUM`` of the run options ``RUN_OPTIONS`` (the keyword options of
@@ -578,6 +582,38 @@ def by_module(graph: dict[str, set[str]], src: str) -> dict[str, set[str]]:
     return dict(out)
 
 
+# The Python package's layers, lowest first: a module imports only from its own layer and the
+# ones below it. A layer above the API is a subpackage of that name; every other module is the
+# API. The package's front (`__init__.py`, `__main__.py`) imports from any layer, and no module
+# imports from it.
+PY_LAYERS = ("api", "figures", "report", "cli")
+PY_FRONT = ("__init__.py", "__main__.py")
+
+
+def python_layer(package: str, file: str) -> str:
+    """The layer of a package file (``package`` as the file's path begins): one of
+    ``PY_LAYERS``, or ``"front"``."""
+    parts = Path(file).relative_to(package).parts
+    if len(parts) == 1 and parts[0] in PY_FRONT:
+        return "front"
+    return parts[0] if len(parts) > 1 and parts[0] in PY_LAYERS else "api"
+
+
+def layer_report(graph: dict[str, set[str]], package: str) -> dict[str, object]:
+    """The imports of ``graph`` (`python_edges`) against the direction of ``PY_LAYERS``, and
+    the files of each layer."""
+    against = []
+    files: dict[str, int] = defaultdict(int)
+    for file, targets in sorted(graph.items()):
+        layer = python_layer(package, file)
+        files[layer] += 1
+        for t in sorted(targets):
+            to = python_layer(package, t)
+            if to == "front" or (layer != "front" and PY_LAYERS.index(to) > PY_LAYERS.index(layer)):
+                against.append(f"{file} ({layer}) -> {t} ({to})")
+    return {"files": dict(files), "against": against}
+
+
 # --------------------------------------------------------------------------------------------
 # Run options, default literals, actuator sites, long functions, laws.
 
@@ -941,6 +977,7 @@ def measure(root: Path) -> dict[str, object]:
             "python": cycle_report(every),
             "python_module_level_only": cycle_report(top),
         },
+        "python_layers": layer_report(every, PACKAGE),
         "option_lists": option_lists(root),
         "default_literals": default_literals(root),
         "actuator_sites": actuator_sites(root),
@@ -963,6 +1000,15 @@ def report(m: dict[str, object]) -> str:
         )
         for comp in c["components"]:
             lines.append(f"    - {len(comp)} {unit}: {', '.join(comp)}")
+    layers = m["python_layers"]
+    assert isinstance(layers, dict)
+    count = ", ".join(f"{k} {v}" for k, v in layers["files"].items())
+    lines.append(
+        f"Python layers ({' -> '.join(PY_LAYERS)}; files: {count}): "
+        f"{len(layers['against'])} imports against the direction"
+    )
+    for a in layers["against"]:
+        lines.append(f"    - {a}")
     opts = m["option_lists"]
     assert isinstance(opts, list)
     files = sorted({str(o["file"]) for o in opts})

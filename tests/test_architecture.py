@@ -25,7 +25,7 @@ _spec.loader.exec_module(arch)
 # and grows what the cycles hold; removing an edge can split one cycle into two, and a new
 # module can join a cycle that is already there, so either alone passes. When the figures
 # fall, lower them here and in ARCHITECTURE.md's "Counts".
-CEILING = {"core": (0, 0), "core files": (0, 0), "binding": (0, 0), "python": (1, 8)}
+CEILING = {"core": (0, 0), "core files": (0, 0), "binding": (0, 0), "python": (0, 0)}
 
 
 @pytest.fixture(scope="module")
@@ -155,6 +155,42 @@ def test_a_deferred_import_still_closes_a_cycle(tmp_path):
     assert arch.cycle_report(every)["components"] == [sorted([x, y])]
     assert arch.cycle_report(top)["cycles"] == 0
     assert every[str(Path("pkg", "z.py"))] == {x}
+
+
+def test_the_python_api_imports_neither_the_figures_nor_the_report_nor_the_cli(graphs):
+    # Every import of the package, deferred ones included, goes down the layers: the API
+    # imports only the API, the figures the API, the report those two, the command line all
+    # three; nothing imports the package's front (`stewart/__init__.py`).
+    layers = arch.layer_report(graphs["python"], arch.PACKAGE)
+    assert layers["against"] == [], layers["against"]
+    files = layers["files"]
+    assert all(files.get(layer, 0) > 0 for layer in arch.PY_LAYERS), files
+
+
+def test_an_import_against_the_layers_is_found(tmp_path):
+    write(
+        tmp_path / "pkg",
+        {
+            "__init__.py": "from pkg.api import f\nimport pkg.figures.draw\n",
+            "__main__.py": "from pkg.cli.main import main\n",
+            "api.py": "def f():\n    from pkg.report import page\n    return page\n",
+            "figures/__init__.py": "",
+            "figures/draw.py": "from pkg import api\n",
+            "report/__init__.py": "",
+            "report/page.py": "from pkg.figures import draw\nfrom pkg.api import f\n",
+            "cli/__init__.py": "",
+            "cli/main.py": "from pkg.report import page\nfrom pkg import f\n",
+        },
+    )
+    every, _ = arch.python_edges(tmp_path / "pkg")
+    layers = arch.layer_report(every, "pkg")
+    assert layers["files"] == {"front": 2, "api": 1, "figures": 2, "report": 2, "cli": 2}
+    api, page = str(Path("pkg", "api.py")), str(Path("pkg", "report", "page.py"))
+    main, front = str(Path("pkg", "cli", "main.py")), str(Path("pkg", "__init__.py"))
+    assert layers["against"] == [
+        f"{api} (api) -> {page} (report)",
+        f"{main} (cli) -> {front} (front)",
+    ]
 
 
 # The run-option lists and the default literals when this test last moved (ARCHITECTURE.md,

@@ -393,7 +393,7 @@ def test_points_in_an_unknown_device_frame_fix_both_gauges() -> None:
 
 
 def test_the_study_scores_selected_poses_and_writes_its_section(tmp_path) -> None:
-    from stewart import calibration_report as cr
+    from stewart.report import calibration as cr
 
     s = cr.study(NOMINAL, candidates=150, heldout=20, rerun_case=False)
     lines = "\n".join(cr.section(s))

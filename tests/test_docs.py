@@ -57,7 +57,7 @@ def test_every_scenario_key_is_documented():
 
 def test_every_command_line_option_and_exit_code_is_documented():
     text = page("cli.md")
-    parser = stewart.cli._parser()
+    parser = stewart.cli.commands._parser()
     actions = list(parser._actions)
     for sub in parser._subparsers._group_actions[0].choices.values():  # type: ignore[union-attr]
         actions += sub._actions

@@ -14,6 +14,7 @@ import pytest
 import stewart
 from stewart import identification as idn
 from stewart.errors import InputError, ParameterError, UnobservableError
+from stewart.figures.identification import estimate_figure
 
 pytest.importorskip("scipy")
 
@@ -488,4 +489,4 @@ def test_cli_identify_of_an_adaptive_run_draws_its_estimates(tmp_path: Path) -> 
     assert "estimates.png" in (out / "fit.md").read_text()
     # A run without an adaptive law has no estimates to draw.
     fixed = stewart.simulate(truth, tr, stewart.Controller.slotine_li(26.7, 150.0), 0.2)
-    assert idn.estimate_figure(fixed, tmp_path / "none.png") is None
+    assert estimate_figure(fixed, tmp_path / "none.png") is None

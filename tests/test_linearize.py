@@ -360,7 +360,7 @@ def test_cli_writes_the_models(tmp_path):
 
 
 def test_report_section_lists_the_modes_and_stiffness():
-    from stewart import linearize_report as lr
+    from stewart.report import linearize as lr
     from stewart.scenarios import load_scenario
 
     analysis = lr.for_scenario(load_scenario("case2"))
@@ -491,7 +491,7 @@ def test_the_models_closed_loop_against_simulate_on_the_model(law):
 
 
 def test_stewart_linearize_scenario_uses_its_model(tmp_path):
-    from stewart import linearize_report as lr
+    from stewart.report import linearize as lr
     from stewart.scenarios import load_scenario
 
     path = tmp_path / "payload.toml"

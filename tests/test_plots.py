@@ -1,5 +1,5 @@
-"""Each figure of `stewart.plotting` is returned and written as a non-empty image; matplotlib
-stays optional."""
+"""Each figure of `stewart.figures.plotting` is returned and written as a non-empty image;
+matplotlib stays optional."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import sys
 
 import pytest
 
-from stewart import plotting
+from stewart.figures import plotting
 from stewart.scenarios import load_scenario
 
 pytest.importorskip("matplotlib")
@@ -90,7 +90,7 @@ def test_the_animation_is_written_when_a_writer_exists(run, tmp_path):
 
 def test_importing_plotting_does_not_import_matplotlib():
     code = (
-        "import sys, stewart.plotting, stewart.cli, stewart.report, stewart.scenarios; "
+        "import sys, stewart.figures.plotting, stewart.cli, stewart.report, stewart.scenarios; "
         "print('matplotlib' in sys.modules)"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)

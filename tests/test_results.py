@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import stewart
-from stewart import plotting
+from stewart.figures import plotting
 
 IDEAL = stewart.Platform.default().with_ideal_actuators()
 CASE2 = stewart.Trajectory.case2_printed()

@@ -260,7 +260,7 @@ def test_cli_sweep_draws_no_seed_scatter_labels_units_and_is_quiet_about_parquet
     tmp_path, capsys, monkeypatch
 ):
     from conftest import hold_scenario, write_text
-    from stewart import cli
+    from stewart.cli import commands as cli
     from stewart.sweep import key_label
 
     pytest.importorskip("matplotlib")

@@ -1,4 +1,4 @@
-"""The 3-D view (stewart.viewer, the extra ``viewer``): recordings written to .rrd files and
+"""The 3-D view (stewart.figures.viewer, the extra ``viewer``): recordings written to .rrd files and
 read back with rerun's own reader, entity by entity and value by value.
 
 Every socket read of the live HIL case is bounded by the client's timeout.
@@ -15,7 +15,8 @@ import numpy as np
 import pytest
 
 import stewart
-from stewart import hil, viewer
+from stewart import hil
+from stewart.figures import viewer
 
 rr = pytest.importorskip("rerun")
 from rerun.chunk import RrdReader  # noqa: E402

@@ -9,6 +9,7 @@ import pytest
 import stewart
 from stewart import workspace as ws
 from stewart.cli import main
+from stewart.report import workspace as report_ws
 from workspace_reference import LIMITS, Reference, segment_distance
 
 LIMITED = {
@@ -348,11 +349,11 @@ def test_report_section_places_case1_inside_and_a_far_target_outside():
 
     sc = load_scenario("case1")
     target = sc.trajectory.sample(sc.duration)[0]
-    lines, files = ws.report_section(sc.platform, target, "Case 1")
+    lines, files = report_ws.report_section(sc.platform, target, "Case 1")
     text = "\n".join(lines)
     assert "lies **inside**" in text and "leg 6 at 0.3025 m" in text and files == []
     far = sc.platform.home_pose + 1.5 * (target - sc.platform.home_pose)
-    text = "\n".join(ws.report_section(sc.platform, far, "far")[0])
+    text = "\n".join(report_ws.report_section(sc.platform, far, "far")[0])
     assert "lies **outside**" in text and "mm short" in text
 
 
@@ -418,9 +419,9 @@ def test_a_volume_whose_box_is_entirely_reachable_is_flagged_and_write_workspace
     v = ws.volume(p, "constant_orientation", home - 0.1, home + 0.1, samples=2000)
     assert v.saturated
     tight = ws.Extent(home - 0.1, home + 0.1, home - 0.1, home + 0.1)
-    monkeypatch.setattr(ws, "extent", lambda *a, **k: tight)
+    monkeypatch.setattr(report_ws, "extent", lambda *a, **k: tight)
     with pytest.raises(stewart.StewartError, match="entirely reachable"):
-        ws.write_workspace(p, tmp_path, figures=False)
+        report_ws.write_workspace(p, tmp_path, figures=False)
 
 
 def test_cli_workspace_on_a_platform_ten_times_the_default(tmp_path, capsys):

@@ -76,6 +76,11 @@ from stewart.sweep import sweep, sweep_stats
 # Scenarios (docs/scenarios.md): `stewart.scenarios.load_scenario` with `import stewart` alone.
 from stewart import scenarios  # noqa: E402
 
+# isort: split
+# The figures (stewart.figures) fill the table of drawings behind `SimulationResult.plot` and
+# `SimulationResult.to_rerun`; matplotlib and rerun are imported only when drawing.
+import stewart.figures  # noqa: E402, F401
+
 # `stewart.sweep` is the function; the module's names are its attributes too, so the
 # documented `stewart.sweep.uniform(lo, hi)` works beside `stewart.sweep(...)`.
 import sys as _sys  # noqa: E402  # isort: skip

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import json
 import zipfile
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -23,6 +23,13 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
     from stewart import _core
+#: The drawings of a result, by name: ``"plot"`` (``result, kind, ax=…, **kwargs`` → a
+#: matplotlib ``Figure``) and ``"rerun"`` (``result, platform, path=…, **kwargs`` → a
+#: ``rerun.RecordingStream``), behind :meth:`SimulationResult.plot` and
+#: :meth:`SimulationResult.to_rerun`. The figures (:mod:`stewart.figures`) sit above the API
+#: and fill it when imported, which ``import stewart`` does: the API imports none of them.
+DRAWINGS: dict[str, Callable[..., Any]] = {}
+
 #: The summary metrics every result carries (``result.summary``), computed in Rust over every
 #: tick whatever is recorded: name -> (unit, description). Error metrics cover the summary
 #: window (default: the whole run) and are NaN when no tick fell in it.
@@ -191,31 +198,13 @@ class SimulationResult:
 
     def plot(self, kind: str = "tracking_errors", *, ax: Any = None, **kwargs: Any) -> Figure:
         """A figure of the run (needs matplotlib), returned as a ``Figure`` (a notebook shows
-        it). ``kind`` names a function of :mod:`stewart.plotting`: ``"leg_lengths"``,
+        it). ``kind`` names a function of :mod:`stewart.figures.plotting`: ``"leg_lengths"``,
         ``"leg_speeds"``, ``"tracking_errors"`` (default), ``"actuator_forces"``,
         ``"lyapunov_energy"`` or ``"platform_drawing"`` (drawn on the platform saved in the
         metadata). ``ax`` and the other keywords (``path``, ``title``, ...) go to that function.
         """
-        from stewart import plotting
-
-        kinds = {
-            "leg_lengths": plotting.leg_lengths,
-            "leg_speeds": plotting.leg_speeds,
-            "tracking_errors": plotting.tracking_errors,
-            "actuator_forces": plotting.actuator_forces,
-            "lyapunov_energy": plotting.lyapunov_energy,
-        }
-        if kind == "platform_drawing":
-            from stewart import Platform
-
-            if "platform" not in self.metadata:
-                raise ValueError("this result's metadata has no platform to draw")
-            platform = Platform.from_dict(self.metadata["platform"])
-            return plotting.platform_drawing(self, platform, ax=ax, **kwargs)
-        if kind not in kinds:
-            names = ", ".join(repr(k) for k in [*kinds, "platform_drawing"])
-            raise ValueError(f"unknown plot kind {kind!r}; expected one of {names}")
-        return kinds[kind](self, ax=ax, **kwargs)
+        figure: Figure = DRAWINGS["plot"](self, kind, ax=ax, **kwargs)
+        return figure
 
     def to_rerun(
         self, path: str | Path | None = None, *, platform: Any = None, **kwargs: Any
@@ -223,10 +212,9 @@ class SimulationResult:
         """The run as a rerun recording (needs the extra ``viewer``): written to ``path`` (an
         ``.rrd``), or shown with ``spawn=True``; returns the ``rerun.RecordingStream``. The
         platform, legs coloured by their margin to the stroke, and the 1 kHz signals on one
-        timeline: :func:`stewart.viewer.log_result` (docs/viewer.md) takes the keywords."""
-        from stewart.viewer import log_result
-
-        return log_result(self, platform, path=path, **kwargs)
+        timeline: :func:`stewart.figures.viewer.log_result` (docs/viewer.md) takes the
+        keywords."""
+        return DRAWINGS["rerun"](self, platform, path=path, **kwargs)
 
     def to_dataframe(self) -> Any:
         """The per-tick arrays as a pandas DataFrame (needs pandas), one column per component."""
@@ -367,7 +355,7 @@ def run_metadata(
     integrator: str = "rk4",
 ) -> dict[str, Any]:
     """What a result saves about its run (see :class:`SimulationResult`), as plain JSON."""
-    from stewart import __version__
+    from stewart._core import __version__
 
     meta: dict[str, Any] = {
         "stewart_version": __version__,
@@ -387,7 +375,7 @@ def run_metadata(
         "duration": None if duration is None else float(duration),
     }
     if sensors is None:
-        from stewart import Sensors
+        from stewart._core import Sensors
 
         sensors = Sensors()
     meta["sensors"] = {
@@ -446,7 +434,8 @@ class Recorder:
     ) -> None:
         """Records the tick of ``measurement`` (the plant's current tick) and the ``command``
         about to be applied (N, or A or V for the plant's command kind)."""
-        from stewart import InputError, JointReference
+        from stewart._core import JointReference
+        from stewart.errors import InputError
 
         plant = self.plant
         t = measurement.time

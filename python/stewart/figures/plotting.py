@@ -319,7 +319,7 @@ def lyapunov_energy(
 
 
 def _rotation(pose: np.ndarray) -> np.ndarray:
-    from stewart import rotation_matrix
+    from stewart._core import rotation_matrix
 
     return np.asarray(rotation_matrix(np.asarray(pose[3:6], dtype=float)))
 
@@ -473,3 +473,26 @@ def animation(
             label.set_text(f"{heading}\nt = {t[idx[k]]:.2f} s")
             writer_obj.grab_frame()
     return path
+
+
+def plot_result(result: SimulationResult, kind: str, *, ax: Any = None, **kwargs: Any) -> Figure:
+    """:meth:`SimulationResult.plot`: the figure function named ``kind`` drawn for ``result``
+    (``"platform_drawing"`` on the platform saved in its metadata)."""
+    kinds = {
+        "leg_lengths": leg_lengths,
+        "leg_speeds": leg_speeds,
+        "tracking_errors": tracking_errors,
+        "actuator_forces": actuator_forces,
+        "lyapunov_energy": lyapunov_energy,
+    }
+    if kind == "platform_drawing":
+        from stewart._core import Platform
+
+        if "platform" not in result.metadata:
+            raise ValueError("this result's metadata has no platform to draw")
+        platform = Platform.from_dict(result.metadata["platform"])
+        return platform_drawing(result, platform, ax=ax, **kwargs)
+    if kind not in kinds:
+        names = ", ".join(repr(k) for k in [*kinds, "platform_drawing"])
+        raise ValueError(f"unknown plot kind {kind!r}; expected one of {names}")
+    return kinds[kind](result, ax=ax, **kwargs)

@@ -107,7 +107,7 @@ def bode_figure(
 ) -> Path:
     """Bode magnitude and phase of the (output, input) pairs of each model: ``curves`` is a
     list of (label prefix, model, pairs, linestyle)."""
-    from stewart.plotting import _COLORS, _figure, _save
+    from stewart.figures.plotting import _COLORS, _figure, _save
 
     w = 2 * np.pi * np.logspace(-1, 2.7, 400) if omega is None else omega
     fig = _figure(9, 6.5)

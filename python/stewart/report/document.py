@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from stewart import __version__
+from stewart._core import __version__
 from stewart._progress import Progress
 from stewart.results import SimulationResult
 from stewart.scenarios import Check, Scenario, load_scenario, settling_time
@@ -170,9 +170,9 @@ def compare(runs: dict[str, Run]) -> dict[str, Any]:
             out["speeds"]["kane_max"] = np.abs(runs["case2_kane"].result.arrays["qd_desired"]).max(
                 axis=0
             )
-    # Linearization (stewart.linearize_report): the Case 2 platform and controller at home.
+    # Linearization (stewart.report.linearize): the Case 2 platform and controller at home.
     if "case2" in runs:
-        from stewart import linearize_report as lr
+        from stewart.report import linearize as lr
 
         out["linearization"] = lr.for_scenario(runs["case2"].scenario)
     return out
@@ -489,9 +489,9 @@ def render(
                 add("")
                 add(f"*{caption}*")
                 add("")
-    # Linearization (stewart.linearize_report).
+    # Linearization (stewart.report.linearize).
     if "linearization" in numbers:
-        from stewart import linearize_report as lr
+        from stewart.report import linearize as lr
 
         lines.extend(lr.markdown(numbers["linearization"]))
     add("## Reproduce")
@@ -510,7 +510,7 @@ def render(
 
 def _figure_plan(runs: dict[str, Run]) -> list[tuple[str, str, str, Callable[[Path], object]]]:
     """(section, caption, file name, writer) for each figure of the report."""
-    from stewart import plotting as pl
+    from stewart.figures import plotting as pl
 
     claim = {"claimed": PAPER["leg_speeds"], "claimed_time": PAPER["leg_speed_time"]}
     plan: list[tuple[str, str, str, Callable[[Path], object]]] = []
@@ -638,9 +638,9 @@ def _figure_plan(runs: dict[str, Run]) -> list[tuple[str, str, str, Callable[[Pa
             "case2_error_comparison.png",
             lambda p: pl.error_comparison(group, p, reference_lines=lines),
         )
-    # Linearization (stewart.linearize_report).
+    # Linearization (stewart.report.linearize).
     if "case2" in runs:
-        from stewart import linearize_report as lr
+        from stewart.report import linearize as lr
 
         sc2 = runs["case2"].scenario
         for caption, fname, job in lr.figure_jobs(lr.for_scenario(sc2), sc2.platform):
@@ -681,7 +681,7 @@ def write_report(
             can_plot = False
     writer = None
     if can_plot and animation:
-        from stewart.plotting import animation_writer
+        from stewart.figures.plotting import animation_writer
 
         writer = animation_writer()
         if writer is None:
@@ -706,7 +706,7 @@ def write_report(
                 figure_index.setdefault(section, []).append((caption, f"figures/{path.name}"))
                 bar.advance()
             if writer and "case2" in runs:
-                from stewart import plotting as pl
+                from stewart.figures import plotting as pl
 
                 bar.start("case2 animation")
                 path = pl.animation(
@@ -751,14 +751,14 @@ def write_report(
                     "",
                 ]
         bar.advance()
-        # Kinematic calibration (stewart.calibration_report): the robustness case "base joints
+        # Kinematic calibration (stewart.report.calibration): the robustness case "base joints
         # ±0.5 mm" rerun with a calibrated model; needs scipy (the calibration extra).
         try:
             import scipy.optimize  # noqa: F401
         except ImportError:
             notice("calibration section skipped: scipy is not installed")
         else:
-            from stewart import calibration_report
+            from stewart.report import calibration as calibration_report
 
             bar.total += 1
             bar.start("calibration")
@@ -777,7 +777,7 @@ def write_report(
         text = text.replace("## Reproduce", "\n".join(robust) + "\n## Reproduce", 1)
         # Workspace of the default platform, with Case 1's set point in it.
         if "case1" in runs:
-            from stewart.workspace import report_section
+            from stewart.report.workspace import report_section
 
             sc1 = runs["case1"].scenario
             ws_lines, ws_files = report_section(
@@ -791,7 +791,7 @@ def write_report(
             text = text.replace("## Reproduce", "\n".join(ws_lines) + "\n## Reproduce", 1)
         # Identification of the payload, legs, drive and friction (stewart.identification).
         try:
-            from stewart.identification import report_section as identification_section
+            from stewart.report.identification import report_section as identification_section
 
             id_lines, id_files = identification_section(out / "figures" if can_plot else None)
             written += id_files
@@ -801,8 +801,8 @@ def write_report(
                 "identification skipped: scipy is not installed "
                 "(pip install 'stewart[identification]')"
             )
-        # Motion cueing (stewart.cueing_report): the test set through the plant, scored.
-        from stewart.cueing_report import report_section as cueing_section
+        # Motion cueing (stewart.report.cueing): the test set through the plant, scored.
+        from stewart.report.cueing import report_section as cueing_section
 
         cue_lines, cue_files = cueing_section(out / "figures" if can_plot else None)
         written += cue_files

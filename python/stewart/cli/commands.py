@@ -27,7 +27,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from stewart import __version__
+from stewart._core import __version__
 from stewart.errors import (
     ParameterError,
     SimulationError,
@@ -98,10 +98,10 @@ def _parser() -> argparse.ArgumentParser:
     work.add_argument("--kappa-max", type=float, default=None, help="conditioning limit")
     work.add_argument("--no-figures", action="store_true", help="write the travel table only")
     # Hardware-in-the-loop serving (stewart.hil).
-    from stewart.hil import add_serve_parser
+    from stewart.cli.serve import add_serve_parser
 
     add_serve_parser(sub)
-    # Linearization (stewart.linearize_report).
+    # Linearization (stewart.report.linearize).
     lin = sub.add_parser(
         "linearize", help="linearize a scenario's platform and controller at a pose"
     )
@@ -116,12 +116,12 @@ def _parser() -> argparse.ArgumentParser:
     )
     lin.add_argument("--no-figures", action="store_true", help="write no figures")
     _sweep_parser(sub)
-    # Kinematic calibration (stewart.calibration_report).
-    from stewart.calibration_report import add_calibrate_parser
+    # Kinematic calibration (stewart.report.calibration).
+    from stewart.cli.calibrate import add_calibrate_parser
 
     add_calibrate_parser(sub)
-    # Motion cueing (stewart.cueing_report).
-    from stewart.cueing_report import add_cue_parser
+    # Motion cueing (stewart.report.cueing).
+    from stewart.cli.cue import add_cue_parser
 
     add_cue_parser(sub)
     ident = sub.add_parser(
@@ -183,7 +183,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "workspace":
             return _workspace(args)
         if args.command == "serve":
-            from stewart.hil import serve_command
+            from stewart.cli.serve import serve_command
 
             return serve_command(args)
         if args.command == "linearize":
@@ -191,15 +191,15 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "sweep":
             return _sweep(args)
         if args.command == "calibrate":
-            from stewart.calibration_report import calibrate_command
+            from stewart.cli.calibrate import calibrate_command
 
             return calibrate_command(args)
         if args.command == "identify":
-            from stewart.identification import identify_command
+            from stewart.cli.identify import identify_command
 
             return identify_command(args)
         if args.command == "cue":
-            from stewart.cueing_report import cue_command
+            from stewart.cli.cue import cue_command
 
             return cue_command(args)
     except SimulationError as exc:
@@ -263,7 +263,7 @@ def _run(args: argparse.Namespace) -> int:
         if args.plot or args.animate:
             written += _plots(scenario, result, out, bar, args.plot, args.animate)
         if args.rerun is not None:
-            from stewart.viewer import log_result
+            from stewart.figures.viewer import log_result
 
             args.rerun.parent.mkdir(parents=True, exist_ok=True)
             log_result(result, scenario.platform, path=args.rerun).disconnect()
@@ -291,7 +291,7 @@ def _plots(
     plot: bool,
     animate: bool,
 ) -> list[Path]:
-    from stewart import plotting as pl
+    from stewart.figures import plotting as pl
 
     written: list[Path] = []
     if plot:
@@ -319,7 +319,7 @@ def _plots(
 
 
 def _report(args: argparse.Namespace) -> int:
-    from stewart.report import write_report
+    from stewart.report.document import write_report
 
     t0 = time.perf_counter()
     report = write_report(
@@ -341,8 +341,8 @@ def _report(args: argparse.Namespace) -> int:
 
 
 def _workspace(args: argparse.Namespace) -> int:
+    from stewart.report.workspace import write_workspace
     from stewart.scenarios import load_target
-    from stewart.workspace import write_workspace
 
     platform, name, scenario = load_target(args.target)
     kappa_max = args.kappa_max
@@ -379,7 +379,7 @@ def _workspace(args: argparse.Namespace) -> int:
 def _linearize(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from stewart import linearize_report as lr
+    from stewart.report import linearize as lr
     from stewart.scenarios import load_scenario
 
     scenario = load_scenario(args.scenario)
