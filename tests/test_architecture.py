@@ -199,11 +199,11 @@ def test_an_import_against_the_layers_is_found(tmp_path):
 # `RunOptions` (which tests/test_run_options.py checks against `RunOptions.fields()`).
 OPTION_LISTS = 3
 LITERALS = {
-    "KAPPA_MAX": 12,
-    "CONTROL_RATE": 4,
+    "KAPPA_MAX": 0,
+    "CONTROL_RATE": 0,
     "KAPPA_CHECK_EVERY": 0,
-    "FK_TOLERANCE": 2,
-    "FK_MAX_ITERATIONS": 2,
+    "FK_TOLERANCE": 0,
+    "FK_MAX_ITERATIONS": 0,
 }
 
 

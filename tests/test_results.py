@@ -167,14 +167,16 @@ def test_a_plant_gives_back_its_disturbance_and_sensors():
 
 
 def test_no_signature_shows_an_unreadable_default():
-    """help() and inspect show every default as a value (never `...`), and the literal written
-    for a named core default is that default."""
+    """help() and inspect show every default as a value (never `...`), and a named core
+    default is never a copied literal: its parameter shows `None` and its docstring names
+    the constant (`stewart.DEFAULT_KAPPA_MAX`, ...)."""
     named = {
-        "kappa_max": stewart._core.DEFAULT_KAPPA_MAX,
-        "control_rate": stewart._core.DEFAULT_CONTROL_RATE,
-        "kappa_check_every": stewart._core.DEFAULT_KAPPA_CHECK_EVERY,
-        "tolerance": stewart._core.DEFAULT_FK_TOLERANCE,
-        "max_iterations": stewart._core.DEFAULT_FK_MAX_ITERATIONS,
+        "kappa_max": "DEFAULT_KAPPA_MAX",
+        "control_rate": "DEFAULT_CONTROL_RATE",
+        "rate": "DEFAULT_CONTROL_RATE",
+        "kappa_check_every": "DEFAULT_KAPPA_CHECK_EVERY",
+        "tolerance": "DEFAULT_FK_TOLERANCE",
+        "max_iterations": "DEFAULT_FK_MAX_ITERATIONS",
     }
     callables = [getattr(stewart._core, n) for n in ("simulate", "rotation_matrix")]
     for cls in (
@@ -185,6 +187,8 @@ def test_no_signature_shows_an_unreadable_default():
         stewart.Measurement,
         stewart.Disturbance,
         stewart.Sensors,
+        stewart.PlantVector,
+        stewart.TaskVector,
     ):
         callables.append(cls)
         callables += [v for k, v in vars(cls).items() if callable(v) and not k.startswith("_")]
@@ -197,14 +201,45 @@ def test_no_signature_shows_an_unreadable_default():
         for p in sig.parameters.values():
             assert p.default is not Ellipsis, (fn, p.name)
             if p.name in named and p.default is not inspect.Parameter.empty:
-                assert p.default == named[p.name], (fn, p.name)
+                assert p.default is None, (fn, p.name, p.default)
+                doc = getattr(fn, "__func__", fn).__doc__ or ""  # a staticmethod's own
+                assert named[p.name] in doc, (fn, p.name)
                 checked += 1
     # The run options' defaults (simulate, Case, Plant and the HIL server read them).
     defaults = stewart.RunOptions()
     for name in sorted(named.keys() & set(stewart.RunOptions.fields())):
-        assert getattr(defaults, name) == named[name], name
+        assert getattr(defaults, name) == getattr(stewart, named[name]), name
         checked += 1
     assert checked >= 10
+
+
+def test_a_default_shown_as_none_is_the_named_constant():
+    """`None` for a named default gives what the constant gives, bit for bit."""
+    d = stewart
+    q = IDEAL.inverse_kinematics(POSE)
+    np.testing.assert_array_equal(
+        IDEAL.forward_kinematics(q)[0],
+        IDEAL.forward_kinematics(
+            q,
+            tolerance=d.DEFAULT_FK_TOLERANCE,
+            max_iterations=d.DEFAULT_FK_MAX_ITERATIONS,
+            kappa_max=d.DEFAULT_KAPPA_MAX,
+        )[0],
+    )
+    np.testing.assert_array_equal(
+        IDEAL.check_pose(POSE), IDEAL.check_pose(POSE, kappa_max=d.DEFAULT_KAPPA_MAX)
+    )
+    poses = np.stack([HOME, POSE])
+    a, b = IDEAL.check_poses(poses), IDEAL.check_poses(poses, kappa_max=d.DEFAULT_KAPPA_MAX)
+    np.testing.assert_array_equal(a.kappa_margin, b.kappa_margin)
+    short = stewart.Trajectory.ramp_sine(HOME, np.zeros(6), [0, 0, 0.005, 0, 0, 0])
+    a = IDEAL.check_trajectory(short, 0.1)
+    b = IDEAL.check_trajectory(short, 0.1, d.DEFAULT_CONTROL_RATE, d.DEFAULT_KAPPA_MAX)
+    assert (a.ticks, a.min_relative_margin) == (b.ticks, b.min_relative_margin)
+    f = stewart.Trajectory.from_function(lambda t: HOME, 0.01)
+    g = stewart.Trajectory.from_function(lambda t: HOME, 0.01, d.DEFAULT_CONTROL_RATE)
+    t = np.linspace(0.0, 0.01, 7)
+    np.testing.assert_array_equal(f.sample(t)[0], g.sample(t)[0])
 
 
 @pytest.mark.parametrize("content", [b"", b"PK\x03\x04 truncated", b"not an archive"])

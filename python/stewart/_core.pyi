@@ -267,21 +267,22 @@ class Platform:
         self,
         lengths: ArrayLike,
         guess: ArrayLike | None = None,
-        tolerance: float = 1e-12,
-        max_iterations: int = 20,
-        kappa_max: float = ...,
+        tolerance: float | None = None,
+        max_iterations: int | None = None,
+        kappa_max: float | None = None,
         raise_on_failure: bool = True,
     ) -> tuple[_Array, bool, int, float]:
         """Newton–Raphson on SE(3): ``(pose, converged, iterations, residual)``.
 
         With ``raise_on_failure`` a failure raises ``ConvergenceError``; ``guess`` defaults to
-        the home pose.
+        the home pose; ``None`` is ``DEFAULT_FK_TOLERANCE``, ``DEFAULT_FK_MAX_ITERATIONS``,
+        ``DEFAULT_KAPPA_MAX``.
         """
     def condition_number(self, pose: ArrayLike) -> float:
         """Scaled condition number ``κ = cond₂(J D)``, ``D = diag(1, 1, 1, 1/ℓ, 1/ℓ, 1/ℓ)``."""
     def stroke_violations(self, lengths: ArrayLike) -> list[tuple[int, float, float]]:
         """Legs outside the stroke as ``(leg, length, excess)``, legs numbered 1 to 6."""
-    def check_pose(self, pose: ArrayLike, kappa_max: float = ...) -> _Array:
+    def check_pose(self, pose: ArrayLike, kappa_max: float | None = None) -> _Array:
         """Leg lengths at a reachable, non-singular pose; raises ``UnreachablePoseError`` or
         ``SingularityError`` otherwise."""
 
@@ -289,7 +290,7 @@ class Platform:
     def check_poses(
         self,
         poses: ArrayLike,
-        kappa_max: float = ...,
+        kappa_max: float | None = None,
         threads: int | None = None,
         max_memory: int = 2147483648,
     ) -> Any:
@@ -299,8 +300,8 @@ class Platform:
         self,
         trajectory: Trajectory,
         duration: float,
-        rate: float = ...,
-        kappa_max: float = ...,
+        rate: float | None = None,
+        kappa_max: float | None = None,
     ) -> Any:
         """The first crossing of any limit along a trajectory: a
         ``stewart.workspace.TrajectoryCheck``."""
@@ -316,7 +317,7 @@ class Platform:
         twist: ArrayLike,
         leg_forces: ArrayLike,
         check: bool = True,
-        kappa_max: float = ...,
+        kappa_max: float | None = None,
     ) -> _Array:
         """Platform acceleration ``[v̇; ẇ]`` (base frame) under axial leg forces (N).
 
@@ -329,7 +330,7 @@ class Platform:
         twist: ArrayLike,
         accel: ArrayLike,
         check: bool = True,
-        kappa_max: float = ...,
+        kappa_max: float | None = None,
     ) -> _Array:
         """Leg forces (N) that give the acceleration ``[v̇; ẇ]`` at this pose and twist.
 
@@ -422,7 +423,9 @@ class Trajectory:
     def sequence(segments: Sequence[Trajectory], switch_times: ArrayLike) -> Trajectory:
         """``segments[k]`` from ``switch_times[k-1]`` on; the pose must be continuous."""
     @staticmethod
-    def from_function(f: Callable[[float], Any], duration: float, rate: float = ...) -> Trajectory:
+    def from_function(
+        f: Callable[[float], Any], duration: float, rate: float | None = None
+    ) -> Trajectory:
         """``f(t)`` sampled once on the tick grid: a pose, ``(pose, rate)`` or
         ``(pose, rate, accel)``, interpolated by a natural, cubic or quintic spline."""
     @staticmethod
@@ -769,7 +772,7 @@ class PlantVector:
         controller: Controller | None = None,
         trajectory: Trajectory | Sequence[Trajectory] | None = None,
         command: str = "force",
-        control_rate: float = ...,
+        control_rate: float | None = None,
         substeps: int | None = None,
         sensors: Sensors | Sequence[Sensors] | None = None,
         disturbance: Disturbance | None = None,
@@ -835,7 +838,7 @@ class TaskVector:
         action_scale: ArrayLike | None = ...,
         horizon: int = 1000,
         command: str = "force",
-        control_rate: float = ...,
+        control_rate: float | None = None,
         substeps: int | None = None,
         sensors: Sensors | Sequence[Sensors] | None = None,
         disturbance: Disturbance | None = None,
@@ -937,7 +940,7 @@ def simulate(
 def workspace_grid(
     platform: Platform,
     axes: list[tuple[float, float, int]],
-    kappa_max: float = ...,
+    kappa_max: float | None = None,
     threads: int | None = None,
     max_memory: int = 2147483648,
 ) -> _Array: ...
@@ -945,7 +948,7 @@ def workspace_dexterous(
     platform: Platform,
     axes: list[tuple[float, float, int]],
     orientations: ArrayLike,
-    kappa_max: float = ...,
+    kappa_max: float | None = None,
     threads: int | None = None,
     max_memory: int = 2147483648,
 ) -> _Array: ...
@@ -957,7 +960,7 @@ def workspace_volume(
     fixed: ArrayLike,
     samples: int,
     seed: int = 0,
-    kappa_max: float = ...,
+    kappa_max: float | None = None,
     threads: int | None = None,
 ) -> tuple[float, float, int, int]: ...
 def workspace_boundaries(
@@ -967,7 +970,7 @@ def workspace_boundaries(
     t_max: float,
     step: float,
     tol: float,
-    kappa_max: float = ...,
+    kappa_max: float | None = None,
     threads: int | None = None,
 ) -> tuple[_Array, _Array]: ...
 def workspace_travel(
@@ -978,7 +981,7 @@ def workspace_travel(
     step_position: float = 0.001,
     step_angle: float = ...,
     tol: float = 1e-9,
-    kappa_max: float = ...,
+    kappa_max: float | None = None,
 ) -> tuple[_Array, _Array]: ...
 def workspace_combined(
     platform: Platform,
@@ -986,7 +989,7 @@ def workspace_combined(
     negative: ArrayLike,
     positive: ArrayLike,
     tol: float = 1e-6,
-    kappa_max: float = ...,
+    kappa_max: float | None = None,
 ) -> float: ...
 
 # Hardware-in-the-loop server (see stewart.hil, which wraps these).

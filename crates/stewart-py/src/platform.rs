@@ -752,10 +752,12 @@ impl PyPlatform {
     /// Forward kinematics by Newton–Raphson on SE(3) (docs/equations.md §1.5).
     ///
     /// Returns `(pose, converged, iterations, residual)`; with `raise_on_failure` (default)
-    /// a failure raises `ConvergenceError` instead. `guess` defaults to the home pose.
+    /// a failure raises `ConvergenceError` instead. `guess` defaults to the home pose; `None`
+    /// is `stewart.DEFAULT_FK_TOLERANCE` for `tolerance`, `stewart.DEFAULT_FK_MAX_ITERATIONS`
+    /// for `max_iterations` and `stewart.DEFAULT_KAPPA_MAX` for `kappa_max`.
     #[pyo3(
         signature = (lengths, guess=None, tolerance=None, max_iterations=None, kappa_max=None, raise_on_failure=None),
-        text_signature = "(self, lengths, guess=None, tolerance=1e-12, max_iterations=20, kappa_max=1000.0, raise_on_failure=True)"
+        text_signature = "(self, lengths, guess=None, tolerance=None, max_iterations=None, kappa_max=None, raise_on_failure=True)"
     )]
     #[allow(clippy::too_many_arguments)]
     fn forward_kinematics<'py>(
@@ -822,10 +824,11 @@ impl PyPlatform {
     }
 
     /// Refuses a pose outside the stroke (`UnreachablePoseError`) or beyond `kappa_max`
-    /// (`SingularityError`); returns the leg lengths otherwise.
+    /// (`SingularityError`); returns the leg lengths otherwise. `kappa_max=None` is
+    /// `stewart.DEFAULT_KAPPA_MAX`.
     #[pyo3(
         signature = (pose, kappa_max=None),
-        text_signature = "(self, pose, kappa_max=1000.0)"
+        text_signature = "(self, pose, kappa_max=None)"
     )]
     fn check_pose<'py>(
         &self,
@@ -848,12 +851,13 @@ impl PyPlatform {
     /// a `stewart.workspace.PoseChecks` of named arrays (margins per leg, clearance and its
     /// pair, κ, the binding limit, reachable). `threads` bounds the worker threads (default:
     /// all cores); a result above `max_memory` bytes is refused with the size it needs.
-    #[pyo3(signature = (poses, kappa_max=1e3, threads=None, max_memory=2147483648))]
+    /// `kappa_max=None` is `stewart.DEFAULT_KAPPA_MAX`.
+    #[pyo3(signature = (poses, kappa_max=None, threads=None, max_memory=2147483648))]
     fn check_poses<'py>(
         &self,
         py: Python<'py>,
         poses: &Bound<'py, PyAny>,
-        kappa_max: f64,
+        kappa_max: Option<f64>,
         threads: Option<usize>,
         max_memory: usize,
     ) -> PyResult<Bound<'py, PyAny>> {
@@ -862,15 +866,16 @@ impl PyPlatform {
 
     /// Checks every limit along `trajectory` at `rate` Hz over `[0, duration]` and refines the
     /// first crossing by bisection: a `stewart.workspace.TrajectoryCheck` (`ok`, `time`, `limit`,
-    /// `leg`, `pair`, margin and pose).
-    #[pyo3(signature = (trajectory, duration, rate=1000.0, kappa_max=1e3))]
+    /// `leg`, `pair`, margin and pose). `rate=None` is `stewart.DEFAULT_CONTROL_RATE`,
+    /// `kappa_max=None` `stewart.DEFAULT_KAPPA_MAX`.
+    #[pyo3(signature = (trajectory, duration, rate=None, kappa_max=None))]
     fn check_trajectory<'py>(
         &self,
         py: Python<'py>,
         trajectory: &crate::classes::PyTrajectory,
         duration: f64,
-        rate: f64,
-        kappa_max: f64,
+        rate: Option<f64>,
+        kappa_max: Option<f64>,
     ) -> PyResult<Bound<'py, PyAny>> {
         crate::workspace::check_trajectory(py, self, trajectory, duration, rate, kappa_max)
     }
@@ -900,10 +905,11 @@ impl PyPlatform {
     /// (`end_stop_forces`).
     ///
     /// With `check` (default) a pose outside the stroke raises `UnreachablePoseError` and one
-    /// whose scaled condition number exceeds `kappa_max` raises `SingularityError`.
+    /// whose scaled condition number exceeds `kappa_max` (`None`: `stewart.DEFAULT_KAPPA_MAX`)
+    /// raises `SingularityError`.
     #[pyo3(
         signature = (pose, twist, leg_forces, check=None, kappa_max=None),
-        text_signature = "(self, pose, twist, leg_forces, check=True, kappa_max=1000.0)"
+        text_signature = "(self, pose, twist, leg_forces, check=True, kappa_max=None)"
     )]
     fn forward_dynamics<'py>(
         &self,
@@ -934,10 +940,11 @@ impl PyPlatform {
     /// Leg forces (N) that give the acceleration `[v̇; ẇ]` at this pose and twist,
     /// `u = J⁻ᵀ (M_x ṫ + h_x + g_x) + c_v q̇`: it includes the viscous friction `c_v q̇`, so it
     /// inverts `forward_dynamics` exactly, and, like it, leaves out rotor inertia, dry friction
-    /// and end stops. `check` and `kappa_max` as in `forward_dynamics`.
+    /// and end stops. `check` and `kappa_max` (`None`: `stewart.DEFAULT_KAPPA_MAX`) as in
+    /// `forward_dynamics`.
     #[pyo3(
         signature = (pose, twist, accel, check=None, kappa_max=None),
-        text_signature = "(self, pose, twist, accel, check=True, kappa_max=1000.0)"
+        text_signature = "(self, pose, twist, accel, check=True, kappa_max=None)"
     )]
     fn inverse_dynamics<'py>(
         &self,

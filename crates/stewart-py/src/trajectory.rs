@@ -257,11 +257,9 @@ impl PyTrajectory {
     /// a pose (6,) — interpolated by a natural cubic spline — or `(pose, rate)` or
     /// `(pose, rate, accel)` — interpolated by a cubic or quintic Hermite spline. Between the
     /// ticks and for the derivatives the spline is used; `f` is never called during a run.
+    /// `rate=None` is `stewart.DEFAULT_CONTROL_RATE`.
     #[staticmethod]
-    #[pyo3(
-        signature = (f, duration, rate=None),
-        text_signature = "(f, duration, rate=1000.0)"
-    )]
+    #[pyo3(signature = (f, duration, rate=None))]
     fn from_function(
         py: Python<'_>,
         f: &Bound<'_, PyAny>,

@@ -287,7 +287,8 @@ fn opt_rows(obj: Option<&Bound<'_, PyAny>>, name: &str, k: usize) -> PyResult<Op
 /// the commands of `step` are added to its command (a residual). The outputs are NumPy arrays
 /// the vector owns and overwrites at every `reset` and `step`: `q`, `qd`, `current`, `pose`,
 /// `twist` `(N, 6)`, `time` `(N,)` and `status` `(N,)` (`uint8`: 0 running, else why the
-/// plant stopped; `status_name` names them).
+/// plant stopped; `status_name` names them). `control_rate=None` is
+/// `stewart.DEFAULT_CONTROL_RATE`.
 #[pyclass(name = "PlantVector", module = "stewart._core")]
 pub struct PyPlantVector {
     inner: PlantVector,
@@ -300,7 +301,7 @@ impl PyPlantVector {
     #[new]
     #[pyo3(
         signature = (platforms, n=None, *, controller=None, trajectory=None, command=None, control_rate=None, substeps=None, sensors=None, disturbance=None, threads=None),
-        text_signature = "(platforms, n=None, *, controller=None, trajectory=None, command='force', control_rate=1000.0, substeps=None, sensors=None, disturbance=None, threads=0)"
+        text_signature = "(platforms, n=None, *, controller=None, trajectory=None, command='force', control_rate=None, substeps=None, sensors=None, disturbance=None, threads=0)"
     )]
     #[allow(clippy::too_many_arguments)]
     fn new(
@@ -483,7 +484,7 @@ impl PyPlantVector {
 /// A learning task on a vector of plants (docs/learning.md): episodes drawn from per-plant
 /// seeds, actions in `[-1, 1]` scaled to leg forces (a residual on `controller`), observation
 /// `(N, 24)` and reward `(N,)` computed in Rust, `terminated` on an event, `truncated` at the
-/// horizon, and the next-step autoreset.
+/// horizon, and the next-step autoreset. `control_rate=None` is `stewart.DEFAULT_CONTROL_RATE`.
 #[pyclass(name = "TaskVector", module = "stewart._core")]
 pub struct PyTaskVector {
     inner: TaskVector,
@@ -662,7 +663,7 @@ impl PyTaskVector {
     #[new]
     #[pyo3(
         signature = (platforms, n=None, *, task="track_case2", controller=None, reference=None, randomization=None, reward=None, action_scale=None, horizon=None, command=None, control_rate=None, substeps=None, sensors=None, disturbance=None, threads=None),
-        text_signature = "(platforms, n=None, *, task='track_case2', controller=None, reference=None, randomization=None, reward=None, action_scale=50.0, horizon=1000, command='force', control_rate=1000.0, substeps=None, sensors=None, disturbance=None, threads=0)"
+        text_signature = "(platforms, n=None, *, task='track_case2', controller=None, reference=None, randomization=None, reward=None, action_scale=50.0, horizon=1000, command='force', control_rate=None, substeps=None, sensors=None, disturbance=None, threads=0)"
     )]
     #[allow(clippy::too_many_arguments)]
     fn new(

@@ -7,6 +7,7 @@ use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray2, PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use stewart_core::defaults::{CONTROL_RATE, KAPPA_MAX};
 use stewart_core::workspace::{
     check_memory, with_threads, CheckTable, Grid, GridAxis, RayHit, WorkspaceKind,
     CHECK_FLOAT_COLUMNS, SUMMARY_COLUMNS,
@@ -17,8 +18,9 @@ use crate::classes::{PyPlatform, PyTrajectory};
 use crate::convert::{batch6, floats, input_error, py6, vec6};
 use crate::errors::IntoPy;
 
-fn checker<'a>(py: Python<'_>, p: &'a Platform, kappa_max: f64) -> PyResult<Checker<'a>> {
-    Checker::new(p, kappa_max).py_err(py)
+/// The checker of `p` at `kappa_max` (`None`: `stewart.DEFAULT_KAPPA_MAX`).
+fn checker<'a>(py: Python<'_>, p: &'a Platform, kappa_max: Option<f64>) -> PyResult<Checker<'a>> {
+    Checker::new(p, kappa_max.unwrap_or(KAPPA_MAX)).py_err(py)
 }
 
 fn threads_arg(py: Python<'_>, threads: Option<usize>) -> PyResult<Option<usize>> {
@@ -41,7 +43,7 @@ pub fn check_poses<'py>(
     py: Python<'py>,
     platform: &PyPlatform,
     poses: &Bound<'py, PyAny>,
-    kappa_max: f64,
+    kappa_max: Option<f64>,
     threads: Option<usize>,
     max_memory: usize,
 ) -> PyResult<Bound<'py, PyAny>> {
@@ -124,10 +126,12 @@ pub fn check_trajectory<'py>(
     platform: &PyPlatform,
     trajectory: &PyTrajectory,
     duration: f64,
-    rate: f64,
-    kappa_max: f64,
+    rate: Option<f64>,
+    kappa_max: Option<f64>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let ch = checker(py, &platform.inner, kappa_max)?;
+    let rate = rate.unwrap_or(CONTROL_RATE);
+    let kappa_max = kappa_max.unwrap_or(KAPPA_MAX);
+    let ch = checker(py, &platform.inner, Some(kappa_max))?;
     let t = &trajectory.inner;
     let r = py
         .detach(|| ch.check_trajectory(t, duration, rate))
@@ -192,12 +196,12 @@ fn summary_array<'py>(
 
 /// The summary (reachable, binding, leg, leg2, relative margin) of every pose of a grid.
 #[pyfunction]
-#[pyo3(signature = (platform, axes, kappa_max=1e3, threads=None, max_memory=2147483648))]
+#[pyo3(signature = (platform, axes, kappa_max=None, threads=None, max_memory=2147483648))]
 pub fn workspace_grid<'py>(
     py: Python<'py>,
     platform: &PyPlatform,
     axes: Vec<(f64, f64, usize)>,
-    kappa_max: f64,
+    kappa_max: Option<f64>,
     threads: Option<usize>,
     max_memory: usize,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
@@ -221,13 +225,13 @@ fn orientations(obj: &Bound<'_, PyAny>) -> PyResult<Vec<Vector3<f64>>> {
 
 /// Dexterity of each position of a grid (angle axes ignored) over a set of orientations.
 #[pyfunction]
-#[pyo3(signature = (platform, axes, orientations, kappa_max=1e3, threads=None, max_memory=2147483648))]
+#[pyo3(signature = (platform, axes, orientations, kappa_max=None, threads=None, max_memory=2147483648))]
 pub fn workspace_dexterous<'py>(
     py: Python<'py>,
     platform: &PyPlatform,
     axes: Vec<(f64, f64, usize)>,
     orientations: &Bound<'py, PyAny>,
-    kappa_max: f64,
+    kappa_max: Option<f64>,
     threads: Option<usize>,
     max_memory: usize,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
@@ -240,7 +244,7 @@ pub fn workspace_dexterous<'py>(
 
 /// A Monte-Carlo volume: `(volume, std_error, samples, hits)`.
 #[pyfunction]
-#[pyo3(signature = (platform, kind, lo, hi, fixed, samples, seed=0, kappa_max=1e3, threads=None))]
+#[pyo3(signature = (platform, kind, lo, hi, fixed, samples, seed=0, kappa_max=None, threads=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn workspace_volume(
     py: Python<'_>,
@@ -251,7 +255,7 @@ pub fn workspace_volume(
     fixed: &Bound<'_, PyAny>,
     samples: usize,
     seed: u64,
-    kappa_max: f64,
+    kappa_max: Option<f64>,
     threads: Option<usize>,
 ) -> PyResult<(f64, f64, usize, usize)> {
     let threads = threads_arg(py, threads)?;
@@ -302,7 +306,7 @@ fn hits_arrays<'py>(py: Python<'py>, hits: &[RayHit]) -> Hits<'py> {
 
 /// Ray bisection from `centre` along each row of `directions`.
 #[pyfunction]
-#[pyo3(signature = (platform, centre, directions, t_max, step, tol, kappa_max=1e3, threads=None))]
+#[pyo3(signature = (platform, centre, directions, t_max, step, tol, kappa_max=None, threads=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn workspace_boundaries<'py>(
     py: Python<'py>,
@@ -312,7 +316,7 @@ pub fn workspace_boundaries<'py>(
     t_max: f64,
     step: f64,
     tol: f64,
-    kappa_max: f64,
+    kappa_max: Option<f64>,
     threads: Option<usize>,
 ) -> PyResult<Hits<'py>> {
     let threads = threads_arg(py, threads)?;
@@ -328,7 +332,7 @@ pub fn workspace_boundaries<'py>(
 
 /// Single-axis travel ranges: 12 rays (−x, +x, −y, ..., +yaw).
 #[pyfunction]
-#[pyo3(signature = (platform, centre, reach=1.0, reach_angle=std::f64::consts::PI, step_position=1e-3, step_angle=0.5f64.to_radians(), tol=1e-9, kappa_max=1e3))]
+#[pyo3(signature = (platform, centre, reach=1.0, reach_angle=std::f64::consts::PI, step_position=1e-3, step_angle=0.5f64.to_radians(), tol=1e-9, kappa_max=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn workspace_travel<'py>(
     py: Python<'py>,
@@ -339,7 +343,7 @@ pub fn workspace_travel<'py>(
     step_position: f64,
     step_angle: f64,
     tol: f64,
-    kappa_max: f64,
+    kappa_max: Option<f64>,
 ) -> PyResult<Hits<'py>> {
     let ch = checker(py, &platform.inner, kappa_max)?;
     let c = vec6(centre, "centre")?;
@@ -353,7 +357,7 @@ pub fn workspace_travel<'py>(
 /// The combined travel: the largest scale of the box `[-neg, pos]` about `centre` reachable at
 /// its 3⁶ points.
 #[pyfunction]
-#[pyo3(signature = (platform, centre, negative, positive, tol=1e-6, kappa_max=1e3))]
+#[pyo3(signature = (platform, centre, negative, positive, tol=1e-6, kappa_max=None))]
 pub fn workspace_combined(
     py: Python<'_>,
     platform: &PyPlatform,
@@ -361,7 +365,7 @@ pub fn workspace_combined(
     negative: &Bound<'_, PyAny>,
     positive: &Bound<'_, PyAny>,
     tol: f64,
-    kappa_max: f64,
+    kappa_max: Option<f64>,
 ) -> PyResult<f64> {
     let ch = checker(py, &platform.inner, kappa_max)?;
     let c = vec6(centre, "centre")?;
