@@ -2,7 +2,7 @@
 
 mod common;
 
-use nalgebra::Vector6;
+use nalgebra::{Matrix3, Vector3, Vector6};
 use rand_chacha::ChaCha8Rng;
 use rand_core::{RngCore, SeedableRng};
 use stewart_core::learning::{Randomization, Reference, Reward, TaskOutputs, OBSERVATION_SIZE};
@@ -392,4 +392,91 @@ fn the_observation_is_the_tracking_error_against_the_reference() {
     let e = t.episode(0).unwrap();
     assert!(e.payload_mass >= 0.0 && e.payload_mass < 2.0);
     assert!(e.command_delay <= 2);
+}
+
+/// A task's member is the lone member its episode describes (the drawn platform under the
+/// nominal model, sensors and delay, start, reference), stepped alone with the same clipped
+/// and scaled actions, bit for bit: the task lends its members workspaces and computes the
+/// joint reference once for members in step on one nominal platform, and neither changes a
+/// bit of the states, the observations or the rewards. Members on two nominal platforms
+/// (ideal actuators, DC motors) in runs of different lengths, more members than one piece
+/// of the parallel work takes, autoresets at different ticks (horizon 40, some members
+/// reset by hand).
+#[test]
+fn a_task_member_is_the_lone_member_of_its_episode_bit_for_bit() {
+    let ideal = Platform::default().with_ideal_actuators();
+    let dc = Platform::default();
+    let bases: Vec<Platform> = (0..70)
+        .map(|i| if i % 7 < 5 { ideal.clone() } else { dc.clone() })
+        .collect();
+    let n = bases.len();
+    let laws = (0..n)
+        .map(|_| Some(Box::new(common::pdplus()) as stewart_core::vector::Law))
+        .collect();
+    let task = task(Reference::Case2);
+    let mut t =
+        TaskVector::new(bases.clone(), RunOptions::default(), laws, task.clone(), 2).unwrap();
+    let mut b = TaskBuffers::new(n);
+    let all: Vec<usize> = (0..n).collect();
+    t.reset(&all, &(0..n as u64).collect::<Vec<_>>(), &mut b.outputs())
+        .unwrap();
+    // The lone member of member i's present episode.
+    let lone = |t: &TaskVector, i: usize| -> Member {
+        let e = t.episode(i).unwrap();
+        let base = &bases[i];
+        let mut platform = base.perturbed(e.seed, &task.randomization.spec).unwrap();
+        if e.payload_mass > 0.0 {
+            platform = platform
+                .with_payload(e.payload_mass, &Vector3::zeros(), &Matrix3::zeros())
+                .unwrap();
+        }
+        let mut options = RunOptions::default();
+        options.sensors.seed = e.seed;
+        options.command_delay = e.command_delay;
+        let mut plant = Plant::new(platform, options).unwrap();
+        plant.set_model(Some(base.clone())).unwrap();
+        let law = Some(Box::new(common::pdplus()) as stewart_core::vector::Law);
+        let mut m = Member::new(plant, law, e.trajectory.clone()).unwrap();
+        m.reset(&e.start, &Vector6::zeros());
+        m
+    };
+    let mut lones: Vec<Member> = (0..n).map(|i| lone(&t, i)).collect();
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    for k in 0..100 {
+        if k == 17 {
+            // A few members start over by hand, out of step with the others.
+            t.reset(&[3, 4, 60], &[1000, 1001, 1002], &mut b.outputs())
+                .unwrap();
+            for i in [3, 4, 60] {
+                lones[i] = lone(&t, i);
+            }
+        }
+        let ended: Vec<bool> = (0..n).map(|i| t.ended(i)).collect();
+        let a: Vec<f64> = (0..6 * n).map(|_| 2.4 * unit(&mut rng) - 1.2).collect();
+        t.step(&a, &mut b.outputs()).unwrap();
+        for i in 0..n {
+            if ended[i] {
+                lones[i] = lone(&t, i);
+            } else {
+                let act = Vector6::from_column_slice(&a[6 * i..6 * i + 6])
+                    .map(|x| x.clamp(-1.0, 1.0))
+                    .component_mul(&task.action_scale);
+                lones[i].step(&act);
+            }
+            let (m, l) = (&t.vector().members()[i], &lones[i]);
+            assert_eq!(m.plant().state(), l.plant().state(), "state of {i} at {k}");
+            assert_eq!(
+                m.measurement(),
+                l.measurement(),
+                "measurement of {i} at {k}"
+            );
+            assert_eq!(m.reference(), l.reference(), "reference of {i} at {k}");
+            assert_eq!(m.status(), l.status(), "status of {i} at {k}");
+            let e = l.measurement().q - l.reference().q;
+            assert_eq!(
+                &b.obs[OBSERVATION_SIZE * i..OBSERVATION_SIZE * i + 6],
+                e.as_slice()
+            );
+        }
+    }
 }

@@ -9,12 +9,12 @@ use rand_chacha::ChaCha8Rng;
 use rand_core::{RngCore, SeedableRng};
 use rayon::prelude::*;
 
-use super::vector::{check_rows, Member, Outputs, PlantVector, Status};
+use super::vector::{check_rows, Member, Outputs, PlantVector, SharedReference, Status, MIN_CHUNK};
 use crate::control::trajectory::Trajectory;
 use crate::error::{Error, Result};
 use crate::model::perturb::PerturbationSpec;
 use crate::model::platform::Platform;
-use crate::simulation::plant::{Plant, RunOptions};
+use crate::simulation::plant::{Plant, RunOptions, Workspaces};
 
 /// Entries of one member's observation: `e = q − q_d` (m), `ė = q̇ − q̇_d` (m/s),
 /// `q_d − q_home` (m) and `q̇_d` (m/s), each per leg.
@@ -462,36 +462,51 @@ impl TaskVector {
                 .zip(slots.par_iter_mut())
                 .zip(rows)
                 .zip(task_rows)
-                .for_each(|(((m, slot), row), (a, obs, reward, term, trunc))| {
-                    // Stepping, a member whose episode ended at the last step starts the next.
-                    let reset = if actions_given { slot.done } else { slot.reset };
-                    let stepped = if reset {
-                        slot.reset = false;
-                        match start_episode(task, &slot.base, options, m, &mut slot.rng) {
-                            Ok(e) => slot.episode = Some(e),
-                            Err(e) => {
-                                slot.error = Some(e);
-                                failed.store(true, std::sync::atomic::Ordering::Relaxed);
-                                return;
+                .with_min_len(MIN_CHUNK)
+                // Each piece of the work lends its workspaces to its members in turn and keeps
+                // the last joint reference it computed: members on one nominal platform, in
+                // step on one trajectory, compute it once.
+                .for_each_init(
+                    || (SharedReference::default(), Workspaces::new()),
+                    |(shared, ws), (((m, slot), row), (a, obs, reward, term, trunc))| {
+                        // Stepping, a member whose episode ended at the last step starts the next.
+                        let reset = if actions_given { slot.done } else { slot.reset };
+                        let stepped = if reset {
+                            slot.reset = false;
+                            match start_episode(task, &slot.base, options, m, &mut slot.rng) {
+                                Ok(e) => slot.episode = Some(e),
+                                Err(e) => {
+                                    slot.error = Some(e);
+                                    failed.store(true, std::sync::atomic::Ordering::Relaxed);
+                                    return;
+                                }
                             }
-                        }
-                        None
-                    } else if actions_given {
-                        let a = Vector6::from_column_slice(a).map(|x| x.clamp(-1.0, 1.0));
-                        let running = m.status() == Status::Running;
-                        m.step(&a.component_mul(&task.action_scale));
-                        Some((a, running))
-                    } else {
-                        return;
-                    };
-                    let (q, qd, current, pose, twist, time, status) = row;
-                    m.write_row(q, qd, current, pose, twist, time, status);
-                    let (r, te, tr) = observe(task, m, &slot.home_legs, obs, stepped);
-                    *reward = r;
-                    *term = te;
-                    *trunc = tr;
-                    slot.done = te || tr;
-                });
+                            None
+                        } else if actions_given {
+                            let a = Vector6::from_column_slice(a).map(|x| x.clamp(-1.0, 1.0));
+                            let running = m.status() == Status::Running;
+                            // The member's model is its slot's nominal platform (set at every
+                            // episode's start), so the platform's address is a key for it.
+                            let key = std::sync::Arc::as_ptr(&slot.base) as usize;
+                            debug_assert!(*m.plant().model() == *slot.base);
+                            m.step_in(
+                                ws,
+                                &a.component_mul(&task.action_scale),
+                                Some((shared, key)),
+                            );
+                            Some((a, running))
+                        } else {
+                            return;
+                        };
+                        let (q, qd, current, pose, twist, time, status) = row;
+                        m.write_row(q, qd, current, pose, twist, time, status);
+                        let (r, te, tr) = observe(task, m, &slot.home_legs, obs, stepped);
+                        *reward = r;
+                        *term = te;
+                        *trunc = tr;
+                        slot.done = te || tr;
+                    },
+                );
         });
         if !failed.load(std::sync::atomic::Ordering::Relaxed) {
             return Ok(());

@@ -18,7 +18,8 @@ use crate::control::step::Measurement;
 use crate::control::trajectory::{JointReference, Trajectory};
 use crate::error::{Error, Event, Result};
 use crate::model::kinematics::Pose;
-use crate::simulation::plant::Plant;
+use crate::model::platform::Platform;
+use crate::simulation::plant::{Plant, Workspaces};
 
 /// What a member of a vector is doing, as a small code (the NumPy `status` array's `uint8`).
 #[repr(u8)]
@@ -210,6 +211,27 @@ impl Member {
         Ok(())
     }
 
+    /// [`Member::refresh_reference`] through `shared`, the joint reference last computed on
+    /// the same model (`model`: a key that stands for the value of the member's
+    /// [`Plant::model`], as [`SharedReference::get`] requires), trajectory and time.
+    fn refresh_reference_shared(
+        &mut self,
+        shared: Option<(&mut SharedReference, usize)>,
+    ) -> Result<()> {
+        match shared {
+            None => self.refresh_reference(),
+            Some((shared, model)) => {
+                self.reference = shared.get(
+                    model,
+                    self.plant.model(),
+                    &self.trajectory,
+                    self.plant.time(),
+                )?;
+                Ok(())
+            }
+        }
+    }
+
     fn stopped(&mut self, status: Status, e: Error) {
         self.status = status;
         self.stop = Some(e);
@@ -219,9 +241,9 @@ impl Member {
     pub fn command(&mut self, outside: &Vector6<f64>) -> Result<Vector6<f64>> {
         match self.law.as_deref_mut() {
             Some(law) => {
-                let (u, _) = self
+                let u = self
                     .plant
-                    .control(law, &self.measurement, &self.reference)?;
+                    .control_command(law, &self.measurement, &self.reference)?;
                 Ok(u + outside)
             }
             None => Ok(*outside),
@@ -231,6 +253,32 @@ impl Member {
     /// One control period under `outside` (the law's command added), unless the member is
     /// stopped; an event stops it.
     pub fn step(&mut self, outside: &Vector6<f64>) {
+        self.step_shared(outside, None)
+    }
+
+    /// [`Member::step_shared`] with the workspaces `ws` lent to the plant for the step
+    /// ([`Plant::lend`]: the same results, with memory the thread just used).
+    pub(crate) fn step_in(
+        &mut self,
+        ws: &mut Workspaces,
+        outside: &Vector6<f64>,
+        shared: Option<(&mut SharedReference, usize)>,
+    ) {
+        if self.status != Status::Running {
+            return;
+        }
+        self.plant.lend(ws);
+        self.step_shared(outside, shared);
+        self.plant.take_back(ws);
+    }
+
+    /// [`Member::step`], the new tick's joint reference taken through `shared` (see
+    /// [`Member::refresh_reference_shared`]).
+    pub(crate) fn step_shared(
+        &mut self,
+        outside: &Vector6<f64>,
+        shared: Option<(&mut SharedReference, usize)>,
+    ) {
         if self.status != Status::Running {
             return;
         }
@@ -255,7 +303,7 @@ impl Member {
         }
         .and_then(|m| {
             self.measurement = m;
-            self.refresh_reference()
+            self.refresh_reference_shared(shared)
         });
         if let Err(e) = out {
             let e = match e {
@@ -307,6 +355,45 @@ impl Member {
         twist.copy_from_slice(self.plant.state().twist.as_slice());
         *time = self.plant.time();
         *status = self.status as u8;
+    }
+}
+
+/// The joint reference last computed, kept for the next member that asks for the same one:
+/// members that track the same trajectory on the same model at the same tick (a task's
+/// plants on one nominal platform, in step) compute it once. The reference is a function of
+/// the model, the trajectory and the time only, so a member gets the bits it would compute.
+#[derive(Debug, Default)]
+pub(crate) struct SharedReference {
+    /// The model's key, the time's bits, the trajectory and the reference.
+    last: Option<(usize, u64, Trajectory, JointReference)>,
+}
+
+impl SharedReference {
+    /// `model.joint_reference(&trajectory.sample(time))`, reused when the last call had the
+    /// same `key`, trajectory and time. `key` must stand for the model's value: two calls with
+    /// one key must pass equal models (a task keys its members by their shared nominal
+    /// platform).
+    pub(crate) fn get(
+        &mut self,
+        key: usize,
+        model: &Platform,
+        trajectory: &Trajectory,
+        time: f64,
+    ) -> Result<JointReference> {
+        if let Some((k, t, tr, r)) = &self.last {
+            if *k == key && *t == time.to_bits() && tr == trajectory {
+                return Ok(*r);
+            }
+        }
+        let r = model.joint_reference(&trajectory.sample(time))?;
+        match &mut self.last {
+            // The same trajectory at a new tick (the common case): no copy of it.
+            Some((k, t, tr, last)) if tr == trajectory => {
+                (*k, *t, *last) = (key, time.to_bits(), r);
+            }
+            last => *last = Some((key, time.to_bits(), trajectory.clone(), r)),
+        }
+        Ok(r)
     }
 }
 
@@ -400,6 +487,11 @@ pub(crate) fn check_rows(name: &str, values: &[f64], rows: &[usize]) -> Result<(
         )),
     }
 }
+
+/// The fewest members one piece of a parallel step takes: each piece lends its workspaces
+/// ([`Plant::lend`]) and shares its joint references ([`SharedReference`]) across its
+/// members.
+pub(crate) const MIN_CHUNK: usize = 64;
 
 /// N plants stepped in lockstep (see the module's documentation).
 #[derive(Debug)]
@@ -542,17 +634,18 @@ impl PlantVector {
             ));
         }
         check_rows("commands", commands, &[])?;
-        self.for_each(commands, out, |m, c, row| {
-            m.step(&Vector6::from_column_slice(c));
+        self.for_each(commands, out, |ws, m, c, row| {
+            m.step_in(ws, &Vector6::from_column_slice(c), None);
             m.write(row);
         });
         Ok(())
     }
 
-    /// Runs `f` on every member with its command row and its output row, on the pool.
+    /// Runs `f` on every member with its command row and its output row, on the pool, with
+    /// workspaces to lend ([`Plant::lend`]) for each piece of the work.
     fn for_each<F>(&mut self, commands: &[f64], out: &mut Outputs<'_>, f: F)
     where
-        F: Fn(&mut Member, &[f64], Row<'_>) + Sync,
+        F: Fn(&mut Workspaces, &mut Member, &[f64], Row<'_>) + Sync,
     {
         let members = &mut self.members;
         let mut work = || {
@@ -568,21 +661,26 @@ impl PlantVector {
                 out.status.par_iter_mut(),
             )
                 .into_par_iter()
-                .for_each(|(m, c, q, qd, current, pose, twist, time, status)| {
-                    f(
-                        m,
-                        c,
-                        Row {
-                            q,
-                            qd,
-                            current,
-                            pose,
-                            twist,
-                            time,
-                            status,
-                        },
-                    )
-                })
+                .with_min_len(MIN_CHUNK)
+                .for_each_init(
+                    Workspaces::new,
+                    |ws, (m, c, q, qd, current, pose, twist, time, status)| {
+                        f(
+                            ws,
+                            m,
+                            c,
+                            Row {
+                                q,
+                                qd,
+                                current,
+                                pose,
+                                twist,
+                                time,
+                                status,
+                            },
+                        )
+                    },
+                )
         };
         match &self.pool {
             Some(pool) => pool.install(work),

@@ -89,6 +89,36 @@ pub struct Plant {
     open_contact: [Option<usize>; 6],
 }
 
+/// A plant's workspaces (the model at the state and at the next state, the model at another
+/// pose, the RK4 stages'), to lend to plant after plant for a tick ([`Plant::lend`]): a
+/// thread that steps many plants then writes its models into memory it just used, and each
+/// plant's own workspaces stay cold, only its legs are read and written.
+#[derive(Debug, Clone)]
+pub struct Workspaces {
+    at_state: Box<JointDynamics>,
+    at_next: Box<JointDynamics>,
+    elsewhere: Box<JointDynamics>,
+    stage: Box<PoseDynamics>,
+}
+
+impl Workspaces {
+    /// Zeroed workspaces.
+    pub fn new() -> Self {
+        Workspaces {
+            at_state: Box::new(JointDynamics::zeroed()),
+            at_next: Box::new(JointDynamics::zeroed()),
+            elsewhere: Box::new(JointDynamics::zeroed()),
+            stage: Box::new(PoseDynamics::zeroed()),
+        }
+    }
+}
+
+impl Default for Workspaces {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
 /// How much of the plant's model at its state is computed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 enum Terms {
@@ -196,6 +226,39 @@ impl Plant {
         };
         plant.reset_state(&home, &Vector6::zeros())?;
         Ok(plant)
+    }
+
+    /// Swaps `ws` in for the plant's own workspaces, carrying over what of them holds the
+    /// state (the legs at the state, and the model there when it is computed). Everything the
+    /// plant does is then the same, bit for bit: a workspace is always written before it is
+    /// read, except the model at the state, which is carried over. [`Plant::take_back`]
+    /// undoes it; a plant that keeps the lent workspaces works as well (they are its own
+    /// now), it only loses the point of lending.
+    pub fn lend(&mut self, ws: &mut Workspaces) {
+        Self::carry(&self.at_state, &mut ws.at_state, self.at_state_terms);
+        self.swap_workspaces(ws);
+    }
+
+    /// Gives back workspaces lent by [`Plant::lend`], the state's legs (and model, when it is
+    /// computed) copied into the plant's own.
+    pub fn take_back(&mut self, ws: &mut Workspaces) {
+        self.swap_workspaces(ws);
+        Self::carry(&ws.at_state, &mut self.at_state, self.at_state_terms);
+    }
+
+    /// Copies what of the model at the state `from` holds (`terms`) into `to`.
+    fn carry(from: &JointDynamics, to: &mut JointDynamics, terms: Terms) {
+        match terms {
+            Terms::None => to.task.legs = from.task.legs,
+            _ => to.clone_from(from),
+        }
+    }
+
+    fn swap_workspaces(&mut self, ws: &mut Workspaces) {
+        std::mem::swap(&mut self.at_state, &mut ws.at_state);
+        std::mem::swap(&mut self.at_next, &mut ws.at_next);
+        std::mem::swap(&mut self.elsewhere, &mut ws.elsewhere);
+        std::mem::swap(&mut self.stage, &mut ws.stage);
     }
 
     /// Gives the controller its own model of the platform (`None`: the plant's own, the
@@ -434,17 +497,41 @@ impl Plant {
         measurement: &Measurement,
         reference: &JointReference,
     ) -> Result<(Vector6<f64>, f64)> {
+        self.control_lyapunov(controller, measurement, reference, true)
+    }
+
+    /// [`Plant::control`] without the law's Lyapunov function (for a loop that does not
+    /// record it, such as [`crate::vector`]'s members): the same command, bit for bit.
+    pub fn control_command(
+        &mut self,
+        controller: &mut dyn Controller,
+        measurement: &Measurement,
+        reference: &JointReference,
+    ) -> Result<Vector6<f64>> {
+        Ok(self
+            .control_lyapunov(controller, measurement, reference, false)?
+            .0)
+    }
+
+    fn control_lyapunov(
+        &mut self,
+        controller: &mut dyn Controller,
+        measurement: &Measurement,
+        reference: &JointReference,
+        lyapunov: bool,
+    ) -> Result<(Vector6<f64>, f64)> {
         let model = if self.prepare_model(measurement, controller.reads_input())? {
             &*self.at_state
         } else {
             &*self.elsewhere
         };
-        let (u, v) = crate::control::step::control_with(
+        let (u, v) = crate::control::step::control_with_lyapunov(
             self.model.as_deref().unwrap_or(&self.platform),
             controller,
             measurement,
             reference,
             model,
+            lyapunov,
         );
         crate::control::step::check_command(controller, &u, measurement, reference)?;
         Ok((u, v))
