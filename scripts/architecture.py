@@ -28,7 +28,9 @@ Standard library only. What is counted, and how:
 - **Run options**: the definitions (a Rust function signature, struct, array or string, a
   `#[pyo3(signature = …)]`; a Python function signature, class body or literal) that name at
   least ``OPTION_QUORUM`` of the run options ``RUN_OPTIONS`` (the keyword options of
-  `stewart.simulate` before the options type).
+  `stewart.simulate` before the options type). A copy that a test checks against the
+  core's serde form (``CHECKED_COPIES``: the stub's `RunOptions`, by
+  tests/test_run_options.py) is counted apart as a checked copy while that test is there.
 - **Default literals**: a number equal to a default of `defaults.rs` whose nearest preceding
   option name on its line is that default's (`kappa_max=1e3`, `control_rate: float = 1000.0`,
   `number(…, "kappa_max", 1e3)`), in the core, the binding, the package and the stub, outside
@@ -74,6 +76,15 @@ RUN_OPTIONS = (
     "record record_every summary_window motor_scheme mechanical_substeps integrator"
 ).split()
 OPTION_QUORUM = 10
+# Copies of the run options that a test checks field by field against the core's serde form:
+# (file, definition) → (test file, test function). Each counts as a checked copy, not a
+# definition, while the test file defines that test.
+CHECKED_COPIES = {
+    (STUB, "class RunOptions"): (
+        "tests/test_run_options.py",
+        "test_the_stub_is_the_cores_run_options",
+    ),
+}
 
 # The defaults of `defaults.rs` whose literals are counted, with the option names they go by.
 DEFAULT_NAMES = {
@@ -631,6 +642,31 @@ def rel(root: Path, path: Path) -> str:
 
 
 def option_lists(root: Path) -> list[dict[str, object]]:
+    """The definitions that list the run options (checked copies left out)."""
+    return [o for o in _option_sites(root) if _checked_by(root, o) is None]
+
+
+def checked_option_copies(root: Path) -> list[dict[str, object]]:
+    """The lists of the run options that a test of ``CHECKED_COPIES`` checks."""
+    out = []
+    for o in _option_sites(root):
+        by = _checked_by(root, o)
+        if by is not None:
+            out.append({**o, "checked_by": by})
+    return out
+
+
+def _checked_by(root: Path, site: dict[str, object]) -> str | None:
+    test = CHECKED_COPIES.get((str(site["file"]), str(site["what"])))
+    if test is None:
+        return None
+    path = root / test[0]
+    if path.exists() and re.search(rf"(?m)^def {test[1]}\(", path.read_text(encoding="utf-8")):
+        return f"{test[0]}::{test[1]}"
+    return None
+
+
+def _option_sites(root: Path) -> list[dict[str, object]]:
     wanted = set(RUN_OPTIONS)
     found = []
 
@@ -979,6 +1015,7 @@ def measure(root: Path) -> dict[str, object]:
         },
         "python_layers": layer_report(every, PACKAGE),
         "option_lists": option_lists(root),
+        "option_copies": checked_option_copies(root),
         "default_literals": default_literals(root),
         "actuator_sites": actuator_sites(root),
         "long_functions": long_functions(root),
@@ -1018,6 +1055,13 @@ def report(m: dict[str, object]) -> str:
     )
     for o in opts:
         lines.append(f"    - {o['file']}:{o['line']} {o['what']} ({o['options']})")
+    copies = m["option_copies"]
+    assert isinstance(copies, list)
+    lines.append(f"  and {len(copies)} checked copies (a test checks each against the core)")
+    for o in copies:
+        lines.append(
+            f"    - {o['file']}:{o['line']} {o['what']} ({o['options']}), by {o['checked_by']}"
+        )
     lits = m["default_literals"]
     assert isinstance(lits, dict)
     lines.append("Default literals outside defaults.rs")

@@ -195,9 +195,9 @@ def test_an_import_against_the_layers_is_found(tmp_path):
 
 # The run-option lists and the default literals when this test last moved (ARCHITECTURE.md,
 # "Counts"): a change may not list the run options again nor write a named default again.
-# The three lists: the core's `RunOptions`, its older `PlantOptions` conversion and the stub's
-# `RunOptions` (which tests/test_run_options.py checks against `RunOptions.fields()`).
-OPTION_LISTS = 3
+# The one list: the core's `RunOptions`; the stub's `RunOptions` is a checked copy (its test in
+# tests/test_run_options.py checks it against the core's serde form), not a definition.
+OPTION_LISTS = 1
 LITERALS = {
     "KAPPA_MAX": 0,
     "CONTROL_RATE": 0,
@@ -214,6 +214,20 @@ def test_the_run_options_are_not_listed_again_nor_their_defaults_written_again()
     for name, most in LITERALS.items():
         found = literals[name]
         assert found["outside_defaults"] <= most, (name, found["sites"])
+
+
+def test_a_copy_of_the_options_counts_apart_only_while_its_test_is_there(tmp_path):
+    stub_file, what = next(iter(arch.CHECKED_COPIES))
+    test_file, test = arch.CHECKED_COPIES[(stub_file, what)]
+    fields = "".join(f"    {name}: int\n" for name in arch.RUN_OPTIONS)
+    write(tmp_path, {stub_file: f"{what}:\n{fields}"})
+    assert [o["what"] for o in arch.option_lists(tmp_path)] == [what]
+    assert arch.checked_option_copies(tmp_path) == []
+    write(tmp_path, {test_file: f"def {test}() -> None:\n    pass\n"})
+    assert arch.option_lists(tmp_path) == []
+    assert [o["checked_by"] for o in arch.checked_option_copies(tmp_path)] == [
+        f"{test_file}::{test}"
+    ]
 
 
 # The registries' figures when this test last moved (ARCHITECTURE.md's "Counts"): the files a

@@ -61,12 +61,57 @@ def test_defaults_are_the_cores() -> None:
     assert o == stewart.RunOptions.from_dict({})
 
 
-def test_the_stub_lists_exactly_the_fields() -> None:
+def stub_fields() -> dict[str, ast.AnnAssign]:
+    """The stub's `RunOptions` attributes, by name."""
     tree = ast.parse((ROOT / "python/stewart/_core.pyi").read_text())
     cls = next(n for n in tree.body if isinstance(n, ast.ClassDef) and n.name == "RunOptions")
-    names = [n.target.id for n in cls.body if isinstance(n, ast.AnnAssign)]  # type: ignore[union-attr]
-    assert sorted(names) == sorted(stewart.RunOptions.fields())
-    assert set(stewart.RunOptions.fields()) == set(stewart.RunOptions().to_dict())
+    return {
+        n.target.id: n
+        for n in cls.body
+        if isinstance(n, ast.AnnAssign) and isinstance(n.target, ast.Name)
+    }
+
+
+def admits(annotation: ast.expr, v: object) -> bool:
+    """Whether a value is of the stub's type, read by name (`float`, `int | None`,
+    `tuple[float, ...]`, `Sensors`, ...)."""
+    if isinstance(annotation, ast.BinOp) and isinstance(annotation.op, ast.BitOr):
+        return admits(annotation.left, v) or admits(annotation.right, v)
+    if isinstance(annotation, ast.Constant) and annotation.value is None:
+        return v is None
+    if isinstance(annotation, ast.Subscript):
+        assert isinstance(annotation.value, ast.Name) and annotation.value.id == "tuple"
+        args = annotation.slice.elts if isinstance(annotation.slice, ast.Tuple) else []
+        if not isinstance(v, tuple):
+            return False
+        if len(args) == 2 and isinstance(args[1], ast.Constant) and args[1].value is ...:
+            return all(admits(args[0], x) for x in v)
+        return len(args) == len(v) and all(admits(a, x) for a, x in zip(args, v, strict=True))
+    assert isinstance(annotation, ast.Name), ast.dump(annotation)
+    name = annotation.id
+    if name in ("float", "int", "str", "bool"):
+        kind = {"float": float, "int": int, "str": str, "bool": bool}[name]
+        return isinstance(v, kind) and (name == "bool" or not isinstance(v, bool))
+    return isinstance(v, getattr(stewart, name))
+
+
+def test_the_stub_is_the_cores_run_options() -> None:
+    """The stub's hand-written `RunOptions` is a checked copy of the core's serde type: the
+    same fields as its serde form (`RunOptions().to_dict()`), no default of its own (the
+    defaults are the core's), and each type, read by name, that of the attribute's value at
+    the defaults and away from them. scripts/architecture.py counts the stub's class as a
+    checked copy, not a definition, because this test is here."""
+    fields = stub_fields()
+    serde = stewart.RunOptions().to_dict()
+    assert sorted(fields) == sorted(stewart.RunOptions.fields()) == sorted(serde)
+    assert all(n.value is None for n in fields.values()), "the stub writes no default"
+    away = non_default().replace(mechanical_substeps=2)
+    for name, node in fields.items():
+        for o in (stewart.RunOptions(), away):
+            v = getattr(o, name)
+            assert admits(node.annotation, v), (name, ast.unparse(node.annotation), v)
+    # The defaults the attributes show are the serde form's, read back.
+    assert stewart.RunOptions.from_dict(serde) == stewart.RunOptions()
 
 
 def non_default() -> stewart.RunOptions:

@@ -15,7 +15,7 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::{Matrix3, Vector3, Vector6};
 use stewart_core::adaptive::{Theta, ThetaMatrix};
 use stewart_core::{
-    control_step, AdaptiveSlotineLi, Controller, Measurement, Plant, PlantOptions, Platform,
+    control_step, AdaptiveSlotineLi, Controller, Measurement, Plant, Platform, RunOptions,
     SlotineLi, Trajectory,
 };
 
@@ -70,7 +70,7 @@ impl Loop {
         let plant_platform = model
             .with_payload(0.5, &Vector3::new(0.02, 0.0, 0.0), &Matrix3::zeros())
             .unwrap();
-        let mut plant = Plant::new(plant_platform.clone(), PlantOptions::default()).unwrap();
+        let mut plant = Plant::new(plant_platform.clone(), RunOptions::default()).unwrap();
         plant.set_model(Some(model.clone())).unwrap();
         let trajectory = sine(&model.home_pose);
         let start = trajectory.sample(0.0).to_task();

@@ -16,8 +16,8 @@ use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use stewart_core::{
-    control_step, simulate, Controller, Integrator, Measurement, PdPlus, Plant, PlantOptions,
-    Platform, SimOptions, Trajectory,
+    control_step, simulate, Controller, Integrator, Measurement, PdPlus, Plant, Platform,
+    RunOptions, Trajectory,
 };
 
 use common::{case2_states, pd_plus, Cycle, PERIOD};
@@ -34,10 +34,10 @@ struct Loop {
 
 impl Loop {
     fn new(platform: Platform) -> Self {
-        Self::with_options(platform, PlantOptions::default())
+        Self::with_options(platform, RunOptions::default())
     }
 
-    fn with_options(platform: Platform, options: PlantOptions) -> Self {
+    fn with_options(platform: Platform, options: RunOptions) -> Self {
         let trajectory = Trajectory::case2_printed(&platform.home_pose);
         let plant = Plant::new(platform.clone(), options).unwrap();
         let mut l = Loop {
@@ -143,9 +143,9 @@ fn tick(c: &mut Criterion) {
     // The same tick with other plant settings, to price the parts that settings control: the
     // per-tick condition-number check (an SVD of J D) and the number of RK4 substeps.
     let mut g = c.benchmark_group("control_tick_settings");
-    let rare_kappa = PlantOptions {
+    let rare_kappa = RunOptions {
         kappa_check_every: 1000,
-        ..PlantOptions::default()
+        ..RunOptions::default()
     };
     for (name, platform, substeps) in [
         (
@@ -160,7 +160,7 @@ fn tick(c: &mut Criterion) {
         ),
         ("dc_motor_10_substeps", Platform::default(), 10),
     ] {
-        let options = PlantOptions {
+        let options = RunOptions {
             substeps: Some(substeps),
             ..rare_kappa.clone()
         };
@@ -170,9 +170,9 @@ fn tick(c: &mut Criterion) {
         });
     }
     // Ralston's third-order method instead of RK4 (ideal actuators only).
-    let rk3 = PlantOptions {
+    let rk3 = RunOptions {
         integrator: Integrator::Rk3,
-        ..PlantOptions::default()
+        ..RunOptions::default()
     };
     let mut l = Loop::with_options(Platform::default().with_ideal_actuators(), rk3);
     g.bench_function("pd_plus_tick_ideal_1_substep_rk3", |b| b.iter(|| l.tick()));
@@ -185,7 +185,7 @@ fn tick(c: &mut Criterion) {
         ("dc_motor", Platform::default()),
     ] {
         let traj = Trajectory::case2_printed(&platform.home_pose);
-        let opts = SimOptions::default();
+        let opts = RunOptions::default();
         g.bench_function(format!("case2_1s_1khz_pd_plus_{name}"), |b| {
             b.iter(|| {
                 let mut law = pd_plus();

@@ -9,7 +9,7 @@ use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 use nalgebra::Vector6;
-use stewart_core::{Plant, PlantOptions, Platform};
+use stewart_core::{Plant, Platform, RunOptions};
 
 use common::{case2_states, Cycle};
 
@@ -103,9 +103,9 @@ fn dynamics(c: &mut Criterion) {
     // One RK4 step: a plant with one substep, reset to a Case 2 state, holding the force
     // that produces the reference acceleration there. Setup (clone) is not timed.
     for (name, platform) in [("ideal", p.clone()), ("dc_motor", Platform::default())] {
-        let opts = PlantOptions {
+        let opts = RunOptions {
             substeps: Some(1),
-            ..PlantOptions::default()
+            ..RunOptions::default()
         };
         let plants: Vec<Plant> = states
             .iter()

@@ -17,7 +17,7 @@ use std::process::ExitCode;
 use nalgebra::{Matrix3, Vector3, Vector6};
 use stewart_core::adaptive::{Theta, ThetaMatrix};
 use stewart_core::{
-    AdaptiveSlotineLi, Controller, Plant, PlantOptions, Platform, SlotineLi, Trajectory,
+    AdaptiveSlotineLi, Controller, Plant, Platform, RunOptions, SlotineLi, Trajectory,
 };
 
 fn main() -> ExitCode {
@@ -68,7 +68,7 @@ fn main() -> ExitCode {
     )
     .unwrap();
     let start = trajectory.sample(0.0).to_task();
-    let mut plant = Plant::new(truth.clone(), PlantOptions::default()).unwrap();
+    let mut plant = Plant::new(truth.clone(), RunOptions::default()).unwrap();
     plant.set_model(Some(model.clone())).unwrap();
     let mut measurement = plant.reset(&start.pose, &start.twist).unwrap();
     law.begin_run(Some(&truth), period);

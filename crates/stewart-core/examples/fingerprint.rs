@@ -12,8 +12,8 @@
 
 use nalgebra::Vector6;
 use stewart_core::{
-    Disturbance, MotorScheme, PdPlus, Plant, PlantOptions, Platform, SensorOptions, SimOptions,
-    SimResult, Trajectory,
+    Disturbance, MotorScheme, PdPlus, Plant, Platform, RunOptions, SensorOptions, SimResult,
+    Trajectory,
 };
 
 fn law() -> PdPlus {
@@ -27,7 +27,7 @@ fn digits(v: &Vector6<f64>) -> String {
         .join(" ")
 }
 
-fn run(platform: &Platform, options: &SimOptions) -> SimResult {
+fn run(platform: &Platform, options: &RunOptions) -> SimResult {
     let trajectory = Trajectory::case2_printed(&platform.home_pose);
     stewart_core::simulate(
         platform,
@@ -95,9 +95,9 @@ fn digest(r: &SimResult) -> u64 {
 }
 
 fn main() {
-    let options = SimOptions {
+    let options = RunOptions {
         duration: 0.999,
-        ..SimOptions::default()
+        ..RunOptions::default()
     };
     for (name, platform) in [
         ("ideal", Platform::default().with_ideal_actuators()),
@@ -109,7 +109,7 @@ fn main() {
         println!("{name} simulate force {}", digits(&r.force[last]));
         let trajectory = Trajectory::case2_printed(&platform.home_pose);
         let start = trajectory.sample(0.0).to_task();
-        let mut plant = Plant::new(platform.clone(), PlantOptions::default()).unwrap();
+        let mut plant = Plant::new(platform.clone(), RunOptions::default()).unwrap();
         let mut law = law();
         let mut m = plant.reset(&start.pose, &start.twist).unwrap();
         for k in 0..999 {
@@ -134,23 +134,20 @@ fn main() {
         estimate_pose: true,
         ..SensorOptions::default()
     };
-    let variants: Vec<(&str, Platform, SimOptions)> = vec![
+    let variants: Vec<(&str, Platform, RunOptions)> = vec![
         (
             "estimate",
             ideal.clone(),
-            SimOptions {
-                plant: PlantOptions {
-                    sensors: sensors.clone(),
-                    disturbance: Disturbance::step(0.2, Vector6::repeat(5.0)).unwrap(),
-                    ..PlantOptions::default()
-                },
+            RunOptions {
+                sensors: sensors.clone(),
+                disturbance: Disturbance::step(0.2, Vector6::repeat(5.0)).unwrap(),
                 ..options.clone()
             },
         ),
         (
             "model",
             ideal.clone(),
-            SimOptions {
+            RunOptions {
                 model: Some(model),
                 ..options.clone()
             },
@@ -158,7 +155,7 @@ fn main() {
         (
             "continuous",
             ideal.clone(),
-            SimOptions {
+            RunOptions {
                 continuous_control: true,
                 ..options.clone()
             },
@@ -166,23 +163,17 @@ fn main() {
         (
             "delay",
             Platform::default(),
-            SimOptions {
-                plant: PlantOptions {
-                    command_delay: 2,
-                    ..PlantOptions::default()
-                },
+            RunOptions {
+                command_delay: 2,
                 ..options.clone()
             },
         ),
         (
             "dc-reference",
             Platform::default(),
-            SimOptions {
-                plant: PlantOptions {
-                    motor_scheme: MotorScheme::Reference,
-                    sensors,
-                    ..PlantOptions::default()
-                },
+            RunOptions {
+                motor_scheme: MotorScheme::Reference,
+                sensors,
                 ..options.clone()
             },
         ),

@@ -1,4 +1,4 @@
-//! Runs N ticks of Case 2's PD+ forces replayed open loop through `simulate_recorded` (the
+//! Runs N ticks of Case 2's PD+ forces replayed open loop through `simulate` (the
 //! loop the work-precision benchmark times, `record = summary`), for instruction counting:
 //!
 //! ```text
@@ -18,8 +18,7 @@ use std::process::ExitCode;
 
 use nalgebra::Vector6;
 use stewart_core::{
-    simulate, simulate_recorded, Integrator, OpenLoop, PdPlus, PlantOptions, Platform, RecordMode,
-    RecordOptions, RunStatus, SimOptions, Trajectory,
+    simulate, Integrator, OpenLoop, PdPlus, Platform, RecordMode, RunOptions, RunStatus, Trajectory,
 };
 
 const RECORDED: usize = 2000;
@@ -39,36 +38,32 @@ fn main() -> ExitCode {
     }
     let platform = Platform::default().with_ideal_actuators();
     let trajectory = Trajectory::case2_printed(&platform.home_pose);
-    let run = |duration: f64, substeps: usize, integrator: Integrator| SimOptions {
+    let run = |duration: f64, substeps: usize, integrator: Integrator| RunOptions {
         duration,
-        plant: PlantOptions {
-            substeps: Some(substeps),
-            integrator,
-            ..PlantOptions::default()
-        },
-        ..SimOptions::default()
+        substeps: Some(substeps),
+        integrator,
+        ..RunOptions::default()
     };
     let mut pd = PdPlus::new(Vector6::repeat(4000.0), Vector6::repeat(150.0), None).unwrap();
     let recorded = simulate(
         &platform,
         &trajectory,
         &mut pd,
-        &run(RECORDED as f64 * 1e-3, 1, Integrator::Rk4),
+        run(RECORDED as f64 * 1e-3, 1, Integrator::Rk4),
         &mut |_| false,
         0,
     )
     .unwrap();
     let mut law = OpenLoop::new(recorded.force).unwrap();
-    let record = RecordOptions {
-        mode: RecordMode::Summary,
-        ..RecordOptions::default()
+    let options = RunOptions {
+        record: RecordMode::Summary,
+        ..run(ticks as f64 * 1e-3, substeps, method)
     };
-    let r = simulate_recorded(
+    let r = simulate(
         &platform,
         &trajectory,
         &mut law,
-        &run(ticks as f64 * 1e-3, substeps, method),
-        &record,
+        &options,
         &mut |_| false,
         0,
     )

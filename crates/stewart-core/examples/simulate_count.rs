@@ -1,5 +1,5 @@
 //! Runs Case 2 with PD+ (K_p = 4000 N/m, K_d = 150 N·s/m, ideal actuators) for N ticks through
-//! `simulate_recorded`, for instruction counting of the whole closed-loop run:
+//! `simulate`, for instruction counting of the whole closed-loop run:
 //!
 //! ```text
 //! cargo build --release -p stewart-core --example simulate_count
@@ -15,10 +15,7 @@
 use std::process::ExitCode;
 
 use nalgebra::Vector6;
-use stewart_core::{
-    simulate_recorded, PdPlus, Platform, RecordMode, RecordOptions, RunStatus, SimOptions,
-    Trajectory,
-};
+use stewart_core::{simulate, PdPlus, Platform, RecordMode, RunOptions, RunStatus, Trajectory};
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().collect();
@@ -38,24 +35,12 @@ fn main() -> ExitCode {
     let platform = Platform::default().with_ideal_actuators();
     let trajectory = Trajectory::case2_printed(&platform.home_pose);
     let mut pd = PdPlus::new(Vector6::repeat(4000.0), Vector6::repeat(150.0), None).unwrap();
-    let options = SimOptions {
+    let options = RunOptions {
         duration: ticks as f64 * 1e-3,
-        ..SimOptions::default()
+        record: mode,
+        ..RunOptions::default()
     };
-    let record = RecordOptions {
-        mode,
-        ..RecordOptions::default()
-    };
-    let r = simulate_recorded(
-        &platform,
-        &trajectory,
-        &mut pd,
-        &options,
-        &record,
-        &mut |_| false,
-        0,
-    )
-    .unwrap();
+    let r = simulate(&platform, &trajectory, &mut pd, &options, &mut |_| false, 0).unwrap();
     assert_eq!(r.status, Some(RunStatus::Completed));
     println!("{ticks} ticks of Case 2 with PD+, {} rows", r.time.len());
     ExitCode::SUCCESS

@@ -22,7 +22,7 @@ use std::process::ExitCode;
 
 use nalgebra::Vector6;
 use stewart_core::{
-    ActuatorModel, Controller, MotorScheme, PdPlus, Plant, PlantOptions, Platform, Trajectory,
+    ActuatorModel, Controller, MotorScheme, PdPlus, Plant, Platform, RunOptions, Trajectory,
 };
 
 fn main() -> ExitCode {
@@ -63,11 +63,11 @@ fn main() -> ExitCode {
         (Ok(s), Ok(k)) => (s, k.unwrap_or(1)),
         (Err(e), _) | (_, Err(e)) => return e,
     };
-    let options = PlantOptions {
+    let options = RunOptions {
         substeps,
         kappa_check_every,
         motor_scheme,
-        ..PlantOptions::default()
+        ..RunOptions::default()
     };
     let period = 1e-3;
     let trajectory = Trajectory::case2_printed(&platform.home_pose);

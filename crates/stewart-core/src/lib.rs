@@ -46,7 +46,7 @@ pub use controller::{ControlInput, Controller};
 pub use dynamics::{Energy, JointDynamics, PoseDynamics};
 pub use error::{Error, FkFailure, Result};
 pub use kinematics::{FkOptions, FkSolution, FkStatus, Legs, Pose, StrokeViolation};
-pub use options::{PlantOptions, RecordMode, RecordOptions, RunOptions, SimOptions, Substeps};
+pub use options::{RecordMode, RunOptions, Substeps};
 pub use plant::{
     CommandKind, Disturbance, Event, Integrator, Measurement, MotorScheme, Plant, PlantState,
     SensorOptions,
@@ -56,7 +56,7 @@ pub use simulator::{control_step, control_with, simulate, RunStatus, SimResult};
 // Recording options, summary metrics and batches.
 pub use batch::{run_batch, BatchControl, Case, CaseOutcome};
 pub use record::Summary as RunSummary;
-pub use simulator::{check_run, simulate_recorded};
+pub use simulator::check_run_options;
 pub use trajectory::{
     HermiteTrajectory, JointReference, PoseSample, SampledTrajectory, TaskReference, Trajectory,
 };

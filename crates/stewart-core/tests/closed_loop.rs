@@ -12,26 +12,24 @@ fn no_interrupt() -> impl FnMut(f64) -> bool {
 }
 
 /// A PD+ run (K_p = 4000 N/m, K_d = 150 N·s/m) that must not fail to start.
-fn run_pd_plus(p: &Platform, traj: &Trajectory, options: &SimOptions) -> SimResult {
+fn run_pd_plus(p: &Platform, traj: &Trajectory, options: &RunOptions) -> SimResult {
     simulate(p, traj, &mut pdplus(), options, &mut no_interrupt(), 0).unwrap()
 }
 
 /// Case 2 started at rest 2 mm above its start pose (docs/equations.md §7.9).
-fn case2_options(substeps: Option<usize>) -> SimOptions {
+fn case2_options(substeps: Option<usize>) -> RunOptions {
     let p = Platform::default();
     let traj = Trajectory::case2_printed(&p.home_pose);
     let mut pose = traj.sample(0.0).to_task().pose;
     pose.position += Vector3::new(0.0, 0.0, 0.002);
-    SimOptions {
-        plant: PlantOptions {
-            substeps,
-            ..PlantOptions::default()
-        },
+    RunOptions {
+        substeps,
         duration: 1.0,
         initial_pose: Some(pose),
         initial_twist: Some(Vector6::zeros()),
         continuous_control: false,
         model: None,
+        ..RunOptions::default()
     }
 }
 
@@ -55,7 +53,7 @@ fn pd_plus_lyapunov_function_does_not_rise_under_zero_order_hold() {
     assert!(*r.lyapunov.last().unwrap() < 1e-5 * v0);
     let first_rise = |period: f64| {
         let mut o = case2_options(Some(10));
-        o.plant.control_period = period;
+        o.control_rate = 1.0 / period;
         o.duration = 2.0 * period;
         let r = run_pd_plus(&p, &traj, &o);
         r.lyapunov[1] - r.lyapunov[0]
@@ -93,7 +91,7 @@ fn free_motion_without_gravity_conserves_energy() {
     p.gravity = Vector3::zeros();
     let mut plant = Plant::new(
         p.clone(),
-        PlantOptions {
+        RunOptions {
             substeps: Some(1),
             ..Default::default()
         },
@@ -121,8 +119,8 @@ fn conservative_springs_conserve_their_energy_under_continuous_control() {
     let twist = Vector6::new(0.02, 0.0, -0.01, 0.1, 0.05, -0.2);
     let kinetic0 = p.energy(&home, &twist).unwrap().kinetic;
     let drift = |period: f64| {
-        let opts = PlantOptions {
-            control_period: period,
+        let opts = RunOptions {
+            control_rate: 1.0 / period,
             substeps: Some(1),
             ..Default::default()
         };
@@ -169,7 +167,7 @@ fn pd_plus_lyapunov_function_is_non_increasing_under_continuous_control() {
 fn dc_motor_energy_balance_holds() {
     // With k_T = k_b the motor adds no energy of its own (docs/equations.md §3.2); the gap is the
     // quadrature's O(h²) error, so it must fall fourfold when h halves.
-    let scheme = || PlantOptions {
+    let scheme = || RunOptions {
         substeps: Some(1),
         ..Default::default()
     };
@@ -208,11 +206,8 @@ fn pd_gravity_regulation_offset_matches_kp_inverse_d() {
     let kp = Vector6::new(3000.0, 3500.0, 4000.0, 3000.0, 3500.0, 4000.0);
     let d0 = Vector6::new(1.0, -2.0, 1.5, 0.5, -1.0, 2.0);
     let mut ctrl = PdGravity::new(kp, Vector6::repeat(200.0), None).unwrap();
-    let options = SimOptions {
-        plant: PlantOptions {
-            disturbance: Disturbance::step(0.0, d0).unwrap(),
-            ..Default::default()
-        },
+    let options = RunOptions {
+        disturbance: Disturbance::step(0.0, d0).unwrap(),
         duration: 3.0,
         initial_pose: Some(p.home()),
         ..Default::default()
@@ -231,8 +226,7 @@ fn a_leg_leaving_its_stroke_stops_the_run_with_time_and_leg() {
     // A target beyond L_max on some legs: z = +0.12 m above home.
     let target = p.home_pose + Vector6::new(0.0, 0.0, 0.12, 0.0, 0.0, 0.0);
     let traj = Trajectory::kane(p.home_pose, target, 0.0, 1.0).unwrap();
-    let options = SimOptions {
-        plant: PlantOptions::default(),
+    let options = RunOptions {
         ..Default::default()
     };
     let r = run_pd_plus(&p, &traj, &options);
@@ -281,7 +275,7 @@ fn a_leg_leaving_its_stroke_stops_the_run_with_time_and_leg() {
 #[test]
 fn divergence_and_bad_commands_are_reported_not_returned_as_nan() {
     let p = Platform::default().with_ideal_actuators();
-    let mut plant = Plant::new(p.clone(), PlantOptions::default()).unwrap();
+    let mut plant = Plant::new(p.clone(), RunOptions::default()).unwrap();
     assert!(matches!(
         plant.step(&Vector6::repeat(f64::NAN)),
         Err(Error::InvalidInput { .. })
@@ -299,7 +293,7 @@ fn pose_estimation_by_forward_kinematics_tracks_like_the_true_pose() {
     let traj = Trajectory::case2_printed(&p.home_pose);
     let mut opts = case2_options(Some(2));
     let truth = run_pd_plus(&p, &traj, &opts);
-    opts.plant.sensors.estimate_pose = true;
+    opts.sensors.estimate_pose = true;
     let est = run_pd_plus(&p, &traj, &opts);
     assert_eq!(est.status, Some(RunStatus::Completed));
     let worst = truth

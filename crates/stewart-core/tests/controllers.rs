@@ -372,19 +372,17 @@ fn no_interrupt() -> impl FnMut(f64) -> bool {
 }
 
 /// Case 2 from a start off the trajectory: 2 mm up, 1.5 mm sideways, 0.01 rad of roll, at rest.
-fn perturbed_case2(p: &Platform, substeps: Option<usize>, continuous: bool) -> SimOptions {
+fn perturbed_case2(p: &Platform, substeps: Option<usize>, continuous: bool) -> RunOptions {
     let start = case2(p).sample(0.0).pose;
     let pose = Pose::from_vector(&(start + Vector6::new(0.0015, 0.0, 0.002, 0.01, 0.0, 0.0)));
-    SimOptions {
-        plant: PlantOptions {
-            substeps,
-            ..PlantOptions::default()
-        },
+    RunOptions {
+        substeps,
         duration: 1.0,
         initial_pose: Some(pose),
         initial_twist: Some(Vector6::zeros()),
         continuous_control: continuous,
         model: None,
+        ..RunOptions::default()
     }
 }
 
@@ -519,9 +517,9 @@ fn pd_plus_with_dc_motors_converges_on_case2() {
     let p = Platform::default();
     let traj = case2(&p);
     let mut law = PdPlus::new(Vector6::repeat(4000.0), Vector6::repeat(150.0), None).unwrap();
-    let opts = SimOptions {
+    let opts = RunOptions {
         initial_twist: Some(Vector6::zeros()),
-        ..SimOptions::default()
+        ..RunOptions::default()
     };
     let r = simulate(&p, &traj, &mut law, &opts, &mut no_interrupt(), 0).unwrap();
     assert_eq!(r.status, Some(RunStatus::Completed));

@@ -37,13 +37,13 @@ fn lockstep_session_is_bit_identical_to_simulate_and_survives_bad_input() {
     let p = Platform::default().with_ideal_actuators();
     let traj = Trajectory::case2_printed(&p.home_pose);
     let ticks = 300u64;
-    let options = SimOptions {
+    let options = RunOptions {
         duration: ticks as f64 * 1e-3,
-        ..SimOptions::default()
+        ..RunOptions::default()
     };
     let reference = simulate(&p, &traj, &mut pdplus(), &options, &mut |_| false, 0).unwrap();
 
-    let plant = Plant::new(p.clone(), PlantOptions::default()).unwrap();
+    let plant = Plant::new(p.clone(), RunOptions::default()).unwrap();
     let config = ServerConfig {
         mode: Mode::Lockstep,
         ticks: Some(ticks),
@@ -59,10 +59,7 @@ fn lockstep_session_is_bit_identical_to_simulate_and_survives_bad_input() {
         bind: addr,
         ..ServerConfig::default()
     };
-    match Server::bind(
-        Plant::new(p.clone(), PlantOptions::default()).unwrap(),
-        again,
-    ) {
+    match Server::bind(Plant::new(p.clone(), RunOptions::default()).unwrap(), again) {
         Err(HilError::Bind { in_use, .. }) => assert!(in_use),
         other => panic!(
             "expected a bind error, got {:?}",
@@ -144,7 +141,7 @@ fn lockstep_session_is_bit_identical_to_simulate_and_survives_bad_input() {
 
 #[test]
 fn non_loopback_addresses_need_permission() {
-    let plant = Plant::new(Platform::default(), PlantOptions::default()).unwrap();
+    let plant = Plant::new(Platform::default(), RunOptions::default()).unwrap();
     let config = ServerConfig {
         bind: "0.0.0.0:0".parse().unwrap(),
         ..ServerConfig::default()
@@ -158,7 +155,7 @@ fn non_loopback_addresses_need_permission() {
 #[test]
 fn realtime_watchdog_holds_gravity_from_its_period_on_and_never_runs_early() {
     let p = Platform::default();
-    let plant = Plant::new(p.clone(), PlantOptions::default()).unwrap();
+    let plant = Plant::new(p.clone(), RunOptions::default()).unwrap();
     let watchdog = 15u32;
     let config = ServerConfig {
         mode: Mode::Realtime,
@@ -219,7 +216,7 @@ fn realtime_watchdog_holds_gravity_from_its_period_on_and_never_runs_early() {
 
 #[test]
 fn a_silent_client_ends_a_realtime_session_after_the_idle_timeout() {
-    let plant = Plant::new(Platform::default(), PlantOptions::default()).unwrap();
+    let plant = Plant::new(Platform::default(), RunOptions::default()).unwrap();
     let config = ServerConfig {
         mode: Mode::Realtime,
         idle_timeout: Some(Duration::from_millis(50)),

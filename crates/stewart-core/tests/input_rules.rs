@@ -4,8 +4,8 @@
 use nalgebra::Vector6;
 use stewart_core::simulator::whole_periods;
 use stewart_core::{
-    control_step, simulate, Error, JointReference, Measurement, PdPlus, Platform, Pose, RunStatus,
-    SimOptions, Trajectory,
+    control_step, simulate, Error, JointReference, Measurement, PdPlus, Platform, Pose, RunOptions,
+    RunStatus, Trajectory,
 };
 
 fn reason_of(e: Error) -> (String, String) {
@@ -68,10 +68,10 @@ fn overflow_inside_a_run_stops_it_naming_the_source() {
     // Accelerations b ω² = 1e308 are finite; the rates 1e154 squared are not.
     let traj = Trajectory::ramp_sine(home, Vector6::zeros(), Vector6::repeat(1.0), 1e154).unwrap();
     let mut law = PdPlus::new(Vector6::repeat(4000.0), Vector6::repeat(150.0), None).unwrap();
-    let opts = SimOptions {
+    let opts = RunOptions {
         duration: 0.01,
         initial_twist: Some(Vector6::zeros()),
-        ..SimOptions::default()
+        ..RunOptions::default()
     };
     let r = simulate(&p, &traj, &mut law, &opts, &mut |_| false, 0).unwrap();
     match r.status {

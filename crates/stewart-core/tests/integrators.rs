@@ -17,14 +17,11 @@ fn forced_path(
 ) -> Vec<Vector6<f64>> {
     let p = Platform::default().with_ideal_actuators();
     let traj = Trajectory::case2_printed(&p.home_pose);
-    let options = SimOptions {
+    let options = RunOptions {
         duration,
-        plant: PlantOptions {
-            substeps: Some(substeps),
-            integrator,
-            ..PlantOptions::default()
-        },
-        ..SimOptions::default()
+        substeps: Some(substeps),
+        integrator,
+        ..RunOptions::default()
     };
     let mut law = OpenLoop::new(forces.to_vec()).unwrap();
     let r = simulate(&p, &traj, &mut law, &options, &mut |_| false, 0).unwrap();
@@ -35,9 +32,9 @@ fn forced_path(
 fn case2_forces(duration: f64) -> Vec<Vector6<f64>> {
     let p = Platform::default().with_ideal_actuators();
     let traj = Trajectory::case2_printed(&p.home_pose);
-    let options = SimOptions {
+    let options = RunOptions {
         duration,
-        ..SimOptions::default()
+        ..RunOptions::default()
     };
     simulate(&p, &traj, &mut pdplus(), &options, &mut |_| false, 0)
         .unwrap()
@@ -83,13 +80,10 @@ fn a_closed_loop_run_with_rk3_follows_the_rk4_run() {
     let p = Platform::default().with_ideal_actuators();
     let traj = Trajectory::case2_printed(&p.home_pose);
     let run = |integrator: Integrator| {
-        let options = SimOptions {
+        let options = RunOptions {
             duration: 1.0,
-            plant: PlantOptions {
-                integrator,
-                ..PlantOptions::default()
-            },
-            ..SimOptions::default()
+            integrator,
+            ..RunOptions::default()
         };
         simulate(&p, &traj, &mut pdplus(), &options, &mut |_| false, 0).unwrap()
     };
@@ -100,9 +94,9 @@ fn a_closed_loop_run_with_rk3_follows_the_rk4_run() {
 
 #[test]
 fn rk3_is_refused_where_the_checked_step_bounds_are_rk4s() {
-    let options = PlantOptions {
+    let options = RunOptions {
         integrator: Integrator::Rk3,
-        ..PlantOptions::default()
+        ..RunOptions::default()
     };
     let mut stops = Platform::default().with_ideal_actuators();
     stops.legs.end_stop = Some(EndStop {

@@ -11,15 +11,12 @@ use common::{max_leg_gap as gap, motor_balance_gap, pdplus};
 fn case2(scheme: MotorScheme, substeps: Option<usize>, mech: Option<usize>) -> SimResult {
     let p = Platform::default();
     let traj = Trajectory::case2_printed(&p.home_pose);
-    let options = SimOptions {
-        plant: PlantOptions {
-            substeps,
-            motor_scheme: scheme,
-            mechanical_substeps: mech,
-            ..PlantOptions::default()
-        },
+    let options = RunOptions {
+        substeps,
+        motor_scheme: scheme,
+        mechanical_substeps: mech,
         duration: 1.0,
-        ..SimOptions::default()
+        ..RunOptions::default()
     };
     let r = simulate(&p, &traj, &mut pdplus(), &options, &mut |_| false, 0).unwrap();
     assert_eq!(r.status, Some(RunStatus::Completed));
@@ -38,7 +35,7 @@ fn multirate_matches_the_reference_within_1e_8_m_on_case_2() {
 fn multirate_power_balance_closes() {
     // The gap is the trapezoid's O(h²) error: it must fall about fourfold when h halves.
     // One mechanical step per period, two drive periods in it.
-    let scheme = || PlantOptions {
+    let scheme = || RunOptions {
         substeps: Some(2),
         mechanical_substeps: Some(1),
         motor_scheme: MotorScheme::Multirate,
@@ -68,7 +65,7 @@ fn multirate_converges_in_its_mechanical_step() {
 #[test]
 fn bad_mechanical_substeps_are_refused_by_name() {
     for m in [0, 3, 20] {
-        let opts = PlantOptions {
+        let opts = RunOptions {
             mechanical_substeps: Some(m),
             ..Default::default()
         };

@@ -7,10 +7,10 @@ use stewart_core::*;
 mod common;
 use common::{max_leg_gap, pdplus};
 
-fn options(duration: f64) -> SimOptions {
-    SimOptions {
+fn options(duration: f64) -> RunOptions {
+    RunOptions {
         duration,
-        ..SimOptions::default()
+        ..RunOptions::default()
     }
 }
 
@@ -38,7 +38,7 @@ fn a_table_shorter_than_the_run_is_refused_before_it_starts() {
     let p = Platform::default().with_ideal_actuators();
     let traj = Trajectory::case2_printed(&p.home_pose);
     let mut law = OpenLoop::new(vec![Vector6::zeros(); 99]).unwrap();
-    let e = simulate(&p, &traj, &mut law, &options(0.1), &mut |_| false, 0).unwrap_err();
+    let e = simulate(&p, &traj, &mut law, options(0.1), &mut |_| false, 0).unwrap_err();
     let text = e.to_string();
     assert!(
         text.contains("99 rows") && text.contains("100 control ticks"),
@@ -46,5 +46,5 @@ fn a_table_shorter_than_the_run_is_refused_before_it_starts() {
     );
     // 100 rows serve 100 ticks.
     let mut law = OpenLoop::new(vec![Vector6::zeros(); 100]).unwrap();
-    assert!(simulate(&p, &traj, &mut law, &options(0.1), &mut |_| false, 0).is_ok());
+    assert!(simulate(&p, &traj, &mut law, options(0.1), &mut |_| false, 0).is_ok());
 }

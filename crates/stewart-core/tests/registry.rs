@@ -70,9 +70,9 @@ impl Law for Toy {
 
 fn run(law: &mut dyn Controller, trajectory: &Trajectory) -> SimResult {
     let p = Platform::default();
-    let options = SimOptions {
+    let options = RunOptions {
         duration: 0.3,
-        ..SimOptions::default()
+        ..RunOptions::default()
     };
     simulate(&p, trajectory, law, &options, &mut |_| false, 0).unwrap()
 }

@@ -601,7 +601,7 @@ mod tests {
     use crate::kinematics::Pose;
     use crate::test_states::{states, symmetric};
     use crate::trajectory::{JointReference, Trajectory};
-    use crate::{simulate, SimOptions};
+    use crate::{simulate, RunOptions};
     use nalgebra::{Matrix3, Vector3};
 
     fn slotine_li() -> SlotineLi {
@@ -766,10 +766,10 @@ mod tests {
         law: &mut dyn Controller,
         t: f64,
     ) -> crate::SimResult {
-        let options = SimOptions {
+        let options = RunOptions {
             duration: t,
             model: Some(model.clone()),
-            ..SimOptions::default()
+            ..RunOptions::default()
         };
         simulate(plant, &sine(), law, &options, &mut |_| false, 0).unwrap()
     }
@@ -909,11 +909,11 @@ mod tests {
         let mut start = p.home_pose;
         start[0] += 0.004;
         start[5] += 0.02;
-        let options = SimOptions {
+        let options = RunOptions {
             duration: 1.0,
             continuous_control: true,
             initial_pose: Some(Pose::from_vector(&start)),
-            ..SimOptions::default()
+            ..RunOptions::default()
         };
         let r = simulate(&p, &sine(), &mut law, &options, &mut |_| false, 0).unwrap();
         let v = &r.lyapunov;

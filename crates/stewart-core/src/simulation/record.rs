@@ -23,7 +23,7 @@ use crate::model::kinematics::Pose;
 use crate::model::platform::Platform;
 use crate::simulation::plant::{Contact, Plant, PlantState, RunOptions};
 
-pub use super::plant::options::{RecordMode, RecordOptions};
+pub use super::plant::options::RecordMode;
 
 /// The plant's side of a tick, read once: the true state, its pose and joint state, the
 /// last period's mean voltage. The summary and the record's row are made from it.

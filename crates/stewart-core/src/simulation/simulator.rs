@@ -10,7 +10,7 @@ use crate::plant::{Event, Measurement, Plant};
 use crate::platform::Platform;
 use crate::record::{check_record_fits, task_errors, Actual, Recorder, Row};
 pub use crate::record::{RunStatus, SimResult};
-use crate::simulation::plant::options::{RecordMode, RecordOptions, RunOptions, SimOptions};
+use crate::simulation::plant::options::{RecordMode, RunOptions};
 // Their old paths.
 pub use crate::control::step::{check_command, control_step, control_with, control_with_lyapunov};
 pub use crate::simulation::plant::options::whole_periods;
@@ -18,15 +18,6 @@ use crate::trajectory::{JointReference, PoseSample, TaskReference, Trajectory};
 
 /// Checks what [`simulate`] checks before it runs: the duration, the options, the plant's
 /// settings and that a full record fits in memory. Returns the number of control periods.
-pub fn check_run(
-    platform: &Platform,
-    options: &SimOptions,
-    record: &RecordOptions,
-) -> Result<usize> {
-    check_run_options(platform, &options.run_options(record))
-}
-
-/// [`check_run`] of [`RunOptions`].
 pub fn check_run_options(platform: &Platform, options: &RunOptions) -> Result<usize> {
     let tc = options.control_period();
     if !(tc.is_finite() && tc > 0.0) {
@@ -53,7 +44,7 @@ pub fn check_run_options(platform: &Platform, options: &RunOptions) -> Result<us
 }
 
 /// Runs the closed loop `controller` → plant along `trajectory` with `options` (a
-/// [`RunOptions`], or the older [`SimOptions`] with a full record): full rows (every tick or
+/// [`RunOptions`] or a reference to one): full rows (every tick or
 /// every `record_every`-th) or only the summary metrics, which every result carries. The
 /// record grows as the run goes; a full record that cannot fit in memory is refused before
 /// the run starts ([`Error::RecordTooLarge`]).
@@ -74,26 +65,6 @@ pub fn simulate<O: Into<RunOptions>>(
         trajectory,
         controller,
         &options.into(),
-        interrupt,
-        interrupt_every,
-    )
-}
-
-/// [`simulate`] with the older options and recording options apart.
-pub fn simulate_recorded(
-    platform: &Platform,
-    trajectory: &Trajectory,
-    controller: &mut dyn Controller,
-    options: &SimOptions,
-    record: &RecordOptions,
-    interrupt: &mut dyn FnMut(f64) -> bool,
-    interrupt_every: usize,
-) -> Result<SimResult> {
-    run(
-        platform,
-        trajectory,
-        controller,
-        &options.run_options(record),
         interrupt,
         interrupt_every,
     )

@@ -24,16 +24,16 @@ pub fn max_leg_gap(a: &SimResult, b: &SimResult) -> f64 {
 /// `Vᵀi − R_a|i|² − (c_v + b_r)|q̇|²` under constant voltages, at control period `h`, over
 /// 20 ms of the default platform with DC motors (and 2 N·s/m of viscous friction), integrated
 /// as `scheme` says (its substeps and motor scheme; command and period are set here).
-pub fn motor_balance_gap(h: f64, scheme: PlantOptions) -> f64 {
+pub fn motor_balance_gap(h: f64, scheme: RunOptions) -> f64 {
     let mut p = Platform::default();
     p.legs.viscous_friction = 2.0;
     let motor = *p
         .actuator
         .dc_motor()
         .expect("the default platform has DC motors");
-    let opts = PlantOptions {
+    let opts = RunOptions {
         command: CommandKind::Voltage,
-        control_period: h,
+        control_rate: 1.0 / h,
         ..scheme
     };
     let mut plant = Plant::new(p.clone(), opts).unwrap();

@@ -99,7 +99,7 @@ impl Parameters for FirstOrderLag {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{Controller, PdPlus, Plant, PlantOptions, Platform, Pose};
+    use crate::{Controller, PdPlus, Plant, Platform, Pose, RunOptions};
     use nalgebra::Vector3;
 
     fn lag_platform(tau: f64) -> Platform {
@@ -116,7 +116,7 @@ mod tests {
         Vector6<f64>,
         Vec<(Vector6<f64>, Vector6<f64>, Vector6<f64>)>,
     ) {
-        let mut plant = Plant::new(platform.clone(), PlantOptions::default()).unwrap();
+        let mut plant = Plant::new(platform.clone(), RunOptions::default()).unwrap();
         let home = platform.home();
         let start = Pose {
             position: home.position + Vector3::new(0.004, -0.003, 0.006),
