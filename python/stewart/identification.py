@@ -257,8 +257,11 @@ def record_from_result(
     for k in ("time", key):
         if k not in arrays:
             raise InputError(f"invalid `result`: it has no `{k}` array (a summary-only record?)")
-    dc = platform.actuator_kind == "dc_motor_ball_screw"
-    if dc:
+    # Actuators with states of their own (the DC motors' currents, as the core's actuator
+    # says) are measured by their currents, which give the forces as N k_T i; the others'
+    # forces are the commands, held over each period.
+    states = platform.actuator_states
+    if states:
         force = np.asarray(arrays["current"], dtype=float) * _force_constant(platform)
     else:
         force = np.asarray(arrays["force"], dtype=float)
@@ -273,7 +276,7 @@ def record_from_result(
         forces=force,
         qd=qd,
         cutoff=cutoff,
-        held=not dc,
+        held=not states,
         pose_guess=arrays["pose"][0] if "pose" in arrays else None,
     )
 
@@ -396,7 +399,8 @@ class Identification:
 
 
 def _known_defaults(platform: _core.Platform, sharing: str) -> dict[str, float]:
-    if platform.actuator_kind == "ideal":
+    # Actuators without states of their own have no rotor: its inertia J_r is known to be 0.
+    if not platform.actuator_states:
         names = [n for n, _ in _core.Platform.parameter_names(sharing) if n.endswith(".J_r")]
         return {n: 0.0 for n in names}
     return {}
@@ -660,7 +664,7 @@ def _consistent_fit(
     if ident.sharing != "shared":
         raise InputError("invalid `sharing`: the consistent fit supports the shared layout")
     prior = platform.parameters("shared")
-    dc = platform.actuator_kind == "dc_motor_ball_screw"
+    dc = platform.actuator_states  # a rotor, so J_r > 0
     linear = ident.theta.copy()
     comb = ident.combination
     dep = ident.dependent
@@ -1130,8 +1134,9 @@ def excitation(
     if not (period > 0 and periods >= 1):
         raise InputError(f"invalid `period`/`periods`: {period}, {periods}")
     if max_leg_speed is None:
-        if platform.actuator_kind == "dc_motor_ball_screw":
-            d = platform.to_dict()["actuator"]
+        d = platform.to_dict().get("actuator", {})
+        if {"screw_lead", "max_voltage", "back_emf_constant"} <= d.keys():
+            # Half the no-load speed at the drive's voltage limit, from its parameters.
             n = 2 * math.pi / d["screw_lead"]
             max_leg_speed = 0.5 * d["max_voltage"] / (d["back_emf_constant"] * n)
         else:
@@ -1154,7 +1159,7 @@ def excitation(
         return _EXCITATIONS[key]
     home = np.asarray(platform.home_pose, dtype=float)
     cols = list(platform.base_parameters("shared")["independent"])
-    if platform.actuator_kind == "ideal":
+    if not platform.actuator_states:  # no rotor: J_r is not identified
         cols = [j for j in cols if j != 14]
     design = _Design(
         platform=platform,
@@ -1374,9 +1379,7 @@ def experiment(
     noise; validated on the multi-sine of ``VALIDATION_*`` (5 s) run the same way."""
     import time as _time
 
-    base = _core.Platform.default()
-    if actuator == "ideal":
-        base = base.with_ideal_actuators()
+    base = _core.Platform.default()._with_actuator_kind(actuator)
     prior = base if prior is None else prior
     if truth is None:
         inertia = np.diag([2e-4, 2e-4, 3e-4])
@@ -1399,8 +1402,11 @@ def experiment(
     pred = fit.predict(prior, vrec)
     measured = vrec.force if vrec.raw_force is None else vrec.raw_force
     vrms = np.sqrt(np.mean((pred - measured) ** 2, axis=0))
-    dc = truth.actuator_kind == "dc_motor_ball_screw"
-    raw = val.arrays["current"] * _force_constant(truth) if dc else val.arrays["force"]
+    raw = (
+        val.arrays["current"] * _force_constant(truth)
+        if truth.actuator_states
+        else val.arrays["force"]
+    )
     noise = force_noise * np.sqrt(np.mean(np.asarray(raw) ** 2, axis=0))
     mass, com, se_mass, se_com = payload_of(fit, prior)
     return Experiment(
