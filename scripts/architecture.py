@@ -42,9 +42,27 @@ Standard library only. What is counted, and how:
   `def`s (from the `def` line to the last line), outside tests; one over 80 lines counts as
   explained when ARCHITECTURE.md names it in backticks.
 - **Files a new control law (trajectory kind) touches**: the code files (core, binding,
-  package, stub) that enumerate the existing ones, i.e. hold a cluster of lines naming at
-  least three of the four laws (of kane, ramp_sine, per_axis_sine, hermite); a new one is one
-  more file of its own, so the figure is that count plus one.
+  package, stub) that enumerate the existing ones hold sites naming at least three of the four
+  laws (of kane, ramp_sine, per_axis_sine, hermite): a run of mentions at most
+  ``LAW_CLUSTER_GAP`` lines apart, or, for a Rust `static`/`const` item, all its mentions
+  (a registry's entries can be far apart). Python docstrings are left out, as Rust comments
+  are. Each site is one of ``SITE_KINDS``, by what all its mentions are (any mix is an
+  enumeration):
+  - a *registry*: in a Rust `static` or `const` item (`LAWS`, `TRAJECTORIES`): one entry a new
+    kind must add;
+  - *definitions*: in a Rust item whose first line names that kind (`struct PdPlus`,
+    `impl Law for PdPlus`, `macro!(PdPlus, …)`): the existing kinds' own code, which a new
+    kind, a type of its own in its own file, leaves alone;
+  - a *convenience*: a Rust `use` item (a re-export), a Python `def` named after the kind
+    (the stub's named constructors: `Controller.build(kind, **params)` and
+    `Trajectory.build` take any registered kind), or any mention in a Python module that reads
+    the registry (`.laws()` or `.kinds()`: a kind it does not list goes through the registry,
+    the others are its sugar): optional;
+  - an *enumeration*: any other site (a `match` over an enum's variants, a list by hand): a
+    new kind must edit it.
+  A new kind touches the files with a registry or an enumeration site, plus its own file
+  when the existing kinds have definitions (types of their own: the laws); kinds that are
+  variants of one enum (the trajectories) are added in that enum's file, already counted.
 - **Hand-written pickle lines**: the lines of the binding's `pickle.rs` (blank and comment
   lines included, as the file is read) and of every `__reduce__` method elsewhere in the
   binding (from its `fn` line to its closing brace).
@@ -949,35 +967,124 @@ def long_functions(root: Path) -> dict[str, object]:
     return out
 
 
+# What a site of an enumeration is: a new kind must edit a `registry` and an `enumeration`; the
+# existing kinds' `definitions` are their own code (a new kind is its own file); a
+# `convenience` (a re-export, a named constructor, a reader's sugar over the registry) is
+# optional.
+SITE_KINDS = ("registry", "enumeration", "definitions", "convenience")
+REQUIRED_SITES = ("registry", "enumeration")
+
+
+def _rust_items(code: str) -> list[int]:
+    """For each line of ``code`` (comments and strings blank), the line (1-based) that starts
+    the top-level item holding it."""
+    heads, depth, head = [], 0, 1
+    for n, line in enumerate(code.splitlines(), 1):
+        if depth == 0 and line.strip():
+            head = n
+        heads.append(head)
+        opened = sum(line.count(c) for c in "{([")
+        closed = sum(line.count(c) for c in "})]")
+        depth = max(0, depth + opened - closed)
+    return heads
+
+
+def _python_sites(path: Path, aliases: dict[str, set[str]]) -> tuple[set[int], dict[int, str]]:
+    """(the lines of docstrings, each line inside a `def` named after a kind -> that kind)."""
+    tree = parse(path)
+    docs: set[int] = set()
+    own: dict[int, str] = {}
+    for node in ast.walk(tree):
+        body = getattr(node, "body", None)
+        if isinstance(body, list) and body and isinstance(body[0], ast.Expr):
+            value = body[0].value
+            if isinstance(value, ast.Constant) and isinstance(value.value, str):
+                docs.update(range(value.lineno, (value.end_lineno or value.lineno) + 1))
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            for kind, forms in aliases.items():
+                if node.name in forms:
+                    for n in range(node.lineno, (node.end_lineno or node.lineno) + 1):
+                        own[n] = kind
+    return docs, own
+
+
 def enumerations(root: Path, kinds: dict[str, tuple[str, ...]]) -> dict[str, object]:
-    """The code files that enumerate ``kinds`` (clusters naming at least three of them)."""
+    """The code files that enumerate ``kinds`` (sites naming at least three of them), each
+    site of one of ``SITE_KINDS``, and the files a new kind must touch."""
     forms = {alias: kind for kind, aliases in kinds.items() for alias in aliases}
+    aliases = {kind: set(a) for kind, a in kinds.items()}
     pattern = re.compile(r"\b(" + "|".join(forms) + r")\b")
     files: dict[str, int] = {}
+    where: dict[str, dict[str, int]] = {}
     paths = rust_files(root, CORE, BINDING) + python_files(root)
     for path in paths:
-        text = path.read_text(encoding="utf-8")
+        raw = path.read_text(encoding="utf-8")
+        # (line, kind, what the mention is) for each mention of a kind
+        found: list[tuple[int, str, str]] = []
         if path.suffix == ".rs":
-            text = drop_tests(strip_rust(text, keep_strings=True))
-        mentions = [
-            (n, forms[m.group(1)])
-            for n, line in enumerate(text.splitlines(), 1)
-            for m in pattern.finditer(line)
-        ]
-        sites, cluster, last = 0, set(), -(10**9)
-        for n, law in mentions + [(10**9, "")]:
+            lines = drop_tests(strip_rust(raw, keep_strings=True)).splitlines()
+            heads = _rust_items(drop_tests(strip_rust(raw)))
+            for n, line in enumerate(lines, 1):
+                head = lines[heads[n - 1] - 1]
+                for m in pattern.finditer(line):
+                    kind = forms[m.group(1)]
+                    if re.match(r"\s*(pub(\([^)]*\))?\s+)?(static|const)\s", head):
+                        what = "registry"
+                    elif re.match(r"\s*(pub(\([^)]*\))?\s+)?use\s", head):
+                        what = "convenience"
+                    elif aliases[kind] & set(re.findall(r"\w+", head)):
+                        what = "definitions"
+                    else:
+                        what = "enumeration"
+                    found.append((n, kind, what))
+        else:
+            heads = []
+            docs, own = _python_sites(path, aliases)
+            sugar = re.search(r"\.(kinds|laws)\(\)", raw) is not None
+            for n, line in enumerate(raw.splitlines(), 1):
+                if n in docs:
+                    continue  # documentation, like the comments of Rust
+                for m in pattern.finditer(line):
+                    what = "convenience" if n in own or sugar else "enumeration"
+                    found.append((n, forms[m.group(1)], what))
+        # A site: the mentions of one top-level item for a registry (its entries can be far
+        # apart), else a run of mentions at most LAW_CLUSTER_GAP lines apart.
+        sites: dict[str, int] = defaultdict(int)
+        registries: dict[int, set[str]] = defaultdict(set)
+        for n, kind, what in found:
+            if what == "registry":
+                registries[heads[n - 1]].add(kind)
+        sites["registry"] = sum(len(k) >= 3 for k in registries.values())
+        cluster: list[tuple[str, str]] = []
+        last = -(10**9)
+        rest = [(n, k, w) for n, k, w in found if w != "registry"]
+        for n, kind, what in rest + [(10**9, "", "")]:
             if n - last > LAW_CLUSTER_GAP:
-                sites += len(cluster) >= 3
-                cluster = set()
-            cluster.add(law)
+                if len({k for k, _ in cluster}) >= 3:
+                    # The site is what its mentions are; an enumeration if they differ.
+                    whats = {w for _, w in cluster}
+                    sites[whats.pop() if len(whats) == 1 else "enumeration"] += 1
+                cluster = []
+            if kind:
+                cluster.append((kind, what))
             last = n
+        sites = {k: v for k, v in sites.items() if v}
         if sites:
-            files[rel(root, path)] = sites
+            files[rel(root, path)] = sum(sites.values())
+            where[rel(root, path)] = {k: sites[k] for k in SITE_KINDS if k in sites}
+    required = sorted(f for f, s in where.items() if any(k in s for k in REQUIRED_SITES))
+    # Kinds that are types of their own (definitions) get a new file each; kinds that are the
+    # variants of one enum are added in the enum's file, which the required ones hold.
+    own_file = any("definitions" in s for s in where.values())
     return {
         "files_enumerating": len(files),
         "sites": sum(files.values()),
-        "new_touches": len(files) + 1,
+        "by_kind": {k: sum(s.get(k, 0) for s in where.values()) for k in SITE_KINDS},
+        "must_edit": required,
+        "own_file": own_file,
+        "new_touches": len(required) + own_file,
         "where": files,
+        "sites_by_file": where,
     }
 
 
@@ -1096,12 +1203,15 @@ def report(m: dict[str, object]) -> str:
     for key, what in (("new_law", "control law"), ("new_trajectory", "trajectory kind")):
         e = m[key]
         assert isinstance(e, dict)
+        own = " plus its own file" if e["own_file"] else ""
         lines.append(
             f"A new {what}: {e['files_enumerating']} files enumerate the existing ones "
-            f"({e['sites']} sites), so a new one touches {e['new_touches']} files"
+            f"({e['sites']} sites); a new one must edit {len(e['must_edit'])}{own}, so it "
+            f"touches {e['new_touches']} files"
         )
-        for f, n in e["where"].items():
-            lines.append(f"    - {f}: {n}")
+        for f, s in e["sites_by_file"].items():
+            must = " (must edit)" if f in e["must_edit"] else ""
+            lines.append(f"    - {f}: {', '.join(f'{n} {k}' for k, n in s.items())}{must}")
     pk = m["pickle_lines"]
     assert isinstance(pk, dict)
     lines.append(

@@ -230,10 +230,18 @@ def test_a_copy_of_the_options_counts_apart_only_while_its_test_is_there(tmp_pat
     ]
 
 
+def test_no_actuator_kind_is_matched_outside_the_actuator_module():
+    # The actuator itself answers (ARCHITECTURE.md, "Counts"): no `match` on its variants
+    # outside `model/actuator/`, no comparison with a kind's name in the package.
+    sites = arch.actuator_sites(REPO)
+    assert sites["rust_sites"] == 0 and sites["python_sites"] == 0, (sites["rust"], sites["python"])
+
+
 # The registries' figures when this test last moved (ARCHITECTURE.md's "Counts"): the files a
-# new law or trajectory kind touches by the enumeration count, and the hand-written pickle
-# lines. When they fall, lower them here and there.
-ENUMERATION_CEILING = {"new_law": 5, "new_trajectory": 4}
+# new law or trajectory kind touches (the registry and enumeration sites it must edit, plus its
+# own file for a law), and the hand-written pickle lines. When they fall, lower them here and
+# there.
+ENUMERATION_CEILING = {"new_law": 2, "new_trajectory": 2}
 PICKLE_LINES_CEILING = 132
 
 
@@ -241,6 +249,67 @@ PICKLE_LINES_CEILING = 132
 def test_the_enumerations_of_laws_and_kinds_do_not_grow(key):
     e = arch.enumerations(REPO, arch.LAWS if key == "new_law" else arch.TRAJECTORIES)
     assert e["new_touches"] <= ENUMERATION_CEILING[key], e["where"]
+
+
+def test_a_registry_and_an_enumeration_must_be_edited_definitions_and_conveniences_not(tmp_path):
+    # Laws that are types of their own: their definitions, a registry, a re-export, the
+    # stub's named constructors and a reader of the registry; and one hand-written list.
+    core, stub = tmp_path / arch.CORE, tmp_path / arch.STUB
+    write(
+        core,
+        {
+            "lib.rs": "pub mod laws;\npub use laws::{PdGravity, PdPlus, SlotineLi};\n",
+            "laws.rs": "pub struct PdGravity;\npub struct PdPlus;\npub struct SlotineLi;\n"
+            'impl Law for PdGravity {\n    const NAME: &str = "pd_gravity";\n}\n'
+            'impl Law for PdPlus {\n    const NAME: &str = "pd_plus";\n}\n'
+            'impl Law for SlotineLi {\n    const NAME: &str = "slotine_li";\n}\n'
+            + "pub static LAWS: &[Entry] = &[\n    Entry::of::<PdGravity>(),\n"
+            + "\n" * 20
+            + "    Entry::of::<PdPlus>(),\n    Entry::of::<SlotineLi>(),\n];\n",
+        },
+    )
+    write(
+        stub.parent,
+        {
+            "_core.pyi": "class Controller:\n    def pd_gravity(self) -> None: ...\n"
+            "    def pd_plus(self) -> None: ...\n    def slotine_li(self) -> None: ...\n",
+            "scenarios.py": '"""pd_gravity, pd_plus and slotine_li are read."""\n'
+            "LAWS = Controller.laws()\nSUGAR = ('pd_gravity', 'pd_plus', 'slotine_li')\n",
+        },
+    )
+    e = arch.enumerations(tmp_path, arch.LAWS)
+    assert e["sites_by_file"] == {
+        f"{arch.CORE}/laws.rs": {"registry": 1, "definitions": 1},
+        f"{arch.CORE}/lib.rs": {"convenience": 1},
+        f"{arch.PACKAGE}/scenarios.py": {"convenience": 1},
+        arch.STUB: {"convenience": 1},
+    }
+    assert e["must_edit"] == [f"{arch.CORE}/laws.rs"] and e["own_file"]
+    assert e["new_touches"] == 2
+    # A list of the laws by hand, beside the others, is an enumeration a new law must edit.
+    write(core, {"table.rs": "fn labels() -> [&str; 3] {\n"
+                 "    [\"pd_gravity\", \"pd_plus\", \"slotine_li\"]\n}\n"})  # fmt: skip
+    e = arch.enumerations(tmp_path, arch.LAWS)
+    assert e["sites_by_file"][f"{arch.CORE}/table.rs"] == {"enumeration": 1}
+    assert e["new_touches"] == 3
+
+
+def test_kinds_that_are_variants_of_one_enum_are_added_in_its_file(tmp_path):
+    variants = "Kane { t: f64 },\n    RampSine { a: f64 },\n    Hermite(H),\n"
+    arms = "".join(f'            Self::{v} {{ .. }} => "{v}",\n' for v in ("Kane", "RampSine"))
+    write(
+        tmp_path / arch.CORE,
+        {
+            "lib.rs": "pub mod trajectory;\n",
+            "trajectory.rs": f"pub enum Trajectory {{\n    {variants}}}\n"
+            "impl Trajectory {\n    fn name(&self) -> &str {\n        match self {\n"
+            f'{arms}            Self::Hermite(_) => "hermite",\n        }}\n    }}\n}}\n',
+        },
+    )
+    write(tmp_path, {arch.STUB: ""})
+    e = arch.enumerations(tmp_path, arch.TRAJECTORIES)
+    assert e["sites_by_file"] == {f"{arch.CORE}/trajectory.rs": {"enumeration": 1}}
+    assert not e["own_file"] and e["new_touches"] == 1
 
 
 def test_the_hand_written_pickle_lines_do_not_grow():
