@@ -231,6 +231,8 @@ def test_bad_gamma_and_bounds_are_refused_by_name(kwargs: dict, name: str) -> No
 
 def test_the_robustness_study_has_the_adaptive_row_and_its_estimates(tmp_path) -> None:
     from stewart import robustness as rb
+    from stewart.figures import robustness as rb_figures
+    from stewart.report import robustness as rb_text
 
     rows = rb.study(duration=0.5, laws=("pd_plus", "slotine_li", "adaptive_slotine_li"))
     by = {(r.law, r.case): r for r in rows}
@@ -241,10 +243,10 @@ def test_the_robustness_study_has_the_adaptive_row_and_its_estimates(tmp_path) -
         r = by[(law, "payload")].result
         late[law] = np.abs(r.error[r.time >= 0.3]).max()
     assert late["adaptive_slotine_li"] < 0.05 * late["slotine_li"]
-    assert any("Adaptive Slotine–Li" in line for line in rb.summary(rows))
-    assert any("adaptive Slotine–Li" in line for line in rb.table(rows))
+    assert any("Adaptive Slotine–Li" in line for line in rb_text.summary(rows))
+    assert any("adaptive Slotine–Li" in line for line in rb_text.table(rows))
     pytest.importorskip("matplotlib")
-    path = rb.estimate_figure(rows, tmp_path / "estimates.png")
+    path = rb_figures.estimate_figure(rows, tmp_path / "estimates.png")
     assert path is not None and path.stat().st_size > 0
 
 

@@ -444,6 +444,7 @@ def test_a_scenario_model_from_a_broken_file_is_refused(tmp_path):
 
 def test_the_robustness_study_finds_what_a_wrong_model_costs():
     from stewart import robustness as rb
+    from stewart.report import robustness as rb_text
 
     rows = rb.study(duration=0.3, laws=("pd_plus", "computed_torque"))
     assert len(rows) == 2 * len(rb.CASES)
@@ -459,9 +460,9 @@ def test_the_robustness_study_finds_what_a_wrong_model_costs():
         pos, ang = rb.task_errors(nominal.result, CASE2)
         assert pos[0] < 1e-12 and ang[0] < 1e-6
         assert pos.max() == pytest.approx(nominal.position_error)
-    lines = rb.table(rows)
+    lines = rb_text.table(rows)
     assert len(lines) == 2 + len(rows)
-    assert any("computed torque" in line for line in rb.summary(rows))
+    assert any("computed torque" in line for line in rb_text.summary(rows))
 
 
 def test_the_cli_runs_a_scenario_with_a_model_and_sensor_timing(tmp_path, capsys):

@@ -510,8 +510,9 @@ def _has_pyarrow() -> bool:
 
 def _sweep_run(args: argparse.Namespace) -> int:
     from stewart.errors import InputError
+    from stewart.figures.sweep import write_figures
     from stewart.scenarios import load_scenario
-    from stewart.sweep import parse_spec, sweep, sweep_stats, write_figures
+    from stewart.sweep import parse_spec, sweep, sweep_stats
 
     scenario = load_scenario(args.scenario)
     vary: dict[str, object] = {}

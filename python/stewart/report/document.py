@@ -722,15 +722,17 @@ def write_report(
         # The robustness study (its own module): the four laws against plants that are not
         # their model, inserted before "Reproduce".
         from stewart import robustness
+        from stewart.figures import robustness as robustness_figures
+        from stewart.report import robustness as robustness_text
 
         bar.total += 1
         bar.start("robustness study")
         rows = robustness.study()
         robust = ["## Robustness: a plant that is not the controller's model", ""]
-        robust += robustness.introduction() + [""] + robustness.table(rows) + [""]
-        robust += robustness.summary(rows) + [""]
+        robust += robustness_text.introduction() + [""] + robustness_text.table(rows) + [""]
+        robust += robustness_text.summary(rows) + [""]
         if can_plot:
-            path = robustness.figure(rows, out / "figures" / "robustness.png")
+            path = robustness_figures.figure(rows, out / "figures" / "robustness.png")
             written.append(path)
             robust += [
                 f"![Robustness of the laws on Case 2](figures/{path.name})",
@@ -739,7 +741,9 @@ def write_report(
                 "(log scale)*",
                 "",
             ]
-            est = robustness.estimate_figure(rows, out / "figures" / "adaptive_estimates.png")
+            est = robustness_figures.estimate_figure(
+                rows, out / "figures" / "adaptive_estimates.png"
+            )
             if est is not None:
                 written.append(est)
                 robust += [
