@@ -172,7 +172,9 @@ if [ "$SDIST" = 1 ]; then
     done
     grep -q "^$top/python/stewart/scenarios/.*\.toml$" <<<"$files" ||
         { echo "FAIL: the sdist lacks the built-in scenarios" >&2; status=1; }
-    extra=$(grep -E '(^|/)(target|\.venv|\.git|__pycache__|\.hypothesis|\.pytest_cache|\.ruff_cache|dist|report|out)(/|$)|\.(so|pyd|whl|npz|pyc)$|results\.json$|work_precision\.json$' <<<"$files" || true)
+    # `report/` and `out/` are the command line's output at the top (the package has a
+    # `stewart/report/` of its own); the rest is build output anywhere.
+    extra=$(grep -E '^[^/]+/(report|out)(/|$)|(^|/)(target|\.venv|\.git|__pycache__|\.hypothesis|\.pytest_cache|\.ruff_cache|dist)(/|$)|\.(so|pyd|whl|npz|pyc)$|results\.json$|work_precision\.json$' <<<"$files" || true)
     if [ -n "$extra" ]; then
         echo "FAIL: the sdist carries files it does not need:" >&2
         echo "$extra" | head -20 | sed 's/^/  /' >&2
