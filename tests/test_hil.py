@@ -246,6 +246,13 @@ def test_stop_ends_the_session_and_keeps_the_record(tmp_path: Path) -> None:
     written = s.save(tmp_path)
     names = {w.name for w in written}
     assert {"result.npz", "result.csv", "hil_stats.json"} <= names
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:  # pragma: no cover - the test environment has it
+        pass
+    else:  # drawn by stewart.figures.hil, through the table the API reads
+        assert "latency.png" in names
+        assert (tmp_path / "latency.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     back = stewart.load(tmp_path / "result.npz")
     assert np.array_equal(back.q, s.result.q)
     # A server stopped with no client records nothing and says so.

@@ -35,7 +35,7 @@ import numpy as np
 from stewart import _core
 from stewart.errors import InputError, StewartError
 from stewart.options import RunOptions, run_options
-from stewart.results import SimulationResult
+from stewart.results import DRAWINGS, SimulationResult
 
 __all__ = [
     "Client",
@@ -395,34 +395,10 @@ class Session:
 
     def plot_latency(self, path: str | Path) -> Path:
         """A histogram of the command latency (measurement sent → command received), log
-        scale, with its percentiles marked (needs matplotlib)."""
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        lat = self.result.arrays["latency"] * 1e6
-        lat = lat[np.isfinite(lat)]
-        fig, ax = plt.subplots(figsize=(7, 4))
-        if lat.size:
-            lo, hi = max(lat.min(), 0.1), max(lat.max(), 1.0)
-            bins = np.geomspace(lo, hi * 1.0001, 60)
-            ax.hist(lat, bins=list(bins), color="tab:blue")
-            ax.set_xscale("log")
-            p = self.stats["latency_us"]
-            for name, style in (("p50", "-"), ("p99", "--"), ("p999", ":")):
-                ax.axvline(p[name], color="k", linestyle=style, label=f"{name} {p[name]:.1f} µs")
-            ax.legend()
-        ax.set_xlabel("latency, measurement sent → command received (µs)")
-        ax.set_ylabel("ticks")
-        ax.set_title(
-            f"{self.stats['mode']} session, {self.stats['ticks']} ticks at "
-            f"{1 / self.stats['control_period']:.0f} Hz"
-        )
-        fig.tight_layout()
-        fig.savefig(path, dpi=100)
-        plt.close(fig)
-        return Path(path)
+        scale, with its percentiles marked (needs matplotlib; drawn by
+        :func:`stewart.figures.hil.latency_figure`)."""
+        figure: Path = DRAWINGS["hil_latency"](self, path)
+        return figure
 
 
 class Server:

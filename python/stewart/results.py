@@ -23,11 +23,13 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
     from stewart import _core
-#: The drawings of a result, by name: ``"plot"`` (``result, kind, ax=…, **kwargs`` → a
-#: matplotlib ``Figure``) and ``"rerun"`` (``result, platform, path=…, **kwargs`` → a
+#: The drawings of the API's objects, by name: ``"plot"`` (``result, kind, ax=…, **kwargs`` →
+#: a matplotlib ``Figure``) and ``"rerun"`` (``result, platform, path=…, **kwargs`` → a
 #: ``rerun.RecordingStream``), behind :meth:`SimulationResult.plot` and
-#: :meth:`SimulationResult.to_rerun`. The figures (:mod:`stewart.figures`) sit above the API
-#: and fill it when imported, which ``import stewart`` does: the API imports none of them.
+#: :meth:`SimulationResult.to_rerun`, and ``"hil_latency"`` (``session, path`` → the file),
+#: behind :meth:`stewart.hil.Session.plot_latency`. The figures (:mod:`stewart.figures`) sit
+#: above the API and fill it when imported, which ``import stewart`` does: the API imports
+#: none of them.
 DRAWINGS: dict[str, Callable[..., Any]] = {}
 
 #: The summary metrics every result carries (``result.summary``), computed in Rust over every
