@@ -15,8 +15,9 @@
 //! of the autoreset included, one a plant every 1000 steps).
 //!
 //! `time N ACTUATOR [REPEATS]` times, round-robin in one process, the task's step on 2 threads
-//! and on 1, and the baseline: one lone plant's PD+ tick on Case 2 (reference, law, step; what
-//! `tick_count` counts) on the calling thread. It prints medians of wall-clock and CPU time
+//! and on 1, the baseline: one lone plant's PD+ tick on Case 2 (reference, law, step; what
+//! `tick_count` counts) on the calling thread, and the same tick of N lone plants in turn (its
+//! state streamed from memory as the task's is). It prints medians of wall-clock and CPU time
 //! (all the process's threads, from `/proc/self/task/*/schedstat`) per environment step, and
 //! the ratios of the task's CPU time to the baseline's.
 
@@ -223,15 +224,17 @@ fn main() -> ExitCode {
             let mut two = Run::new(&platform, n, 2);
             let mut one = Run::new(&platform, n, 1);
             let mut lone = Lone::new(&platform);
+            let mut lones: Vec<Lone> = (0..n).map(|_| Lone::new(&platform)).collect();
             // About 0.3 s a case and repeat.
             let steps = (300_000 / n).max(1);
             let ticks = steps * n / 4;
             // [wall, cpu] per environment step for each case.
-            let mut t: [[Vec<f64>; 2]; 3] = Default::default();
+            let mut t: [[Vec<f64>; 2]; 4] = Default::default();
             for _ in 0..2 {
                 two.step();
                 one.step();
                 lone.tick();
+                lones.iter_mut().for_each(Lone::tick);
             }
             for _ in 0..repeats {
                 for (case, t) in t.iter_mut().enumerate() {
@@ -245,9 +248,13 @@ fn main() -> ExitCode {
                             (0..steps).for_each(|_| one.step());
                             steps * n
                         }
-                        _ => {
+                        2 => {
                             (0..ticks).for_each(|_| lone.tick());
                             ticks
+                        }
+                        _ => {
+                            (0..steps).for_each(|_| lones.iter_mut().for_each(Lone::tick));
+                            steps * n
                         }
                     } as f64;
                     t[0].push(w0.elapsed().as_secs_f64() / per * 1e6);
@@ -260,12 +267,15 @@ fn main() -> ExitCode {
                 platform.actuator.name(),
                 load()
             );
-            for (name, [w, c]) in ["task, 2 threads", "task, 1 thread", "lone PD+ tick"]
-                .iter()
-                .zip(&m)
-            {
+            let names = [
+                "task, 2 threads",
+                "task, 1 thread",
+                "lone PD+ tick",
+                "N lone plants",
+            ];
+            for (name, [w, c]) in names.iter().zip(&m) {
                 println!(
-                    "  {name:16} wall {w:6.3} us/env step ({:9.0}/s)  CPU {c:6.3} us/env step \
+                    "  {name:15} wall {w:6.3} us/env step ({:9.0}/s)  CPU {c:6.3} us/env step \
                      ({:.2}x the lone tick; {:9.0}/s on 2 cores)",
                     1e6 / w,
                     c / m[2][1],

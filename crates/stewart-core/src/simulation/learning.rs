@@ -438,75 +438,80 @@ impl TaskVector {
         let plant = &mut out.plant;
         let failed = std::sync::atomic::AtomicBool::new(false);
         let failed = &failed;
+        // Pieces of the work of `c` members, at least four a thread, at most MIN_CHUNK.
+        let c = (n / (4 * self.vector.threads().max(1))).clamp(1, MIN_CHUNK);
         self.vector.with_pool(|members| {
             let rows = (
-                plant.q.par_chunks_mut(6),
-                plant.qd.par_chunks_mut(6),
-                plant.current.par_chunks_mut(6),
-                plant.pose.par_chunks_mut(6),
-                plant.twist.par_chunks_mut(6),
-                plant.time.par_iter_mut(),
-                plant.status.par_iter_mut(),
+                plant.q.par_chunks_mut(6 * c),
+                plant.qd.par_chunks_mut(6 * c),
+                plant.current.par_chunks_mut(6 * c),
+                plant.pose.par_chunks_mut(6 * c),
+                plant.twist.par_chunks_mut(6 * c),
+                plant.time.par_chunks_mut(c),
+                plant.status.par_chunks_mut(c),
             )
                 .into_par_iter();
             let task_rows = (
-                actions.par_chunks(6),
-                out.observation.par_chunks_mut(OBSERVATION_SIZE),
-                out.reward.par_iter_mut(),
-                out.terminated.par_iter_mut(),
-                out.truncated.par_iter_mut(),
+                actions.par_chunks(6 * c),
+                out.observation.par_chunks_mut(OBSERVATION_SIZE * c),
+                out.reward.par_chunks_mut(c),
+                out.terminated.par_chunks_mut(c),
+                out.truncated.par_chunks_mut(c),
             )
                 .into_par_iter();
             members
-                .par_iter_mut()
-                .zip(slots.par_iter_mut())
+                .par_chunks_mut(c)
+                .zip(slots.par_chunks_mut(c))
                 .zip(rows)
                 .zip(task_rows)
-                .with_min_len(MIN_CHUNK)
-                // Each piece of the work lends its workspaces to its members in turn and keeps
-                // the last joint reference it computed: members on one nominal platform, in
-                // step on one trajectory, compute it once.
-                .for_each_init(
-                    || (SharedReference::default(), Workspaces::new()),
-                    |(shared, ws), (((m, slot), row), (a, obs, reward, term, trunc))| {
-                        // Stepping, a member whose episode ended at the last step starts the next.
-                        let reset = if actions_given { slot.done } else { slot.reset };
-                        let stepped = if reset {
-                            slot.reset = false;
-                            match start_episode(task, &slot.base, options, m, &mut slot.rng) {
-                                Ok(e) => slot.episode = Some(e),
-                                Err(e) => {
-                                    slot.error = Some(e);
-                                    failed.store(true, std::sync::atomic::Ordering::Relaxed);
-                                    return;
-                                }
-                            }
-                            None
-                        } else if actions_given {
-                            let a = Vector6::from_column_slice(a).map(|x| x.clamp(-1.0, 1.0));
-                            let running = m.status() == Status::Running;
-                            // The member's model is its slot's nominal platform (set at every
-                            // episode's start), so the platform's address is a key for it.
-                            let key = std::sync::Arc::as_ptr(&slot.base) as usize;
-                            debug_assert!(*m.plant().model() == *slot.base);
-                            m.step_in(
-                                ws,
-                                &a.component_mul(&task.action_scale),
-                                Some((shared, key)),
-                            );
-                            Some((a, running))
-                        } else {
-                            return;
+                .for_each(|(((ms, ss), row), (a, obs, reward, term, trunc))| {
+                    // A piece lends its workspaces to its members in turn and keeps the last
+                    // joint reference it computed: members on one nominal platform, in step
+                    // on one trajectory, compute it once. While a member steps, the next one's
+                    // memory is on its way into the cache.
+                    let mut shared = SharedReference::default();
+                    let mut ws = Workspaces::new();
+                    let (q, qd, current, pose, twist, time, status) = row;
+                    for j in 0..ms.len() {
+                        if let (Some(m), Some(s)) = (ms.get(j + 1), ss.get(j + 1)) {
+                            m.prefetch();
+                            super::vector::prefetch(s);
+                        }
+                        let six = 6 * j..6 * j + 6;
+                        let done = step_member(
+                            task,
+                            options,
+                            actions_given.then(|| &a[six.clone()]),
+                            &mut ms[j],
+                            &mut ss[j],
+                            &mut shared,
+                            &mut ws,
+                        );
+                        let Some(stepped) = done else {
+                            continue;
                         };
-                        let (q, qd, current, pose, twist, time, status) = row;
-                        m.write_row(q, qd, current, pose, twist, time, status);
-                        let (r, te, tr) = observe(task, m, &slot.home_legs, obs, stepped);
-                        *reward = r;
-                        *term = te;
-                        *trunc = tr;
+                        let (m, slot) = (&ms[j], &mut ss[j]);
+                        if slot.error.is_some() {
+                            failed.store(true, std::sync::atomic::Ordering::Relaxed);
+                            continue;
+                        }
+                        m.write_row(
+                            &mut q[six.clone()],
+                            &mut qd[six.clone()],
+                            &mut current[six.clone()],
+                            &mut pose[six.clone()],
+                            &mut twist[six],
+                            &mut time[j],
+                            &mut status[j],
+                        );
+                        let o = OBSERVATION_SIZE * j..OBSERVATION_SIZE * (j + 1);
+                        let (r, te, tr) = observe(task, m, &slot.home_legs, &mut obs[o], stepped);
+                        reward[j] = r;
+                        term[j] = te;
+                        trunc[j] = tr;
                         slot.done = te || tr;
-                    },
-                );
+                    }
+                });
         });
         if !failed.load(std::sync::atomic::Ordering::Relaxed) {
             return Ok(());
@@ -521,6 +526,47 @@ impl TaskVector {
             None => Ok(()),
         }
     }
+}
+
+/// What a member does in a task's call: a member whose episode ended at the last step
+/// (stepping, `action` given) or that is marked for reset (resetting) starts its next
+/// episode; with `action` (its row of the actions) the others step. Returns `None` when the
+/// member takes no part in the call, otherwise what [`observe`] needs (`Some(None)` after a
+/// reset); an episode that cannot be started is kept in the slot's `error`.
+fn step_member(
+    task: &Task,
+    options: &RunOptions,
+    action: Option<&[f64]>,
+    m: &mut Member,
+    slot: &mut Slot,
+    shared: &mut SharedReference,
+    ws: &mut Workspaces,
+) -> Option<Option<(Vector6<f64>, bool)>> {
+    let reset = if action.is_some() {
+        slot.done
+    } else {
+        slot.reset
+    };
+    if reset {
+        slot.reset = false;
+        match start_episode(task, &slot.base, options, m, &mut slot.rng) {
+            Ok(e) => slot.episode = Some(e),
+            Err(e) => slot.error = Some(e),
+        }
+        return Some(None);
+    }
+    let a = Vector6::from_column_slice(action?).map(|x| x.clamp(-1.0, 1.0));
+    let running = m.status() == Status::Running;
+    // The member's model is its slot's nominal platform (set at every episode's start), so
+    // the platform's address is a key for it.
+    let key = std::sync::Arc::as_ptr(&slot.base) as usize;
+    debug_assert!(*m.plant().model() == *slot.base);
+    m.step_in(
+        ws,
+        &a.component_mul(&task.action_scale),
+        Some((shared, key)),
+    );
+    Some(Some((a, running)))
 }
 
 /// Draws member `m`'s next episode, rebuilds its plant on the drawn platform and resets it at
