@@ -467,16 +467,11 @@ impl TaskVector {
                 .for_each(|(((ms, ss), row), (a, obs, reward, term, trunc))| {
                     // A piece lends its workspaces to its members in turn and keeps the last
                     // joint reference it computed: members on one nominal platform, in step
-                    // on one trajectory, compute it once. While a member steps, the next one's
-                    // memory is on its way into the cache.
+                    // on one trajectory, compute it once.
                     let mut shared = SharedReference::default();
                     let mut ws = Workspaces::new();
                     let (q, qd, current, pose, twist, time, status) = row;
                     for j in 0..ms.len() {
-                        if let (Some(m), Some(s)) = (ms.get(j + 1), ss.get(j + 1)) {
-                            m.prefetch();
-                            super::vector::prefetch(s);
-                        }
                         let six = 6 * j..6 * j + 6;
                         let done = step_member(
                             task,

@@ -256,19 +256,6 @@ impl Member {
         self.step_shared(outside, None)
     }
 
-    /// Brings the member's memory a step reads into the cache ([`prefetch`]: the member,
-    /// its plant's legs, its law and its plant's model of its own).
-    pub(crate) fn prefetch(&self) {
-        prefetch(self);
-        prefetch(self.plant.legs());
-        if let Some(law) = self.law.as_deref() {
-            prefetch(law);
-        }
-        if self.plant.has_own_model() {
-            prefetch(self.plant.model());
-        }
-    }
-
     /// [`Member::step_shared`] with the workspaces `ws` lent to the plant for the step
     /// ([`Plant::lend`]: the same results, with memory the thread just used).
     pub(crate) fn step_in(
@@ -408,24 +395,6 @@ impl SharedReference {
         }
         Ok(r)
     }
-}
-
-/// Asks the processor to bring `x`'s memory into the cache, a line at a time, without
-/// waiting for it: a hint, nothing is read and nothing changes (nothing on other processors).
-#[inline]
-pub(crate) fn prefetch<T: ?Sized>(x: &T) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        use core::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
-        let p = (x as *const T).cast::<i8>();
-        for offset in (0..std::mem::size_of_val(x)).step_by(64) {
-            // SAFETY: a prefetch never faults and has no effect on the program's state; the
-            // address lies inside `x`.
-            unsafe { _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(offset)) };
-        }
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    let _ = x;
 }
 
 /// The leg named by `check_command`'s message ("... on leg 3 ...").
