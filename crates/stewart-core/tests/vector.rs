@@ -480,3 +480,64 @@ fn a_task_member_is_the_lone_member_of_its_episode_bit_for_bit() {
         }
     }
 }
+
+/// A plant that borrows workspaces for every call (`Plant::lend` before, `Plant::take_back`
+/// after), the workspaces dirtied by another plant in between, is the plant that keeps its
+/// own, bit for bit: commands and states, with the pose estimated from noisy legs (the
+/// controller's model computed elsewhere than at the state) or true, with a model of its own
+/// or not, DC motors and ideal actuators, and the model at the state carried over between the
+/// law and the step.
+#[test]
+fn a_plant_on_lent_workspaces_is_the_same_plant_bit_for_bit() {
+    for nominal in [
+        Platform::default().with_ideal_actuators(),
+        Platform::default(),
+    ] {
+        for (estimate, own_model) in [(false, false), (false, true), (true, false), (true, true)] {
+            let mut options = RunOptions::default();
+            options.sensors.length_noise = 1e-6;
+            options.sensors.estimate_pose = estimate;
+            options.sensors.seed = 5;
+            let mut own = Plant::new(nominal.clone(), options.clone()).unwrap();
+            let model = nominal
+                .with_payload(0.5, &Vector3::zeros(), &Matrix3::zeros())
+                .unwrap();
+            if own_model {
+                own.set_model(Some(model)).unwrap();
+            }
+            let mut lent = own.clone();
+            // Another plant, elsewhere, that dirties the workspaces between the calls.
+            let mut other = Plant::new(nominal.clone(), RunOptions::default()).unwrap();
+            let trajectory = Trajectory::case2_printed(&nominal.home_pose);
+            let (mut law_a, mut law_b) = (common::pdplus(), common::pdplus());
+            let (mut ws, mut spare) = (plant::Workspaces::new(), plant::Workspaces::new());
+            let (mut ma, mut mb) = (own.measure().unwrap(), lent.measure().unwrap());
+            for k in 0..60 {
+                let r = own
+                    .model()
+                    .joint_reference(&trajectory.sample(own.time()))
+                    .unwrap();
+                let (ua, va) = own.control(&mut law_a, &ma, &r).unwrap();
+                lent.lend(&mut ws);
+                let (ub, vb) = lent.control(&mut law_b, &mb, &r).unwrap();
+                lent.take_back(&mut ws);
+                assert_eq!(ua, ub, "command at {k}");
+                assert_eq!(va.to_bits(), vb.to_bits(), "Lyapunov function at {k}");
+                assert_eq!(lent.control_command(&mut law_b, &mb, &r).unwrap(), ub);
+                other.lend(&mut ws);
+                other.reset(&nominal.home(), &Vector6::zeros()).unwrap();
+                other.step(&Vector6::repeat(k as f64)).unwrap();
+                other.take_back(&mut ws);
+                // Every other tick on the other set of workspaces.
+                let w = if k % 2 == 0 { &mut ws } else { &mut spare };
+                ma = own.step(&ua).unwrap();
+                lent.lend(w);
+                mb = lent.step(&ub).unwrap();
+                lent.take_back(w);
+                assert_eq!(ma, mb, "measurement at {k}");
+                assert_eq!(own.state(), lent.state(), "state at {k}");
+                assert_eq!(own.legs(), lent.legs(), "legs at {k}");
+            }
+        }
+    }
+}
