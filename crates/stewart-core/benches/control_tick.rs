@@ -16,73 +16,11 @@ use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use stewart_core::{
-    control_step, simulate, Controller, Integrator, Measurement, PdPlus, Plant, Platform,
-    RunOptions, Trajectory,
+    control_step, simulate, Controller, Integrator, Platform, RunOptions, Trajectory,
 };
 
+use common::closed_loop::Loop;
 use common::{case2_states, pd_plus, Cycle, PERIOD};
-
-/// The closed loop along Case 2, restarted at its start every second.
-struct Loop {
-    platform: Platform,
-    trajectory: Trajectory,
-    plant: Plant,
-    law: PdPlus,
-    measurement: Measurement,
-    tick: usize,
-}
-
-impl Loop {
-    fn new(platform: Platform) -> Self {
-        Self::with_options(platform, RunOptions::default())
-    }
-
-    fn with_options(platform: Platform, options: RunOptions) -> Self {
-        let trajectory = Trajectory::case2_printed(&platform.home_pose);
-        let plant = Plant::new(platform.clone(), options).unwrap();
-        let mut l = Loop {
-            measurement: Measurement {
-                time: 0.0,
-                q: Default::default(),
-                qd: Default::default(),
-                pose: platform.home(),
-                current: Default::default(),
-                fk_iterations: 0,
-            },
-            platform,
-            trajectory,
-            plant,
-            law: pd_plus(),
-            tick: 0,
-        };
-        l.restart();
-        l
-    }
-
-    fn restart(&mut self) {
-        let start = self.trajectory.sample(0.0).to_task();
-        self.measurement = self.plant.reset(&start.pose, &start.twist).unwrap();
-        self.law.reset();
-        self.tick = 0;
-    }
-
-    fn tick(&mut self) {
-        let t = self.tick as f64 * PERIOD;
-        let reference = self
-            .platform
-            .joint_reference(&self.trajectory.sample(t))
-            .unwrap();
-        let (u, _) = self
-            .plant
-            .control(&mut self.law, &self.measurement, &reference)
-            .unwrap();
-        self.measurement = self.plant.step(black_box(&u)).unwrap();
-        self.tick += 1;
-        if self.tick == 1000 {
-            self.restart();
-        }
-    }
-}
 
 fn tick(c: &mut Criterion) {
     let mut g = c.benchmark_group("control_tick");

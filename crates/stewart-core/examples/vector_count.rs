@@ -21,129 +21,16 @@
 //! (all the process's threads, from `/proc/self/task/*/schedstat`) per environment step, and
 //! the ratios of the task's CPU time to the baseline's.
 
-use std::hint::black_box;
+#[path = "../benches/common/mod.rs"]
+mod common;
+
 use std::process::ExitCode;
 use std::time::Instant;
 
-use nalgebra::Vector6;
-use stewart_core::learning::{Randomization, Reference, Reward, TaskOutputs, OBSERVATION_SIZE};
-use stewart_core::vector::Buffers;
-use stewart_core::{
-    ActuatorModel, PdPlus, Plant, Platform, RunOptions, Task, TaskVector, Trajectory,
-};
+use stewart_core::{ActuatorModel, Plant, Platform, Trajectory};
 
-struct Run {
-    task: TaskVector,
-    plant: Buffers,
-    obs: Vec<f64>,
-    reward: Vec<f64>,
-    terminated: Vec<bool>,
-    truncated: Vec<bool>,
-    actions: Vec<f64>,
-}
-
-fn law() -> stewart_core::vector::Law {
-    Box::new(PdPlus::new(Vector6::repeat(4000.0), Vector6::repeat(150.0), None).unwrap())
-}
-
-impl Run {
-    fn new(platform: &Platform, n: usize, threads: usize) -> Self {
-        let task = Task {
-            reference: Reference::Case2,
-            randomization: Randomization::default(),
-            reward: Reward::default(),
-            action_scale: Vector6::repeat(50.0),
-            horizon: 1000,
-        };
-        let laws = (0..n).map(|_| Some(law())).collect();
-        let task = TaskVector::new(
-            vec![platform.clone(); n],
-            RunOptions::default(),
-            laws,
-            task,
-            threads,
-        )
-        .unwrap();
-        let mut run = Run {
-            task,
-            plant: Buffers::new(n),
-            obs: vec![0.0; OBSERVATION_SIZE * n],
-            reward: vec![0.0; n],
-            terminated: vec![false; n],
-            truncated: vec![false; n],
-            actions: vec![0.0; 6 * n],
-        };
-        let seeds: Vec<u64> = (0..n as u64).collect();
-        let indices: Vec<usize> = (0..n).collect();
-        let mut out = TaskOutputs {
-            plant: run.plant.outputs(),
-            observation: &mut run.obs,
-            reward: &mut run.reward,
-            terminated: &mut run.terminated,
-            truncated: &mut run.truncated,
-        };
-        run.task.reset(&indices, &seeds, &mut out).unwrap();
-        run
-    }
-
-    fn step(&mut self) {
-        let mut out = TaskOutputs {
-            plant: self.plant.outputs(),
-            observation: &mut self.obs,
-            reward: &mut self.reward,
-            terminated: &mut self.terminated,
-            truncated: &mut self.truncated,
-        };
-        self.task.step(&self.actions, &mut out).unwrap();
-        black_box(&self.reward);
-    }
-}
-
-/// One lone plant's PD+ ticks along Case 2 (the baseline).
-struct Lone {
-    plant: Plant,
-    law: PdPlus,
-    platform: Platform,
-    trajectory: Trajectory,
-    measurement: stewart_core::Measurement,
-    k: usize,
-}
-
-impl Lone {
-    fn new(platform: &Platform) -> Self {
-        let trajectory = Trajectory::case2_printed(&platform.home_pose);
-        let start = trajectory.sample(0.0).to_task();
-        let mut plant = Plant::new(platform.clone(), RunOptions::default()).unwrap();
-        let measurement = plant.reset(&start.pose, &start.twist).unwrap();
-        Lone {
-            plant,
-            law: PdPlus::new(Vector6::repeat(4000.0), Vector6::repeat(150.0), None).unwrap(),
-            platform: platform.clone(),
-            trajectory,
-            measurement,
-            k: 0,
-        }
-    }
-
-    fn tick(&mut self) {
-        let reference = self
-            .platform
-            .joint_reference(&self.trajectory.sample(self.k as f64 * 1e-3))
-            .unwrap();
-        let (u, _) = self
-            .plant
-            .control(&mut self.law, &self.measurement, &reference)
-            .unwrap();
-        self.measurement = self.plant.step(black_box(&u)).unwrap();
-        self.k += 1;
-        if self.k == 1000 {
-            let start = self.trajectory.sample(0.0).to_task();
-            self.measurement = self.plant.reset(&start.pose, &start.twist).unwrap();
-            stewart_core::Controller::reset(&mut self.law);
-            self.k = 0;
-        }
-    }
-}
+use common::closed_loop::Loop;
+use common::task::TaskRun;
 
 /// CPU time of all the process's threads (s).
 fn cpu_seconds() -> f64 {
@@ -203,7 +90,7 @@ fn main() -> ExitCode {
                 eprintln!("{usage}");
                 return ExitCode::FAILURE;
             };
-            let mut run = Run::new(&platform, n, threads);
+            let mut run = TaskRun::new(&platform, n, threads);
             for _ in 0..steps {
                 run.step();
             }
@@ -221,10 +108,10 @@ fn main() -> ExitCode {
                 return ExitCode::FAILURE;
             };
             let load0 = load();
-            let mut two = Run::new(&platform, n, 2);
-            let mut one = Run::new(&platform, n, 1);
-            let mut lone = Lone::new(&platform);
-            let mut lones: Vec<Lone> = (0..n).map(|_| Lone::new(&platform)).collect();
+            let mut two = TaskRun::new(&platform, n, 2);
+            let mut one = TaskRun::new(&platform, n, 1);
+            let mut lone = Loop::new(platform.clone());
+            let mut lones: Vec<Loop> = (0..n).map(|_| Loop::new(platform.clone())).collect();
             // About 0.3 s a case and repeat.
             let steps = (300_000 / n).max(1);
             let ticks = steps * n / 4;
@@ -234,7 +121,7 @@ fn main() -> ExitCode {
                 two.step();
                 one.step();
                 lone.tick();
-                lones.iter_mut().for_each(Lone::tick);
+                lones.iter_mut().for_each(Loop::tick);
             }
             for _ in 0..repeats {
                 for (case, t) in t.iter_mut().enumerate() {
@@ -253,7 +140,7 @@ fn main() -> ExitCode {
                             ticks
                         }
                         _ => {
-                            (0..steps).for_each(|_| lones.iter_mut().for_each(Lone::tick));
+                            (0..steps).for_each(|_| lones.iter_mut().for_each(Loop::tick));
                             steps * n
                         }
                     } as f64;

@@ -2,6 +2,9 @@
 
 #![allow(dead_code)]
 
+pub mod closed_loop;
+pub mod task;
+
 use nalgebra::Vector6;
 use stewart_core::{PdPlus, Platform, Pose, Trajectory};
 
