@@ -745,6 +745,22 @@ class Extent:
     inner_hi: np.ndarray
 
 
+def home_boundary(
+    platform: _core.Platform, rays: int, kappa_max: float = _core.DEFAULT_KAPPA_MAX
+) -> Boundary:
+    """The constant-orientation workspace's boundary about home: ``rays`` directions of a
+    sphere, each bisected out to :func:`position_reach` in steps of :func:`march_step`."""
+    r = position_reach(platform)
+    return boundary(
+        platform,
+        sphere_directions(rays),
+        t_max=r,
+        step=march_step(r),
+        tol=1e-6 * max(1.0, r),
+        kappa_max=kappa_max,
+    )
+
+
 def extent(
     platform: _core.Platform,
     *,
@@ -755,16 +771,7 @@ def extent(
 ) -> Extent:
     """The :class:`Extent` of ``platform``'s workspace at the home orientation: derived from
     the platform alone, so a big base gets a big box and a small one a small box."""
-    r = position_reach(platform)
-    b = boundary(
-        platform,
-        sphere_directions(rays),
-        t_max=r,
-        step=march_step(r),
-        tol=1e-6 * max(1.0, r),
-        kappa_max=kappa_max,
-    )
-    p = b.poses[:, :3]
+    p = home_boundary(platform, rays, kappa_max).poses[:, :3]
     lo, hi = p.min(axis=0), p.max(axis=0)
     size = np.maximum(hi - lo, 1e-6)
     lo_p, hi_p = lo - pad * size, hi + pad * size

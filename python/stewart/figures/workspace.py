@@ -14,13 +14,10 @@ from stewart.workspace import (
     LIMITS,
     Extent,
     WorkspaceMap,
-    boundary,
+    home_boundary,
     legend_limits,
-    march_step,
     orientation_workspace,
-    position_reach,
     slice_maps,
-    sphere_directions,
 )
 
 #: One colour per limit (figures), unreachable points drawn paler.
@@ -148,15 +145,7 @@ def boundary_figure(
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    r = position_reach(platform)
-    b = boundary(
-        platform,
-        sphere_directions(rays),
-        t_max=r,
-        step=march_step(r),
-        tol=1e-6 * max(1.0, r),
-        kappa_max=kappa_max,
-    )
+    b = home_boundary(platform, rays, kappa_max)
     p = b.poses[:, :3] * 1e3
     fig = plt.figure(figsize=(6.5, 5.5))
     ax = fig.add_subplot(projection="3d")
