@@ -85,10 +85,9 @@ class _Task:
         sensors: Sensors | None = None,
         threads: int = 0,
     ) -> None:
-        self.kwargs: dict[str, Any] = dict(
+        # The TaskVector's own arguments, passed on as they are.
+        passed: dict[str, Any] = dict(
             task=task,
-            platform=platform,
-            controller=controller,
             reference=reference,
             randomization=randomization,
             reward=reward,
@@ -98,6 +97,8 @@ class _Task:
             sensors=sensors,
             threads=threads,
         )
+        #: What rebuilds these environments (pickles and process-based wrappers).
+        self.kwargs: dict[str, Any] = dict(passed, platform=platform, controller=controller)
         law = pd_plus() if controller == "pd_plus" else controller
         if isinstance(law, str):
             from stewart.errors import InputError
@@ -108,16 +109,8 @@ class _Task:
         self.vector = TaskVector(
             platform if platform is not None else Platform.default().with_ideal_actuators(),
             n,
-            task=task,
             controller=law,
-            reference=reference,
-            randomization=randomization,
-            reward=reward,
-            action_scale=action_scale,
-            horizon=horizon,
-            control_rate=control_rate,
-            sensors=sensors,
-            threads=threads,
+            **passed,
         )
 
 

@@ -1,7 +1,7 @@
 //! Conversions between Python objects (numpy arrays, lists, scalars) and nalgebra values.
 //! Every failure names the argument it came from.
 
-use nalgebra::{Matrix6, Vector6};
+use nalgebra::{Matrix6, Vector3, Vector6};
 use numpy::ndarray::{Array1, Array2};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayDescrMethods, PyArrayDyn, PyArrayMethods};
 use numpy::{PyUntypedArray, PyUntypedArrayMethods};
@@ -316,6 +316,19 @@ pub fn vec6(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vector6<f64>> {
         ));
     }
     Ok(Vector6::from_column_slice(&v))
+}
+
+/// A 3-vector.
+pub fn vec3(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vector3<f64>> {
+    let (v, shape) = floats(obj, name)?;
+    if shape != [3] {
+        return Err(input_error(
+            obj.py(),
+            name,
+            format!("expected shape (3,), got {shape:?}"),
+        ));
+    }
+    Ok(Vector3::from_column_slice(&v))
 }
 
 /// An optional 6-vector (`None` passes through).

@@ -10,7 +10,7 @@ use pyo3::types::PyDict;
 use stewart_core::cueing::{perception, Cueing, CueingParams};
 
 use crate::classes::PyPlatform;
-use crate::convert::{batch6, floats, input_error};
+use crate::convert::{batch6, floats, input_error, vec3};
 use crate::errors::IntoPy;
 
 /// Rows of three from an `(N, 3)` array-like, finite.
@@ -42,18 +42,6 @@ fn py_rows<'py, const N: usize>(py: Python<'py>, rows: Vec<[f64; N]>) -> Bound<'
     Array2::from_shape_vec((n, N), rows.into_iter().flatten().collect())
         .expect("rows")
         .into_pyarray(py)
-}
-
-fn vec3(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vector3<f64>> {
-    let (v, shape) = floats(obj, name)?;
-    if shape != [3] {
-        return Err(input_error(
-            obj.py(),
-            name,
-            format!("expected 3 numbers, got shape {shape:?}"),
-        ));
-    }
-    Ok(Vector3::from_column_slice(&v))
 }
 
 /// The classical washout with tilt coordination and its limiter, for one platform: stateful

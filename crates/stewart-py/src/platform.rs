@@ -1229,18 +1229,6 @@ fn check_kappa_max(py: Python<'_>, kappa_max: f64) -> PyResult<()> {
     Ok(())
 }
 
-fn vec3(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vector3<f64>> {
-    let (v, shape) = floats(obj, name)?;
-    if shape != [3] {
-        return Err(input_error(
-            obj.py(),
-            name,
-            format!("expected shape (3,), got {shape:?}"),
-        ));
-    }
-    Ok(Vector3::new(v[0], v[1], v[2]))
-}
-
 /// Issues each parameter-file warning as a `stewart.ParameterWarning` (a `StewartWarning`),
 /// attributed to the caller's line.
 fn warn_parameters(py: Python<'_>, warnings: &[ParameterWarning]) -> PyResult<()> {

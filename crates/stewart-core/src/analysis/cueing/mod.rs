@@ -172,16 +172,7 @@ impl Cueing {
 
     /// A whole record, sample by sample from the current state.
     pub fn run(&mut self, f: &[Vector3<f64>], w: &[Vector3<f64>]) -> Result<Vec<CueOutput>> {
-        if f.len() != w.len() {
-            return Err(Error::input(
-                "telemetry",
-                format!(
-                    "{} specific forces but {} angular velocities",
-                    f.len(),
-                    w.len()
-                ),
-            ));
-        }
+        washout::check_telemetry(f, w)?;
         f.iter()
             .zip(w)
             .enumerate()

@@ -323,18 +323,24 @@ impl Washout {
     /// A whole record: `f` and `w` as rows of three; returns one cue per row. The state carries
     /// on from where it was (call [`Washout::reset`] first for a fresh run).
     pub fn run(&mut self, f: &[Vector3<f64>], w: &[Vector3<f64>]) -> Result<Vec<CueSample>> {
-        if f.len() != w.len() {
-            return Err(Error::input(
-                "telemetry",
-                format!(
-                    "{} specific forces but {} angular velocities",
-                    f.len(),
-                    w.len()
-                ),
-            ));
-        }
+        check_telemetry(f, w)?;
         f.iter().zip(w).map(|(f, w)| self.step(f, w)).collect()
     }
+}
+
+/// Refuses telemetry whose specific forces and angular velocities are not one per sample.
+pub(crate) fn check_telemetry(f: &[Vector3<f64>], w: &[Vector3<f64>]) -> Result<()> {
+    if f.len() != w.len() {
+        return Err(Error::input(
+            "telemetry",
+            format!(
+                "{} specific forces but {} angular velocities",
+                f.len(),
+                w.len()
+            ),
+        ));
+    }
+    Ok(())
 }
 
 #[cfg(test)]
