@@ -1,7 +1,7 @@
 //! Conversions between Python objects (numpy arrays, lists, scalars) and nalgebra values.
 //! Every failure names the argument it came from.
 
-use nalgebra::{Matrix6, Vector3, Vector6};
+use nalgebra::{Matrix6, SVector, Vector3, Vector6};
 use numpy::ndarray::{Array1, Array2};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayDescrMethods, PyArrayDyn, PyArrayMethods};
 use numpy::{PyUntypedArray, PyUntypedArrayMethods};
@@ -305,30 +305,27 @@ fn checked_values(
     Ok((values, shape))
 }
 
-/// A 6-vector.
-pub fn vec6(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vector6<f64>> {
+/// A vector of `N` finite numbers.
+fn fixed<const N: usize>(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<SVector<f64, N>> {
     let (v, shape) = floats(obj, name)?;
-    if shape != [6] {
+    if shape != [N] {
         return Err(input_error(
             obj.py(),
             name,
-            format!("expected shape (6,), got {shape:?}"),
+            format!("expected shape ({N},), got {shape:?}"),
         ));
     }
-    Ok(Vector6::from_column_slice(&v))
+    Ok(SVector::from_column_slice(&v))
+}
+
+/// A 6-vector.
+pub fn vec6(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vector6<f64>> {
+    fixed(obj, name)
 }
 
 /// A 3-vector.
 pub fn vec3(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vector3<f64>> {
-    let (v, shape) = floats(obj, name)?;
-    if shape != [3] {
-        return Err(input_error(
-            obj.py(),
-            name,
-            format!("expected shape (3,), got {shape:?}"),
-        ));
-    }
-    Ok(Vector3::from_column_slice(&v))
+    fixed(obj, name)
 }
 
 /// An optional 6-vector (`None` passes through).
